@@ -1,0 +1,104 @@
+"""The ``eegctl`` command line: a thin layer over the library.
+
+Each command group lives in its own module with a ``register(app)`` function; this module
+builds the Typer app, installs the error handler and exposes :func:`main` (the console script).
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import typer
+from rich.console import Console
+
+from eegctl import __version__
+from eegctl.errors import EegctlError
+
+app = typer.Typer(
+    name="eegctl",
+    help=(
+        "eegctl: identify stochastic models of seizure EEG and simulate closed-loop control.\n\n"
+        "Example: eegctl demo"
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode="rich",
+)
+
+console = Console()
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        console.print(f"eegctl {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version_callback, is_eager=True, help="Show the version and exit."
+    ),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Log progress details to stderr."),
+) -> None:
+    """eegctl: identify stochastic models of seizure EEG and simulate closed-loop control."""
+    logging.basicConfig(
+        level=logging.INFO if verbose else logging.WARNING,
+        format="eegctl: %(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
+
+
+def fail(message: str) -> typer.Exit:
+    """Print one line ``error: ...`` on stderr and return an exit (code 2) to raise."""
+    one_line = " ".join(str(message).split())
+    err_console.print(f"error: {one_line}", markup=False)
+    return typer.Exit(code=2)
+
+
+def _register_commands() -> None:
+    import importlib
+
+    for name in ("info", "sample", "identify", "validate", "control", "report", "batch", "demo"):
+        try:
+            module = importlib.import_module(f"eegctl.cli.{name}")
+        except ModuleNotFoundError as exc:  # a command group not built yet
+            if exc.name == f"eegctl.cli.{name}":
+                continue
+            raise
+        module.register(app)
+
+
+_register_commands()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console-script entry point. Returns the exit code."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except EegctlError as exc:
+        raise SystemExit(fail(str(exc)).exit_code) from None
+    except typer.Exit as exc:
+        return exc.exit_code
+    except SystemExit as exc:  # click's own exits (usage errors already printed)
+        return exc.code if isinstance(exc.code, int) else 1
+    except KeyboardInterrupt:
+        err_console.print("error: interrupted", markup=False)
+        return 130
+    except Exception as exc:  # click usage errors
+        import click
+
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            return exc.exit_code
+        if isinstance(exc, click.exceptions.Abort):
+            return 1
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -76,27 +76,21 @@ _register_commands()
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console-script entry point. Returns the exit code."""
+    """Console-script entry point. Returns the exit code.
+
+    User mistakes (:class:`eegctl.errors.EegctlError`) become one line on stderr and exit
+    code 2; usage errors are reported by click (also exit code 2).
+    """
     try:
-        app(args=argv, standalone_mode=False)
+        app(args=argv, prog_name="eegctl")
     except EegctlError as exc:
-        raise SystemExit(fail(str(exc)).exit_code) from None
-    except typer.Exit as exc:
-        return exc.exit_code
-    except SystemExit as exc:  # click's own exits (usage errors already printed)
-        return exc.code if isinstance(exc.code, int) else 1
+        return fail(str(exc)).exit_code
+    except SystemExit as exc:
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
     except KeyboardInterrupt:
         err_console.print("error: interrupted", markup=False)
         return 130
-    except Exception as exc:  # click usage errors
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            return exc.exit_code
-        if isinstance(exc, click.exceptions.Abort):
-            return 1
-        raise
     return 0
 
 

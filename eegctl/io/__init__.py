@@ -1,1 +1,23 @@
-"""eegctl.io"""
+"""Input and output: EDF recordings, seizure annotations, atomic result files.
+
+The only layer that imports MNE (in :mod:`eegctl.io.edf`).
+"""
+
+from .annotations import (
+    ChbmitSummary,
+    Seizure,
+    find_seizures,
+    find_summary,
+    parse_chbmit_summary,
+    read_wfdb_seizures,
+)
+from .atomic import write_json_atomic, write_npz_atomic, write_text_atomic
+from .describe import describe_recording
+from .edf import ChannelInfo, Recording, RecordingInfo, read_edf_header, read_info, read_recording, resolve_channels
+
+__all__ = [
+    "ChbmitSummary", "Seizure", "find_seizures", "find_summary", "parse_chbmit_summary",
+    "read_wfdb_seizures", "write_json_atomic", "write_npz_atomic", "write_text_atomic",
+    "describe_recording", "ChannelInfo", "Recording", "RecordingInfo", "read_edf_header",
+    "read_info", "read_recording", "resolve_channels",
+]

@@ -1,0 +1,63 @@
+"""``eegctl info``: what a recording holds."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from eegctl.io import describe_recording
+
+
+def info(
+    recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
+    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording or one folder up)."),
+    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of tables."),
+    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Also show EDF header patient/recording identifiers."),
+) -> None:
+    """Show channels, sampling rate, duration, start time and seizures of a recording.
+
+    Example: eegctl info data/chb00_01.edf --json
+    """
+    from eegctl.cli.main import console
+
+    desc = describe_recording(recording, summary=summary, onset=onset, show_identifiers=show_identifiers)
+    if as_json:
+        typer.echo(json.dumps(desc))
+        return
+    console.print(f"[bold]{desc['path']}[/bold]  ({desc['format']})", markup=True, highlight=False)
+    console.print(
+        f"{desc['n_channels']} channels at {desc['sfreq']:g} Hz, {desc['duration_s']:.2f} s "
+        f"({desc['n_times']} samples), start {desc['start_time'] or 'unknown'}",
+        highlight=False,
+    )
+    table = Table(title="Channels", show_lines=False)
+    for col in ("#", "name", "header label", "kind", "note"):
+        table.add_column(col)
+    for i, ch in enumerate(desc["channel_details"], start=1):
+        note = f"duplicate of {ch['duplicate_of']}" if ch["duplicate_of"] else ""
+        if ch["kind"] != "eeg":
+            note = (note + "; " if note else "") + "not in the default channel set"
+        table.add_row(str(i), ch["name"], ch["label"], ch["kind"], note)
+    console.print(table)
+    if desc["dropped_channels"]:
+        console.print(f"dropped dummy channels: {len(desc['dropped_channels'])}", highlight=False)
+    if desc["seizures"]:
+        st = Table(title="Seizures")
+        for col in ("start (s)", "stop (s)", "source"):
+            st.add_column(col)
+        for s in desc["seizures"]:
+            st.add_row(f"{s['start_s']:g}", "?" if s["stop_s"] is None else f"{s['stop_s']:g}", s["source"])
+        console.print(st)
+    else:
+        console.print("no seizure annotation found (give --summary FILE or --onset SECONDS)")
+    if show_identifiers and desc.get("identifiers"):
+        for k, v in desc["identifiers"].items():
+            console.print(f"{k}: {v}", markup=False, highlight=False)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("info")(info)

@@ -1,0 +1,325 @@
+"""Seizure annotations: CHB-MIT summary files, WFDB ``.seizures`` files and EDF+ annotations.
+
+Precedence when several sources exist (first wins), as :func:`find_seizures` applies it:
+
+1. an explicit onset (``--onset SECONDS``);
+2. a CHB-MIT ``chbNN-summary.txt`` given with ``--summary``, or found beside the recording or
+   one folder up;
+3. a WFDB annotation file ``<recording>.edf.seizures`` beside the recording;
+4. EDF+ annotations whose text mentions a seizure (``seizure``, ``sz``, ``ictal``).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from eegctl.errors import InputError
+
+__all__ = [
+    "Seizure",
+    "SummaryFile",
+    "ChbmitSummary",
+    "parse_chbmit_summary",
+    "find_summary",
+    "read_wfdb_seizures",
+    "edf_annotation_seizures",
+    "find_seizures",
+]
+
+logger = logging.getLogger("eegctl")
+
+
+@dataclass(frozen=True)
+class Seizure:
+    """A seizure interval in seconds from the start of the recording, and its source."""
+
+    start_s: float
+    stop_s: float | None
+    source: str
+
+    def to_dict(self) -> dict:
+        return {"start_s": self.start_s, "stop_s": self.stop_s, "source": self.source}
+
+
+@dataclass(frozen=True)
+class SummaryFile:
+    """One ``File Name:`` block of a CHB-MIT summary.
+
+    Clock times are seconds after the midnight that starts the recording day (CHB-MIT writes
+    hours >= 24 for times past midnight, e.g. ``24:21:32`` = 87692 s).
+    """
+
+    name: str
+    start_clock_s: float | None
+    end_clock_s: float | None
+    seizures: tuple[tuple[float, float | None], ...]
+    channels: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ChbmitSummary:
+    """A parsed ``chbNN-summary.txt``."""
+
+    path: Path
+    sfreq: float | None
+    files: dict[str, SummaryFile] = field(default_factory=dict)
+
+    def seizures_for(self, recording: str | os.PathLike) -> list[Seizure] | None:
+        """Seizures of the file named like ``recording`` (None if the file is not listed)."""
+        entry = self.files.get(Path(recording).name)
+        if entry is None:
+            return None
+        src = f"summary {self.path.name}"
+        return [Seizure(float(a), None if b is None else float(b), src) for a, b in entry.seizures]
+
+
+_CLOCK = re.compile(r"^(\d+):(\d{1,2}):(\d{1,2})$")
+_START = re.compile(r"^Seizure(?:\s+\d+)?\s+Start\s+Time\s*:\s*([-+]?\d+(?:\.\d+)?)\s*(?:seconds?|s)?\s*$", re.I)
+_END = re.compile(r"^Seizure(?:\s+\d+)?\s+End\s+Time\s*:\s*([-+]?\d+(?:\.\d+)?)\s*(?:seconds?|s)?\s*$", re.I)
+
+
+def _clock(text: str, path: Path, lineno: int) -> float:
+    m = _CLOCK.match(text.strip())
+    if not m:
+        raise InputError(f"{path.name} line {lineno}: clock time {text.strip()!r} is not HH:MM:SS.")
+    h, mnt, sec = (int(g) for g in m.groups())
+    if mnt > 59 or sec > 59:
+        raise InputError(f"{path.name} line {lineno}: clock time {text.strip()!r} is out of range.")
+    return float(h * 3600 + mnt * 60 + sec)
+
+
+def parse_chbmit_summary(path: str | os.PathLike) -> ChbmitSummary:
+    """Parse a CHB-MIT summary file.
+
+    Understands ``Seizure Start Time:`` and ``Seizure N Start Time:``, ``Channels changed:``
+    blocks (the new channel list applies to the files that follow) and clock times with
+    hours >= 24.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, not text, or a seizure block is malformed (a start without an
+        end, an end before its start, a negative time).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"summary file not found: {os.fspath(path)!r}; check the --summary path.")
+    try:
+        text = path.read_text(encoding="utf-8", errors="strict")
+    except UnicodeDecodeError:
+        try:
+            text = path.read_text(encoding="latin-1")
+        except OSError as exc:
+            raise InputError(f"cannot read summary {path.name}: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read summary {path.name}: {exc}") from None
+    if "\x00" in text:
+        raise InputError(f"{path.name} is not a text file; give a CHB-MIT chbNN-summary.txt.")
+    sfreq: float | None = None
+    channels: list[str] = []
+    reading_channels = False
+    files: dict[str, SummaryFile] = {}
+    current: dict | None = None
+    pending_start: float | None = None
+
+    def close(lineno: int) -> None:
+        nonlocal current, pending_start
+        if current is None:
+            return
+        if pending_start is not None:
+            raise InputError(
+                f"{path.name}: seizure starting at {pending_start:g} s in {current['name']} has no "
+                f"'Seizure End Time' line (before line {lineno}); the summary is malformed."
+            )
+        files[current["name"]] = SummaryFile(
+            name=current["name"],
+            start_clock_s=current["start"],
+            end_clock_s=current["end"],
+            seizures=tuple(current["seizures"]),
+            channels=tuple(channels),
+        )
+        current = None
+
+    for lineno, raw_line in enumerate(text.splitlines(), start=1):
+        line = raw_line.strip()
+        if not line or set(line) <= {"*"}:
+            continue
+        low = line.lower()
+        if low.startswith("data sampling rate"):
+            m = re.search(r"([\d.]+)\s*hz", low)
+            if m:
+                try:
+                    sfreq = float(m.group(1))
+                except ValueError:
+                    sfreq = None
+            continue
+        if low.startswith("channels in edf files") or low.startswith("channels changed"):
+            close(lineno)
+            channels = []
+            reading_channels = True
+            continue
+        m = re.match(r"^Channel\s+\d+\s*:\s*(.*)$", line, re.I)
+        if m and reading_channels:
+            channels.append(m.group(1).strip())
+            continue
+        if low.startswith("file name"):
+            close(lineno)
+            reading_channels = False
+            name = line.split(":", 1)[1].strip() if ":" in line else ""
+            if not name:
+                raise InputError(f"{path.name} line {lineno}: 'File Name:' without a name.")
+            current = {"name": name, "start": None, "end": None, "seizures": []}
+            continue
+        if current is None:
+            continue
+        if low.startswith("file start time"):
+            current["start"] = _clock(line.split(":", 1)[1], path, lineno)
+        elif low.startswith("file end time"):
+            current["end"] = _clock(line.split(":", 1)[1], path, lineno)
+        elif (ms := _START.match(line)) is not None:
+            if pending_start is not None:
+                raise InputError(f"{path.name} line {lineno}: a seizure start follows another start without an end.")
+            pending_start = float(ms.group(1))
+            if pending_start < 0:
+                raise InputError(f"{path.name} line {lineno}: negative seizure start time {pending_start:g} s.")
+        elif (me := _END.match(line)) is not None:
+            end = float(me.group(1))
+            if pending_start is None:
+                raise InputError(f"{path.name} line {lineno}: 'Seizure End Time' without a start.")
+            if end < pending_start:
+                raise InputError(
+                    f"{path.name} line {lineno}: seizure ends at {end:g} s, before its start at {pending_start:g} s."
+                )
+            current["seizures"].append((pending_start, end))
+            pending_start = None
+        elif low.startswith("seizure") and "time" in low:
+            raise InputError(f"{path.name} line {lineno}: cannot read seizure time {line!r}.")
+    close(len(text.splitlines()) + 1)
+    return ChbmitSummary(path=path, sfreq=sfreq, files=files)
+
+
+def find_summary(recording: str | os.PathLike) -> Path | None:
+    """Find a CHB-MIT summary beside ``recording`` or one folder up.
+
+    For ``chb05_06.edf`` it looks for ``chb05-summary.txt``, then any ``*-summary.txt``
+    that lists the file.
+    """
+    rec = Path(recording)
+    patient = rec.stem.split("_")[0]
+    folders = [rec.parent, rec.parent.parent]
+    for folder in folders:
+        candidate = folder / f"{patient}-summary.txt"
+        if candidate.is_file():
+            return candidate
+    for folder in folders:
+        for candidate in sorted(folder.glob("*-summary.txt")):
+            try:
+                if rec.name in candidate.read_text(encoding="latin-1"):
+                    return candidate
+            except OSError:
+                continue
+    return None
+
+
+def read_wfdb_seizures(recording: str | os.PathLike, sfreq: float | None = None) -> list[Seizure] | None:
+    """Read ``<recording>.seizures`` (WFDB annotations, ``[`` / ``]`` pairs) if it exists."""
+    rec = Path(recording)
+    ann_path = rec.with_name(rec.name + ".seizures")
+    if not ann_path.is_file():
+        return None
+    import wfdb
+
+    try:
+        ann = wfdb.rdann(os.fspath(rec), "seizures")
+    except Exception as exc:  # wfdb raises many types on corrupt files
+        raise InputError(f"{ann_path.name}: not a readable WFDB annotation file ({exc}).") from None
+    fs = ann.fs or sfreq
+    if not fs:
+        raise InputError(f"{ann_path.name}: the annotation file has no sampling frequency.")
+    src = f"WFDB {ann_path.name}"
+    out: list[Seizure] = []
+    start = None
+    for sample, symbol in zip(ann.sample, ann.symbol, strict=True):
+        t = float(sample) / float(fs)
+        if symbol == "[":
+            start = t
+        elif symbol == "]" and start is not None:
+            out.append(Seizure(start, t, src))
+            start = None
+    if start is not None:
+        out.append(Seizure(start, None, src))
+    return out
+
+
+_SEIZURE_TEXT = re.compile(r"(seizure|\bsz\b|ictal|onset)", re.I)
+
+
+def edf_annotation_seizures(annotations) -> list[Seizure]:
+    """Seizures from EDF+ annotations ``(onset_s, duration_s, description)``."""
+    out = []
+    for onset, duration, text in annotations:
+        if _SEIZURE_TEXT.search(text) and not re.search(r"pre-?ictal|inter-?ictal", text, re.I):
+            stop = onset + duration if duration > 0 else None
+            out.append(Seizure(float(onset), stop, "EDF+ annotation"))
+    return out
+
+
+def find_seizures(
+    recording: str | os.PathLike,
+    *,
+    duration_s: float,
+    annotations=(),
+    onset: float | None = None,
+    summary: str | os.PathLike | None = None,
+    sfreq: float | None = None,
+) -> list[Seizure]:
+    """Seizures of ``recording`` from the first source that has them (module docstring).
+
+    Raises
+    ------
+    InputError
+        An explicit summary that does not mention the recording; an onset outside the
+        recording.
+    """
+    rec = Path(recording)
+    if onset is not None:
+        if not 0 <= onset < duration_s:
+            raise InputError(
+                f"onset {onset:g} s is beyond the end of {rec.name} (it lasts {duration_s:.2f} s); give "
+                "--onset within the recording."
+            )
+        return [Seizure(float(onset), None, "--onset")]
+    if summary is not None:
+        parsed = parse_chbmit_summary(summary)
+        found = parsed.seizures_for(rec)
+        if found is None:
+            raise InputError(
+                f"summary {Path(summary).name} does not mention {rec.name}; give the summary of this "
+                "patient or --onset SECONDS."
+            )
+        return _check_within(found, duration_s, rec)
+    auto = find_summary(rec)
+    if auto is not None:
+        found = parse_chbmit_summary(auto).seizures_for(rec)
+        if found is not None:
+            return _check_within(found, duration_s, rec)
+        logger.info("summary %s does not list %s; trying other sources", auto.name, rec.name)
+    wf = read_wfdb_seizures(rec, sfreq)
+    if wf:
+        return _check_within(wf, duration_s, rec)
+    return edf_annotation_seizures(annotations)
+
+
+def _check_within(seizures: list[Seizure], duration_s: float, rec: Path) -> list[Seizure]:
+    for s in seizures:
+        if s.start_s >= duration_s:
+            raise InputError(
+                f"the seizure at {s.start_s:g} s ({s.source}) is beyond the end of {rec.name} (it lasts "
+                f"{duration_s:.2f} s); the annotation belongs to a longer recording: give --onset or the "
+                "right file."
+            )
+    return seizures

@@ -1,0 +1,51 @@
+"""A plain description of a recording: what ``eegctl info`` shows."""
+
+from __future__ import annotations
+
+import os
+
+from .annotations import find_seizures
+from .edf import read_info
+
+__all__ = ["describe_recording"]
+
+
+def describe_recording(
+    path: str | os.PathLike,
+    *,
+    summary: str | os.PathLike | None = None,
+    onset: float | None = None,
+    show_identifiers: bool = False,
+) -> dict:
+    """Channels (with flags), sampling rate, duration, start time and seizures of a recording.
+
+    Returns a JSON-ready dict with at least ``path``, ``sfreq``, ``n_channels``, ``channels``
+    (names as eegctl exposes them), ``duration_s`` and ``seizures`` (list of ``{start_s,
+    stop_s, source}``). Header identifiers are included only with ``show_identifiers``.
+    """
+    info = read_info(path)
+    seizures = find_seizures(
+        info.path, duration_s=info.duration_s, annotations=info.annotations, onset=onset,
+        summary=summary, sfreq=info.sfreq,
+    )
+    out = {
+        "path": os.fspath(info.path),
+        "format": info.file_format,
+        "sfreq": info.sfreq,
+        "n_channels": len(info.channels),
+        "channels": info.ch_names,
+        "channel_details": [
+            {"name": c.name, "label": c.label, "kind": c.kind, "duplicate_of": c.duplicate_of}
+            for c in info.channels
+        ],
+        "default_channels": info.default_channels,
+        "dropped_channels": list(info.dropped),
+        "n_times": info.n_times,
+        "duration_s": info.duration_s,
+        "start_time": info.start_time.isoformat() if info.start_time else None,
+        "n_annotations": len(info.annotations),
+        "seizures": [s.to_dict() for s in seizures],
+    }
+    if show_identifiers:
+        out["identifiers"] = dict(info.identifiers)
+    return out

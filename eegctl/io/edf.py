@@ -1,0 +1,407 @@
+"""Reading EDF/EDF+ recordings (the only module that talks to MNE).
+
+Above this module every array is samples-first, ``(n_times, n_channels)``, in microvolts.
+
+CHB-MIT quirks handled here:
+
+- the duplicated ``T8-P8`` label: both channels are kept; MNE renames them ``T8-P8-0`` and
+  ``T8-P8-1`` and eegctl exposes those names (``T8-P8`` selects ``T8-P8-0``). The second is
+  flagged ``duplicate_of="T8-P8-0"``.
+- dummy channels labelled ``-`` (or empty) are dropped.
+- non-EEG channels (ECG, VNS, EMG, ...) are exposed but left out of the default channel set.
+
+The header is validated before MNE touches the file, so a truncated file or one whose header
+declares more data than it holds is rejected before any large allocation.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from eegctl.errors import InputError, suggest
+
+__all__ = [
+    "ChannelInfo",
+    "EDFHeader",
+    "RecordingInfo",
+    "Recording",
+    "read_edf_header",
+    "read_info",
+    "read_recording",
+    "resolve_channels",
+]
+
+logger = logging.getLogger("eegctl")
+
+_NON_EEG = re.compile(r"(ECG|EKG|VNS|EMG|EOG|RESP|PHOTIC|PULSE|SPO2|STATUS|TRIGGER|LOC|ROC|EVENT)", re.I)
+_DUMMY = re.compile(r"^[-.\s]*$")
+_MAX_SIGNALS = 4096
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """One channel as eegctl exposes it.
+
+    Attributes
+    ----------
+    name : str
+        The name eegctl uses (MNE's, with duplicates suffixed ``-0``, ``-1``).
+    label : str
+        The label in the EDF header.
+    kind : {"eeg", "non-eeg"}
+        ``"non-eeg"`` channels (ECG, VNS, ...) are not in the default set.
+    duplicate_of : str or None
+        Name of the earlier channel with the same header label.
+    """
+
+    name: str
+    label: str
+    kind: str = "eeg"
+    duplicate_of: str | None = None
+
+
+@dataclass(frozen=True)
+class EDFHeader:
+    """The fields of an EDF header that eegctl checks (units as in the file)."""
+
+    version: str
+    patient: str
+    recording: str
+    start: str
+    header_bytes: int
+    reserved: str
+    n_records: int
+    record_duration: float
+    labels: tuple[str, ...]
+    n_samples: tuple[int, ...]
+    file_size: int
+
+    @property
+    def is_edf_plus(self) -> bool:
+        return self.reserved.startswith("EDF+")
+
+    @property
+    def record_bytes(self) -> int:
+        return 2 * sum(self.n_samples)
+
+
+@dataclass(frozen=True)
+class RecordingInfo:
+    """What a recording holds, read from its header (no samples are read).
+
+    Attributes
+    ----------
+    path : Path
+    sfreq : float
+        Sampling rate in Hz of the exposed channels.
+    n_times : int
+        Samples per channel.
+    channels : tuple of ChannelInfo
+        Exposed channels (dummy channels dropped).
+    dropped : tuple of str
+        Header labels of dropped dummy channels.
+    start_time : datetime or None
+        Recording start (from the header).
+    file_format : {"EDF", "EDF+"}
+    annotations : tuple of (onset_s, duration_s, description)
+        EDF+ annotations (empty for plain EDF).
+    identifiers : dict
+        Header fields that may identify a person (patient, recording). Never shown by
+        default.
+    """
+
+    path: Path
+    sfreq: float
+    n_times: int
+    channels: tuple[ChannelInfo, ...]
+    dropped: tuple[str, ...] = ()
+    start_time: datetime | None = None
+    file_format: str = "EDF"
+    annotations: tuple[tuple[float, float, str], ...] = ()
+    identifiers: dict = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_times / self.sfreq
+
+    @property
+    def ch_names(self) -> list[str]:
+        return [c.name for c in self.channels]
+
+    @property
+    def default_channels(self) -> list[str]:
+        """EEG channels (non-EEG ones excluded)."""
+        return [c.name for c in self.channels if c.kind == "eeg"]
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Samples of some channels over a time span.
+
+    Attributes
+    ----------
+    data : ndarray, shape (n_times, n_channels)
+        Amplitudes in microvolts, samples-first.
+    sfreq : float
+        Sampling rate in Hz.
+    ch_names : tuple of str
+    first_s : float
+        Time in seconds (from the start of the file) of ``data[0]``.
+    info : RecordingInfo
+    """
+
+    data: np.ndarray
+    sfreq: float
+    ch_names: tuple[str, ...]
+    first_s: float
+    info: RecordingInfo
+
+    @property
+    def times(self) -> np.ndarray:
+        """Times in seconds from the start of the file, shape (n_times,)."""
+        return self.first_s + np.arange(self.data.shape[0]) / self.sfreq
+
+
+def _field(raw: bytes, what: str, path: Path) -> str:
+    try:
+        return raw.decode("ascii").strip()
+    except UnicodeDecodeError:
+        raise InputError(
+            f"{path.name}: EDF header field {what!r} is not ASCII; the file is corrupt or not an EDF "
+            "file. Re-export it as EDF/EDF+."
+        ) from None
+
+
+def _number(text: str, what: str, path: Path, kind=int):
+    try:
+        value = kind(text)
+    except ValueError:
+        raise InputError(
+            f"{path.name}: EDF header field {what!r} should be a number, got {text!r}; the file is "
+            "corrupt. Re-export it as EDF/EDF+."
+        ) from None
+    if kind is float and not np.isfinite(value):
+        raise InputError(f"{path.name}: EDF header field {what!r} is not finite ({text!r}).")
+    return value
+
+
+def read_edf_header(path: str | os.PathLike) -> EDFHeader:
+    """Read and validate the EDF header of ``path``.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, not EDF, its header is inconsistent, or it holds less data
+        than the header declares (truncated).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"recording not found: {os.fspath(path)!r}; check the path.")
+    if not path.is_file():
+        raise InputError(f"{os.fspath(path)!r} is not a file; give the path of an .edf recording.")
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        fixed = fh.read(256)
+        if len(fixed) < 256 or fixed[:8] != b"0       ":
+            raise InputError(
+                f"{path.name} is not an EDF file (no EDF header: expected the version field '0' in "
+                "the first 8 bytes); give an EDF or EDF+ recording."
+            )
+        header_bytes = _number(_field(fixed[184:192], "header bytes", path), "header bytes", path)
+        n_records = _number(_field(fixed[236:244], "number of records", path), "number of records", path)
+        duration = _number(_field(fixed[244:252], "record duration", path), "record duration", path, float)
+        ns = _number(_field(fixed[252:256], "number of signals", path), "number of signals", path)
+        if not 1 <= ns <= _MAX_SIGNALS:
+            raise InputError(f"{path.name}: EDF header declares {ns} signals (expected 1..{_MAX_SIGNALS}); the file is corrupt.")
+        if header_bytes != 256 * (ns + 1):
+            raise InputError(
+                f"{path.name}: EDF header size field says {header_bytes} bytes but {ns} signals need "
+                f"{256 * (ns + 1)}; the file is corrupt."
+            )
+        if n_records < 1:
+            raise InputError(
+                f"{path.name}: EDF header declares {n_records} data records (expected >= 1); the file "
+                "is empty, or was not closed by the recorder. Re-export it."
+            )
+        if duration <= 0:
+            raise InputError(
+                f"{path.name}: EDF record duration is {duration} s (expected > 0); the file is corrupt."
+            )
+        sig = fh.read(256 * ns)
+        if len(sig) < 256 * ns:
+            raise InputError(f"{path.name}: the EDF header is truncated ({size} bytes); the file is incomplete.")
+    labels = tuple(_field(sig[16 * i : 16 * (i + 1)], "label", path) for i in range(ns))
+    off = 216 * ns
+    n_samples = tuple(
+        _number(_field(sig[off + 8 * i : off + 8 * (i + 1)], "samples per record", path), "samples per record", path)
+        for i in range(ns)
+    )
+    if any(n < 1 for n in n_samples):
+        raise InputError(f"{path.name}: a signal declares fewer than 1 sample per record; the file is corrupt.")
+    for what, base, kind in (("physical minimum", 104, float), ("physical maximum", 112, float),
+                             ("digital minimum", 120, int), ("digital maximum", 128, int)):
+        vals = [_number(_field(sig[base * ns + 8 * i : base * ns + 8 * (i + 1)], what, path), what, path, kind) for i in range(ns)]
+        if what.endswith("minimum"):
+            lows = vals
+        elif any(hi == lo for hi, lo in zip(vals, lows, strict=True)):
+            raise InputError(
+                f"{path.name}: a signal has a {what.split()[0]} range of zero width; the file is corrupt."
+            )
+    header = EDFHeader(
+        version="0",
+        patient=fixed[8:88].decode("ascii", "replace").strip(),
+        recording=fixed[88:168].decode("ascii", "replace").strip(),
+        start=fixed[168:184].decode("ascii", "replace"),
+        header_bytes=header_bytes,
+        reserved=fixed[192:236].decode("ascii", "replace").strip(),
+        n_records=n_records,
+        record_duration=duration,
+        labels=labels,
+        n_samples=n_samples,
+        file_size=size,
+    )
+    expected = header_bytes + n_records * header.record_bytes
+    if size < expected:
+        raise InputError(
+            f"{path.name} is truncated: its header declares {n_records} records ({expected} bytes) but "
+            f"the file holds {size} bytes; re-copy or re-export the recording."
+        )
+    return header
+
+
+def _read_raw(path: Path):
+    import warnings
+
+    import mne
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return mne.io.read_raw_edf(path, preload=False, verbose="error")
+        except Exception as exc:  # MNE raises many types for corrupt files
+            raise InputError(f"{path.name}: MNE could not read this EDF ({exc}); re-export the recording.") from None
+
+
+def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
+    labels = [lab for lab in header.labels if lab != "EDF Annotations"]
+    if len(labels) != len(raw.ch_names):  # cannot map header labels to MNE names
+        labels = list(raw.ch_names)
+    channels: list[ChannelInfo] = []
+    dropped: list[str] = []
+    first_by_label: dict[str, str] = {}
+    for name, label in zip(raw.ch_names, labels, strict=True):
+        if _DUMMY.match(label):
+            dropped.append(label)
+            continue
+        kind = "non-eeg" if _NON_EEG.search(label) else "eeg"
+        key = label.upper()
+        dup = first_by_label.get(key)
+        first_by_label.setdefault(key, name)
+        channels.append(ChannelInfo(name=name, label=label, kind=kind, duplicate_of=dup))
+    if not channels:
+        raise InputError(f"{path.name}: the recording has no usable channels (only dummy channels).")
+    meas = raw.info["meas_date"]
+    annotations = tuple(
+        (float(a["onset"]), float(a["duration"]), str(a["description"])) for a in raw.annotations
+    )
+    return RecordingInfo(
+        path=path,
+        sfreq=float(raw.info["sfreq"]),
+        n_times=int(raw.n_times),
+        channels=tuple(channels),
+        dropped=tuple(dropped),
+        start_time=meas if isinstance(meas, datetime) else None,
+        file_format="EDF+" if header.is_edf_plus else "EDF",
+        annotations=annotations,
+        identifiers={"patient": header.patient, "recording": header.recording},
+    )
+
+
+def _open(path: str | os.PathLike):
+    path = Path(path)
+    header = read_edf_header(path)
+    raw = _read_raw(path)
+    return _info_from_raw(path, header, raw), raw
+
+
+def read_info(path: str | os.PathLike) -> RecordingInfo:
+    """Read what a recording holds from its header (validated), without reading samples."""
+    return _open(path)[0]
+
+
+def _key(name: str) -> str:
+    return name.strip().rstrip(".").lower()
+
+
+def resolve_channels(info: RecordingInfo, names: list[str] | None = None, *, include_non_eeg: bool = False) -> list[str]:
+    """Map user channel names to exposed names (case-insensitive, trailing dots ignored).
+
+    ``None`` gives the default set (EEG channels; non-EEG too with ``include_non_eeg``). A
+    duplicated header label (``T8-P8``) selects its first occurrence.
+    """
+    if names is None:
+        return info.ch_names if include_non_eeg else info.default_channels
+    by_key = {_key(c.name): c.name for c in info.channels}
+    for c in info.channels:  # header labels as aliases (first occurrence wins)
+        by_key.setdefault(_key(c.label), c.name)
+    out: list[str] = []
+    for name in names:
+        hit = by_key.get(_key(name))
+        if hit is None:
+            raise InputError(
+                f"unknown channel {name!r} in {info.path.name}." + suggest(name, info.ch_names)
+                + " Run 'eegctl info' on the recording to list its channels."
+            )
+        if hit not in out:
+            out.append(hit)
+    return out
+
+
+def read_recording(
+    path: str | os.PathLike | RecordingInfo,
+    channels: list[str] | None = None,
+    *,
+    tmin: float | None = None,
+    tmax: float | None = None,
+    include_non_eeg: bool = False,
+) -> Recording:
+    """Read some channels over ``[tmin, tmax)`` seconds; only that part is read from disk.
+
+    Parameters
+    ----------
+    path : path or RecordingInfo
+    channels : list of str, optional
+        Names as in :func:`resolve_channels`; default: the EEG channels.
+    tmin, tmax : float, optional
+        Span in seconds from the start of the file (default: the whole recording).
+
+    Returns
+    -------
+    Recording
+        Samples-first data in microvolts.
+    """
+    if isinstance(path, RecordingInfo):
+        info, raw = path, _read_raw(path.path)
+    else:
+        info, raw = _open(path)
+    names = resolve_channels(info, channels, include_non_eeg=include_non_eeg)
+    start = 0 if tmin is None else int(round(tmin * info.sfreq))
+    stop = info.n_times if tmax is None else int(round(tmax * info.sfreq))
+    start, stop = max(0, start), min(info.n_times, stop)
+    if stop <= start:
+        raise InputError(
+            f"{info.path.name}: the requested span [{tmin}, {tmax}) s holds no samples (the recording "
+            f"lasts {info.duration_s:.2f} s)."
+        )
+    try:
+        data = raw.get_data(picks=names, start=start, stop=stop, units="uV")
+    except Exception as exc:
+        raise InputError(f"{info.path.name}: could not read samples ({exc}); the file may be corrupt.") from None
+    return Recording(data=data.T, sfreq=info.sfreq, ch_names=tuple(names), first_s=start / info.sfreq, info=info)

@@ -231,10 +231,14 @@ def read_wfdb_seizures(recording: str | os.PathLike, sfreq: float | None = None)
     ann_path = rec.with_name(rec.name + ".seizures")
     if not ann_path.is_file():
         return None
+    import warnings
+
     import wfdb
 
     try:
-        ann = wfdb.rdann(os.fspath(rec), "seizures")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # wfdb's pandas deprecation noise
+            ann = wfdb.rdann(os.fspath(rec), "seizures")
     except Exception as exc:  # wfdb raises many types on corrupt files
         raise InputError(f"{ann_path.name}: not a readable WFDB annotation file ({exc}).") from None
     fs = ann.fs or sfreq

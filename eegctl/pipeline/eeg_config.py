@@ -1,0 +1,93 @@
+"""Configuration of the EEG pipeline (identify and control); defaults of pipelines/eeg.toml.
+
+Precedence: these defaults < ``pipelines/eeg.toml`` (or a file given by the user) < command
+line options. Settings that change results live here; execution settings (output folder,
+report on/off) are arguments of the run functions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from eegctl.errors import ConfigError, check_option
+
+__all__ = ["PreprocessConfig", "IdentifyConfig", "ControlConfig", "EEGConfig"]
+
+
+@dataclass(frozen=True)
+class PreprocessConfig:
+    """Loading and preprocessing (METHOD.md section 1).
+
+    downsample: block length N (dt = N / sfreq); normalize: minmax | zscore | none;
+    window_samples / onset_sample: the paper's window layout (1500 samples, onset at 600);
+    start / duration (s): override the window placement; onset (s): explicit seizure onset.
+    """
+
+    downsample: int = 16
+    normalize: str = "minmax"
+    window_samples: int = 1500
+    onset_sample: int = 600
+    start: float | None = None
+    duration: float | None = None
+    onset: float | None = None
+
+    def __post_init__(self) -> None:
+        check_option("preprocess.normalize", self.normalize, ("minmax", "zscore", "none"))
+        if self.downsample < 1:
+            raise ConfigError(f"preprocess.downsample must be >= 1, got {self.downsample}.")
+
+
+@dataclass(frozen=True)
+class IdentifyConfig:
+    """Kramers-Moyal identification (METHOD.md section 2).
+
+    estimator: corrected (default; dt- and block-average-aware) | paper (the naive method);
+    threshold: relative sparsity threshold; test_size: the held-out tail (paper 300/1500);
+    regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
+    paths of the identified SDE used by the diagnostics.
+    """
+
+    estimator: str = "corrected"
+    degree: int = 3
+    threshold: float = 1e-3
+    n_alphas: int = 100
+    cv: int = 5
+    test_size: float = 0.2
+    regimes: bool = False
+    diagnostic_paths: int = 20
+
+    def __post_init__(self) -> None:
+        check_option("identify.estimator", self.estimator, ("corrected", "paper"))
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """S-NGRC control of an identified channel model (METHOD.md sections 3, 4 and 6)."""
+
+    noise_mode: str = "causal"
+    gain: float = 0.0
+    u_max: float = 5.0
+    trigger: float = 0.0
+    perturbation_law: str = "uniform"
+    perturbation_amplitude: float = 1.0
+    train_steps: int = 1000
+    validate_steps: int = 200
+    control_start: int = 400
+    control_steps: int = 100
+    target_samples: int = 500
+
+    def __post_init__(self) -> None:
+        check_option("control.noise_mode", self.noise_mode, ("causal", "oracle"))
+        check_option("control.perturbation_law", self.perturbation_law, ("uniform", "gaussian"))
+        if not abs(self.gain) < 1:
+            raise ConfigError(f"control.gain must satisfy |k| < 1 (spectral radius), got {self.gain}.")
+
+
+@dataclass(frozen=True)
+class EEGConfig:
+    """The EEG pipeline: preprocess, identify, control, and the seed of every random draw."""
+
+    seed: int = 0
+    preprocess: PreprocessConfig = field(default_factory=PreprocessConfig)
+    identify: IdentifyConfig = field(default_factory=IdentifyConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)

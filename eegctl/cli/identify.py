@@ -1,0 +1,77 @@
+"""``eegctl identify``: Kramers-Moyal SDE identification of every channel."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from eegctl.cli.common import Estimator, Normalize, command_line, drop_none, progress_bar
+
+
+def identify(
+    recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
+    channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel to identify (repeatable; default: all EEG channels)."),
+    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
+    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording)."),
+    start: float | None = typer.Option(None, "--start", help="Window start in seconds (overrides the paper's layout)."),
+    duration: float | None = typer.Option(None, "--duration", help="Window length in seconds."),
+    downsample: int | None = typer.Option(None, "--downsample", min=1, help="Average blocks of N samples [pipeline default 16]."),
+    normalize: Normalize | None = typer.Option(None, "--normalize", help="Per-channel normalization [pipeline default minmax]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected (dt-aware) or paper (naive) [default corrected]."),
+    degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default 3]."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default 0]."),
+    regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
+    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
+    out: Path = typer.Option(Path("reports"), "--out", help="Output folder."),
+    no_report: bool = typer.Option(False, "--no-report", help="Write result.json only."),
+    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers in the report."),
+) -> None:
+    """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
+
+    Example: eegctl identify data/chb00_01.edf --channel FP1-F7
+    """
+    from eegctl.cli.main import console
+    from eegctl.pipeline.identify import load_eeg_config, run_identify
+
+    data = drop_none({
+        "seed": seed,
+        "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize},
+        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None},
+    })
+    cfg = load_eeg_config(config, data=data)
+    with progress_bar("identifying channels") as update:
+        run = run_identify(
+            recording, channels=channel or None, config=cfg, summary=summary, out=out,
+            report=not no_report, show_identifiers=show_identifiers, progress=update,
+            command_line=command_line(),
+        )
+    res = run.result
+    rec = res["recording"]
+    win = rec["window"]
+    console.print(
+        f"window {win['start_s']:.2f}-{win['stop_s']:.2f} s ({win['placement']}), dt = {rec['dt']:g} s, "
+        f"estimator {res['config']['identify']['estimator']}",
+        highlight=False, markup=False,
+    )
+    table = Table(title=f"Identified SDEs: {Path(res['input']['path']).name}")
+    for col in ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"):
+        table.add_column(col)
+    for name, ch in res["channels"].items():
+        eq = ch.get("equations", ["", ""])
+        table.add_row(
+            name, eq[0].removeprefix("f(x) = "), eq[1].removeprefix("g^2(x) = "),
+            f"{ch['drift']['rmse_test']:.3g} / {ch['diffusion']['rmse_test']:.3g}",
+            ch["diagnostics"]["verdict"],
+        )
+    for name, reason in res["skipped"].items():
+        table.add_row(name, "-", "-", "-", f"skipped: {reason}")
+    console.print(table)
+    console.print(f"result: {run.result_path}", highlight=False, markup=False)
+    if run.report_path:
+        console.print(f"report: {run.report_path}", highlight=False, markup=False)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("identify")(identify)

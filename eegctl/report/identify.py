@@ -1,0 +1,203 @@
+"""The identify report: rendered from ``result.json`` + ``arrays.npz`` alone."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .html import Report
+from .render import load_result
+from .style import PALETTE, figure, kde_plot
+
+__all__ = ["render_identify", "PAPER_COEFFICIENTS"]
+
+PAPER_COEFFICIENTS = {
+    "drift": [0.0, -5.8878, 0.0, 0.0],
+    "diffusion": [0.0, -0.1150, 4.0277, 0.0375],
+}
+"""The paper's reported EEG coefficients (Cheng, Gao, Duan 2025; METHOD.md section 2)."""
+
+_VERDICT_WORDS = {
+    "usable": "behaves like the recording and can be used to simulate it",
+    "collapses": "decays to a single value when simulated: it cannot stand in for the recording",
+    "blows up": "diverges when simulated: it cannot stand in for the recording",
+    "poor fit": "simulates, but its distribution differs from the recording's",
+}
+
+
+def _summary(rep: Report, result: dict) -> None:
+    rec = result["recording"]
+    name = Path(result["input"]["path"]).name
+    win = rec["window"]
+    chans = result["channels"]
+    seiz = rec["seizures"]
+    if seiz:
+        s0 = seiz[0]
+        stop = "unknown end" if s0["stop_s"] is None else f"{s0['stop_s']:g} s"
+        where = f"The seizure starts at {s0['start_s']:g} s ({stop}), taken from {s0['source']}."
+    else:
+        where = "No seizure time was known for this recording, so the window starts at the beginning."
+    paras = [
+        f"Recording {name}: {len(chans)} channel(s) modelled over {win['start_s']:.1f}-{win['stop_s']:.1f} s "
+        f"({win['placement']}). {where}",
+    ]
+    verdicts: dict[str, list[str]] = {}
+    for ch, d in chans.items():
+        verdicts.setdefault(d["diagnostics"]["verdict"], []).append(ch)
+    for verdict, names in verdicts.items():
+        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
+        paras.append(f"{len(names)} channel(s) ({shown}): the fitted model {_VERDICT_WORDS.get(verdict, verdict)}.")
+    warnings = []
+    for ch, d in chans.items():
+        dg = d["diagnostics"]
+        if dg["verdict"] in ("collapses", "blows up"):
+            warnings.append(f"{ch}: the model {dg['verdict']} in simulation; do not use it for control without changes.")
+        if dg.get("negative_g2_fraction", 0) > 0:
+            warnings.append(
+                f"{ch}: the fitted noise strength g^2 is negative for {100 * dg['negative_g2_fraction']:.1f} % of the "
+                "samples; simulations clip it at 0 there."
+            )
+    if result["skipped"]:
+        warnings.append(f"{len(result['skipped'])} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result["skipped"].items()))
+    rep.summary(paras, warnings)
+
+
+def _overview(rep: Report, result: dict, arrays: dict) -> None:
+    rec = result["recording"]
+    sec = rep.section("Recording overview")
+    data = arrays.get("overview")
+    t = arrays.get("time")
+    if data is None or t is None:
+        sec.text("No overview data saved with this result.")
+        return
+    names = rec["channels"]
+    n = len(names)
+    fig, ax = figure(figsize=(9.0, max(3.0, 0.32 * n + 1.2)))
+    spread = np.nanpercentile(np.abs(data), 99) if np.isfinite(data).any() else 1.0
+    spread = spread if spread > 0 else 1.0
+    for i, ch in enumerate(names):
+        y = data[:, i] / (2.2 * spread) + (n - 1 - i)
+        analysed = ch in result["channels"]
+        ax.plot(t, y, lw=0.6, color=PALETTE[0] if analysed else "0.6")
+    ax.set_yticks(range(n))
+    ax.set_yticklabels(list(reversed(names)), fontsize=7)
+    for s in rec["seizures"]:
+        stop = s["stop_s"] if s["stop_s"] is not None else t[-1]
+        ax.axvspan(max(s["start_s"], t[0]), min(stop, t[-1]), color=PALETTE[3], alpha=0.15, label="seizure")
+    if rec["window"]["onset_s"] is not None:
+        ax.axvline(rec["window"]["onset_s"], color=PALETTE[3], lw=1)
+    ax.set_xlabel("time from start of recording (s)")
+    ax.set_title(f"All channels, block-averaged (dt = {rec['dt']:g} s), scaled to a common height; "
+                 "analysed channels in colour, skipped in grey, seizure shaded")
+    sec.figure(fig, alt=f"Stacked traces of {n} channels over the analysis window with the seizure shaded.",
+               caption=f"Amplitude: microvolts, each trace divided by {2.2 * spread:.0f} uV for display.")
+
+
+def _coef_rows(d: dict, basis: list[str]) -> list[dict]:
+    o = d["other_estimator"]
+    rows = []
+    for k, term in enumerate(basis):
+        row = {"term": term,
+               f"f ({d['estimator']})": d["drift"]["coef"][k],
+               f"g^2 ({d['estimator']})": d["diffusion"]["coef"][k],
+               f"f ({o['estimator']})": o["drift"]["coef"][k],
+               f"g^2 ({o['estimator']})": o["diffusion"]["coef"][k]}
+        if k < len(PAPER_COEFFICIENTS["drift"]):
+            row["f (paper, reported)"] = PAPER_COEFFICIENTS["drift"][k]
+            row["g^2 (paper, reported)"] = PAPER_COEFFICIENTS["diffusion"][k]
+        rows.append(row)
+    return rows
+
+
+def _channel_figure(ch: str, d: dict, arrays: dict, i: int, dt: float):
+    a = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith(f"ch{i}/")}
+    idx, n_train = a["index"], int(a["n_train"])
+    t = idx * dt
+    fig, axes = figure(2, 2, figsize=(9.0, 6.2))
+    ax = axes[0, 0]
+    ax.plot(t, a["f_true"], lw=0.5, color="0.55", label="f_true = dX/dt")
+    ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({d['estimator']})")
+    to = a["other_index"] * dt
+    ax.plot(to, a["other_f"], lw=1.0, ls="--", color=PALETTE[1], label=f"f_pred ({d['other_estimator']['estimator']})")
+    ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":", label="train | test")
+    ax.set(xlabel="time in window (s)", ylabel="drift (normalized units / s)", title="Drift over time")
+    ax.legend(fontsize=7, loc="upper right")
+    ax = axes[0, 1]
+    ax.plot(t, a["g2_true"], lw=0.5, color="0.55", label="g2_true")
+    ax.plot(t, a["g2_fit"], lw=1.2, color=PALETTE[0], label=f"g2_pred ({d['estimator']})")
+    ax.plot(to, a["other_g2_fit"], lw=1.0, ls="--", color=PALETTE[1], label=f"g2_pred ({d['other_estimator']['estimator']})")
+    ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":")
+    ax.set(xlabel="time in window (s)", ylabel="g^2 (normalized units^2 / s)", title="Squared diffusion over time")
+    ax.legend(fontsize=7, loc="upper right")
+    bw = kde_plot(axes[1, 0], {"f_true": a["f_true"], "f_pred": a["f"], "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]},
+                  xlabel="value (normalized units / s)", title="KDE of targets and fits")
+    sim = a["simulated"]
+    ax = axes[1, 1]
+    ts = np.arange(sim.shape[0]) * dt
+    ax.plot(np.arange(a["x"].size) * dt, a["x"], lw=0.6, color="0.4", label="data")
+    for j in range(min(2, sim.shape[1])):
+        ok = np.isfinite(sim[:, j])
+        ax.plot(ts[ok], sim[ok, j], lw=0.8, color=PALETTE[2 + j], label=f"simulated path {j + 1}")
+    ax.set(xlabel="time in window (s)", ylabel="x (normalized)", title="Data vs simulated identified SDE")
+    ax.legend(fontsize=7, loc="upper right")
+    return fig, bw, a
+
+
+def render_identify(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:
+    """Render the identify report of a saved result folder; returns the report path."""
+    result_dir = Path(result_dir)
+    result, arrays = load_result(result_dir / "result.json")
+    out = Path(out) if out is not None else result_dir / "report.html"
+    name = Path(result["input"]["path"]).name
+    rep = Report(f"Stochastic models of {name}", "identify", result, show_identifiers=show_identifiers,
+                 result_path=result_dir / "result.json")
+    _summary(rep, result)
+    _overview(rep, result, arrays)
+    rec = result["recording"]
+    table = rep.section("Identified models")
+    table.text(
+        f"Each channel is modelled as dX = f(X) dt + g(X) dW with f and g^2 polynomials in the normalized "
+        f"amplitude x, fitted by Kramers-Moyal regression with a cross-validated Lasso penalty. Estimator: "
+        f"{result['config']['identify']['estimator']} (the other estimator is shown beside it). dt = {rec['dt']:g} s."
+    )
+    rows = [{"channel": ch, "f(x)": d["equations"][0], "g^2(x)": d["equations"][1],
+             "drift test RMSE": d["drift"]["rmse_test"], "diffusion test RMSE": d["diffusion"]["rmse_test"],
+             "verdict": d["diagnostics"]["verdict"]} for ch, d in result["channels"].items()]
+    rows += [{"channel": ch, "f(x)": "-", "g^2(x)": "-", "drift test RMSE": None, "diffusion test RMSE": None,
+              "verdict": f"skipped: {why}"} for ch, why in result["skipped"].items()]
+    table.table(rows, caption="Identified drift f and squared diffusion g^2 per channel")
+    table.csv_export("models", pd.DataFrame(rows), "the table above")
+    for ch, d in result["channels"].items():
+        sec = rep.section(f"Channel {ch}")
+        sec.equation("\n".join(d["equations"]))
+        sec.table(_coef_rows(d, d["basis"]), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
+        penalties = [{"part": part, "estimator": d["estimator"], "Lasso alpha": d[part]["alpha"],
+                      "RMSE train": d[part]["rmse_train"], "RMSE test": d[part]["rmse_test"]} for part in ("drift", "diffusion")]
+        sec.table(penalties, caption="Penalties and regression RMSE (targets: dX/dt and (dX)^2/dt)")
+        fig, bw, a = _channel_figure(ch, d, arrays, d["index"], rec["dt"])
+        bws = ", ".join(f"{k} h = {v:.3g}" for k, v in bw.items() if v is not None)
+        sec.figure(fig, alt=f"Four panels for channel {ch}: drift and squared diffusion over time, true versus predicted with the "
+                   "train/test split; their kernel density estimates; the data beside simulated paths of the model.",
+                   caption=f"KDE bandwidths (Scott's rule): {bws}.")
+        dg = d["diagnostics"]
+        sec.bullets([f"Verdict: {dg['verdict']}."] + list(dg.get("messages", [])))
+        sec.table([{"diagnostic": k, "value": v} for k, v in dg.items() if k not in ("messages",) and not isinstance(v, list | dict)],
+                  caption=f"Diagnostics of {ch}")
+        if "regimes" in d:
+            reg = d["regimes"]
+            rrows = []
+            for label in ("pre-ictal", "ictal"):
+                part = reg.get(label, {})
+                if "drift" in part:
+                    rrows.append({"regime": label, "f(x)": part["equations"][0], "g^2(x)": part["equations"][1],
+                                  "verdict": part["diagnostics"]["verdict"]})
+                elif part:
+                    rrows.append({"regime": label, "f(x)": "-", "g^2(x)": "-", "verdict": f"skipped: {part.get('skipped')}"})
+            if rrows:
+                sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")
+        sec.csv_export(f"series-{ch}", pd.DataFrame({
+            "time_s": a["index"] * rec["dt"], "x": a["x"], "f_true": a["f_true"], "f_pred": a["f"],
+            "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]}), f"the plotted drift and diffusion series of {ch}")
+    return rep.write(out)

@@ -117,7 +117,7 @@ def write_edf(
             raise InputError(f"EDF channel labels are ASCII, at most 16 characters; got {name!r}.")
     peak = float(np.max(np.abs(data)))
     if physical_range_uv is None:
-        physical_range_uv = max(700.0, 100.0 * math.ceil(peak / 100.0))
+        physical_range_uv = max(800.0, 100.0 * math.ceil(peak / 100.0))
     elif peak > physical_range_uv:
         raise InputError(
             f"data reach {peak:.1f} uV, beyond the physical range +-{physical_range_uv:g} uV; "

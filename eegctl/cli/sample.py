@@ -1,0 +1,41 @@
+"""``eegctl sample-data``: write the bundled synthetic recording (EDF + CHB-MIT summary)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from eegctl.io.sample import DEFAULT_SEED, write_sample_recording
+
+DEFAULT_OUT = Path("data")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``sample-data`` command to ``app``."""
+
+    @app.command("sample-data")
+    def sample_data(
+        out: Annotated[
+            Path, typer.Option("--out", help="Output folder (created if missing).")
+        ] = DEFAULT_OUT,
+        seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the generator.")] = (
+            DEFAULT_SEED
+        ),
+        duration: Annotated[
+            int,
+            typer.Option(
+                "--duration", min=20, help="Length in whole seconds (seizure at 5/12..3/4 of it)."
+            ),
+        ] = 240,
+    ) -> None:
+        """Write a synthetic 23-channel, 256 Hz CHB-MIT-style recording with one seizure.
+
+        Writes OUT/chb00_01.edf and OUT/chb00-summary.txt (deterministic from --seed).
+
+        Example: eegctl sample-data --out data/
+        """
+        paths = write_sample_recording(out, seed=seed, duration_s=duration)
+        typer.echo(f"wrote {paths['edf']}")
+        typer.echo(f"wrote {paths['summary']}")

@@ -1,0 +1,338 @@
+"""Unit tests of the HTML report builder (eegctl.report.html)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from report_helpers import (  # noqa: E402
+    HOSTILE,
+    IDENTIFIERS,
+    build_sample_report,
+    make_result,
+    parse_html,
+    static_problems,
+)
+
+from eegctl.report.html import Report, format_value, safe_filename  # noqa: E402
+from eegctl.report.style import figure  # noqa: E402
+
+ESCAPED = html.escape(HOSTILE, quote=True)
+
+
+@pytest.fixture()
+def sample(tmp_path: Path) -> tuple[Path, str]:
+    path = build_sample_report(tmp_path)
+    return path, path.read_text(encoding="utf-8")
+
+
+def _report(**kw) -> Report:
+    return Report("Title", "identify", make_result(), **kw)
+
+
+# -- escaping ---------------------------------------------------------------------------------
+def test_hostile_label_never_appears_unescaped(sample):
+    _, page = sample
+    assert HOSTILE not in page
+    assert "<script" not in page.lower()
+    assert static_problems(page, hostile_text=HOSTILE) == []
+
+
+@pytest.mark.parametrize(
+    "where",
+    ["title", "summary", "warning", "section", "text", "equation", "bullets", "note",
+     "table_cell", "table_column", "caption", "figure_alt", "figure_caption", "csv_description"],
+)
+def test_each_entry_point_escapes(where, tmp_path):
+    h = HOSTILE
+    rep = Report(h if where == "title" else "T", "identify", {"kind": "identify"})
+    rep.summary([h] if where == "summary" else ["s"], warnings=[h] if where == "warning" else [])
+    sec = rep.section(h if where == "section" else "S")
+    if where == "text":
+        sec.text(h)
+    if where == "equation":
+        sec.equation(h)
+    if where == "bullets":
+        sec.bullets([h])
+    if where == "note":
+        sec.note(h, warning=True)
+    if where == "table_cell":
+        sec.table([{"a": h}])
+    if where == "table_column":
+        sec.table(pd.DataFrame({h: [1.0]}))
+    if where == "caption":
+        sec.table([{"a": 1}], caption=h)
+    if where in ("figure_alt", "figure_caption"):
+        fig, ax = figure()
+        ax.plot([0, 1])
+        sec.figure(fig, alt=h if where == "figure_alt" else "a line",
+                   caption=h if where == "figure_caption" else None)
+    if where == "csv_description":
+        sec.csv_export("x", pd.DataFrame({"a": [1]}), h)
+    page = rep.to_html()
+    assert HOSTILE not in page
+    assert ESCAPED in page
+    assert static_problems(page) == []
+
+
+def test_attribute_breakout_in_alt_is_escaped():
+    rep = _report()
+    fig, ax = figure()
+    ax.plot([0, 1])
+    rep.section("S").figure(fig, alt='x" onerror="alert(1)')
+    page = rep.to_html()
+    imgs = [a for t, a in parse_html(page).tags if t == "img"]
+    assert imgs[0]["alt"] == 'x" onerror="alert(1)'
+    assert "onerror" not in imgs[0]
+    assert static_problems(page) == []
+
+
+def test_config_keys_values_and_input_path_escaped():
+    page = _report().to_html()
+    assert HOSTILE not in page
+    text = "".join(parse_html(page).text)
+    # config value, config key, nested config value, input path, command line
+    assert text.count(HOSTILE) >= 5
+
+
+def test_csv_file_name_sanitized(tmp_path):
+    rep = _report()
+    rep.section("S").csv_export(f"../../{HOSTILE} series", pd.DataFrame({"a": [1, 2]}), "d")
+    out = rep.write(tmp_path / "sub" / "report.html")
+    files = sorted(p.name for p in out.parent.iterdir())
+    assert files == ["report.html", "script_alert_1_script_series.csv"]
+    assert not (tmp_path / "script_alert_1_script_series.csv").exists()
+    assert 'href="script_alert_1_script_series.csv"' in out.read_text()
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [("../../etc/passwd", "etc_passwd.csv"), (".hidden", "hidden.csv"), ("", "data.csv"),
+     ("a b/c\\d", "a_b_c_d.csv"), ("drift.csv", "drift.csv"), ("x" * 300, "x" * 100 + ".csv")],
+)
+def test_safe_filename(name, expected):
+    assert safe_filename(name, suffix=".csv") == expected
+
+
+def test_csv_names_unique_and_never_overwrite_result_files(tmp_path):
+    rep = _report()
+    sec = rep.section("S")
+    for name in ("a", "a", "report.html", "result.json"):
+        sec.csv_export(name, pd.DataFrame({"v": [1]}), "d")
+    out = rep.write(tmp_path / "report.html")
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["a-2.csv", "a.csv", "report.html", "report.html.csv", "result.json.csv"]
+    assert out.read_text().startswith("<!DOCTYPE html>")
+
+
+# -- identifiers ------------------------------------------------------------------------------
+def test_identifiers_hidden_by_default(sample):
+    _, page = sample
+    for value in IDENTIFIERS.values():
+        assert value not in page
+    assert "--show-identifiers" in page
+
+
+def test_identifiers_shown_with_flag(tmp_path):
+    page = build_sample_report(tmp_path, show_identifiers=True).read_text()
+    for value in IDENTIFIERS.values():
+        assert value in page
+    assert "--show-identifiers to include" not in page
+
+
+# -- self-containment -------------------------------------------------------------------------
+def test_self_contained(sample):
+    _, page = sample
+    assert static_problems(page) == []
+    assert "<script" not in page.lower()
+    assert not re.search(r"(src|href)\s*=\s*[\"']?\s*(https?:)?//", page, re.I)
+    assert "http://" not in page and "https://" not in page
+    assert not re.search(r"<link[^>]+stylesheet", page, re.I)
+    assert "Content-Security-Policy" in page and "default-src 'none'" in page
+    assert "@media print" in page and "break-inside: avoid" in page
+
+
+def test_images_are_png_data_uris_with_alt(sample):
+    _, page = sample
+    imgs = [a for t, a in parse_html(page).tags if t == "img"]
+    assert len(imgs) == 2
+    for a in imgs:
+        assert a["alt"].strip()
+        prefix = "data:image/png;base64,"
+        assert a["src"].startswith(prefix)
+        png = base64.b64decode(a["src"][len(prefix):], validate=True)
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        assert int.from_bytes(png[16:20], "big") == int(a["width"]) > 300
+
+
+def test_figure_needs_alt_text():
+    sec = _report().section("S")
+    for bad in ("", "   ", None):
+        fig, ax = figure()
+        with pytest.raises(ValueError, match="alt text"):
+            sec.figure(fig, alt=bad)
+
+
+def test_pyplot_figure_is_closed():
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    plt.plot([0, 1])
+    num = fig.number
+    _report().section("S").figure(fig, alt="a line")
+    assert not plt.fignum_exists(num)
+
+
+# -- structure --------------------------------------------------------------------------------
+def test_tables_have_header_cells_and_captions():
+    rep = _report()
+    sec = rep.section("S")
+    sec.table([{"a": 1, "b": 2.5}, {"a": 3, "c": "x"}], caption="rows")
+    sec.table(pd.DataFrame({"v": [1.0, np.nan]}, index=pd.Index(["p", "q"], name="ch")))
+    sec.table([], caption="empty")
+    page = rep.to_html()
+    doc = parse_html(page)
+    assert static_problems(page) == []
+    cols = [a for t, a in doc.tags if t == "th" and a.get("scope") == "col"]
+    assert len(cols) >= 5  # a, b, c + ch, v (+ config/provenance tables)
+    text = "".join(doc.text)
+    assert "rows" in text and "empty" in text and "(no rows)" in text
+    assert "\u2014" in text  # NaN shown as a dash
+    assert page.index(">ch<") < page.index(">v<")  # named index shown as first column
+
+
+def test_heading_levels_never_skip(sample):
+    _, page = sample
+    levels = parse_html(page).headings
+    assert levels[0] == 1 and levels.count(1) == 1
+    assert all(b <= a + 1 for a, b in zip(levels, levels[1:], strict=False))
+    assert max(levels) == 3
+
+
+def test_outline_rules_enforced():
+    rep = _report()
+    with pytest.raises(ValueError, match="before any h2"):
+        rep.section("orphan", level=3)
+    sec = rep.section("A")
+    sub = sec.subsection("A.1")
+    with pytest.raises(ValueError, match="h3"):
+        sub.subsection("A.1.a")
+    with pytest.raises(ValueError):
+        rep.section("deep", level=4)
+    assert rep.section("A.2", level=3).level == 3
+
+
+def test_summary_first_then_contents_then_sections(sample):
+    _, page = sample
+    order = [page.index(s) for s in ('id="title"', 'id="summary"', 'id="contents"',
+                                     'class="warnings"', "Configuration</h2>", "Provenance</h2>")]
+    assert order[0] < order[1] < order[3] < order[2] < order[4] < order[5]
+
+
+def test_no_warnings_box_says_so():
+    rep = _report()
+    rep.summary(["all good"])
+    page = rep.to_html()
+    assert 'class="warnings"' not in page
+    assert "No warnings were raised" in page
+
+
+def test_toc_links_match_unique_section_ids():
+    rep = _report()
+    rep.section("Same")
+    rep.section("Same")
+    page = rep.to_html()
+    doc = parse_html(page)
+    nav_links = [a["href"][1:] for t, a in doc.tags if t == "a" and a.get("href", "").startswith("#")]
+    ids = [a["id"] for t, a in doc.tags if t == "h2" and "id" in a]
+    assert len(nav_links) == 4 and len(set(nav_links)) == 4
+    assert set(nav_links) <= set(ids)
+
+
+def test_configuration_nested_table():
+    page = _report().to_html()
+    doc = parse_html(page)
+    text = "".join(doc.text)
+    assert "identify" in text and "degree" in text and "cv.folds" in text
+    assert "FP1-F7, " + HOSTILE in text  # list values joined
+    rowgroups = [a for t, a in doc.tags if t == "th" and a.get("scope") == "rowgroup"]
+    assert len(rowgroups) == 1  # the "identify" group
+
+
+def test_provenance_block(tmp_path):
+    res_dir = tmp_path / "res"
+    res_dir.mkdir()
+    (res_dir / "arrays.npz").write_bytes(b"")
+    rep = Report("T", "identify", make_result(), result_path=res_dir / "result.json")
+    out = rep.write(tmp_path / "elsewhere" / "report.html")
+    page = out.read_text()
+    text = "".join(parse_html(page).text)
+    for expected in ("0.1.0", "2.1.0", "matplotlib", "9f" * 32, "2025-05-01T12:00:00+00:00",
+                     "identify: 12345", "--seed 12345", "256"):
+        assert expected in text, expected
+    assert 'href="../res/result.json"' in page
+    # default: result.json beside the report, arrays.npz listed when present
+    rep2 = Report("T", "identify", make_result())
+    page2 = rep2.write(res_dir / "report.html").read_text()
+    assert 'href="result.json"' in page2 and 'href="arrays.npz"' in page2
+
+
+def test_missing_fields_render_gracefully():
+    page = Report("T", "identify", {}).to_html()
+    assert "No configuration was recorded" in page
+    assert "command line was not recorded" in page
+    assert static_problems(page) == []
+
+
+# -- writing ----------------------------------------------------------------------------------
+def test_write_is_atomic_and_writes_csv(tmp_path):
+    out = build_sample_report(tmp_path)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["report.html", "series_script_alert_1_script.csv"]
+    assert not any(n.startswith(".") or n.endswith(".tmp") for n in names)
+    df = pd.read_csv(tmp_path / "series_script_alert_1_script.csv")
+    assert list(df.columns) == ["t_s", "x"] and len(df) == 960
+    assert out == tmp_path / "report.html"
+
+
+def test_failed_render_writes_nothing(tmp_path, monkeypatch):
+    rep = _report()
+    rep.section("S").csv_export("x", pd.DataFrame({"a": [1]}), "d")
+
+    def boom(*a, **k):
+        raise RuntimeError("render failed")
+
+    monkeypatch.setattr(Report, "to_html", boom)
+    with pytest.raises(RuntimeError):
+        rep.write(tmp_path / "report.html")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [(None, "\u2014"), (float("nan"), "\u2014"), (True, "yes"), (3, "3"), (0.0, "0"),
+     (-5.887812, "-5.888"), (1.23e-7, "1.23e-07"), (float("inf"), "\u221e"),
+     ([1, 2.5], "1, 2.5"), ({"a": 1}, "a: 1"), (np.float32(0.5), "0.5"), ("s", "s")],
+)
+def test_format_value(value, text):
+    assert format_value(value) == text
+
+
+def test_report_package_imports_no_cli_or_mne():
+    code = (
+        "import sys, eegctl.report, eegctl.report.render, eegctl.report.style;"
+        "bad = [m for m in ('typer', 'rich', 'mne', 'matplotlib.pyplot') if m in sys.modules];"
+        "print(','.join(bad))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

@@ -1,0 +1,92 @@
+"""Finite-dt and block-average corrections used by the ``corrected`` Kramers-Moyal estimator.
+
+All formulas are exact for the Ornstein-Uhlenbeck process ``dX = -theta X dt + g dW`` sampled
+every ``dt`` seconds, either as plain samples (``block_size = 1``) or as means of
+``block_size`` consecutive fine samples spaced ``dt / block_size`` (the EEG downsampling).
+For a nonlinear drift they are applied with the *local* stiffness ``theta(x) = -f'(x)``
+(local linearisation); see :mod:`eegctl.identify.kramers_moyal` for the limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["ou_variance_factor", "log_rate", "richardson3"]
+
+_Z_MIN = 1e-4
+
+
+def _block_factor_exact(z: np.ndarray, block_size: int) -> np.ndarray:
+    """Residual variance ratio for block means, ``z = theta dt > 0`` (array)."""
+    b = block_size
+    rho = np.exp(-z[:, None] / b)  # fine-step correlation
+    d = np.arange(1, b)
+    # V / sigma^2 = (1/B^2) [B + 2 sum_{d=1}^{B-1} (B - d) rho^d]
+    v = (b + 2.0 * np.sum((b - d) * rho**d, axis=1)) / b**2
+    # C1 / sigma^2 = (1/B^2) sum_{d=-(B-1)}^{B-1} (B - |d|) rho^(B + d)
+    dd = np.arange(-(b - 1), b)
+    c1 = np.sum((b - np.abs(dd)) * rho ** (b + dd), axis=1) / b**2
+    r = np.exp(-z)
+    # Var(Y_{i+1} - e^{-z} Y_i) / (g^2 dt), with sigma^2 / (g^2 dt) = 1 / (2 z)
+    return (v * (1.0 + r**2) - 2.0 * r * c1) / (2.0 * z)
+
+
+def ou_variance_factor(z: np.ndarray | float, block_size: int = 1) -> np.ndarray:
+    """Ratio ``E[e^2] / (g^2 dt)`` of the one-step residual variance of an OU process.
+
+    The residual is ``e_i = Y_{i+1} - E-map(Y_i)`` with the exact one-step map slope
+    ``e^{-theta dt}``.
+
+    - ``block_size == 1`` (plain samples): ``(1 - e^{-2 z}) / (2 z)``, ``z = theta dt``
+      (any sign of ``z``; 1 at ``z = 0``).
+    - ``block_size = B > 1``: ``Y_i`` is the mean of ``B`` fine samples spaced ``dt / B``.
+      With ``rho = e^{-z/B}``, ``sigma^2 = g^2 / (2 theta)``,
+      ``Var Y = sigma^2 / B^2 [B + 2 sum_{d=1}^{B-1} (B-d) rho^d]`` and
+      ``Cov(Y_{i+1}, Y_i) = sigma^2 / B^2 sum_{|d|<B} (B-|d|) rho^{B+d}``, the ratio is
+      ``[Var Y (1 + e^{-2z}) - 2 e^{-z} Cov(Y_{i+1}, Y_i)] / (g^2 dt)``. Its ``z -> 0`` limit
+      is ``2/3 + 1/(3 B^2)`` (block means of Brownian motion: diffusion "a third low").
+      Non-stationary local dynamics (``z <= 0``) use that limit (``z`` clipped at 1e-4).
+
+    Parameters
+    ----------
+    z : float or ndarray
+        ``theta * dt`` (dimensionless).
+    block_size : int
+        Fine samples per block.
+
+    Returns
+    -------
+    ndarray, same shape as ``z``.
+    """
+    z = np.asarray(z, dtype=float)
+    shape = z.shape
+    z = z.ravel()
+    if block_size == 1:
+        out = np.ones_like(z)
+        nz = np.abs(z) > 1e-12
+        out[nz] = -np.expm1(-2.0 * z[nz]) / (2.0 * z[nz])
+        return out.reshape(shape)
+    zc = np.clip(z, _Z_MIN, None)
+    if zc.size > 256:  # interpolate on a log grid (the factor is smooth in log z)
+        grid = np.geomspace(zc.min(), max(zc.max(), zc.min() * (1 + 1e-9)), 256)
+        out = np.interp(np.log(zc), np.log(grid), _block_factor_exact(grid, block_size))
+    else:
+        out = _block_factor_exact(zc, block_size)
+    return out.reshape(shape)
+
+
+def log_rate(slope: float, lag_dt: float) -> float:
+    """Exact OU drift rate from a one-step map slope: ``ln(1 + slope * lag_dt) / lag_dt``.
+
+    ``slope`` is the naive rate ``(m - 1) / lag_dt`` of the map ``x -> m x``; the return value
+    is ``-theta``. Falls back to ``slope`` when ``1 + slope * lag_dt <= 0``.
+    """
+    arg = 1.0 + slope * lag_dt
+    if arg <= 0.0:
+        return float(slope)
+    return float(np.log(arg) / lag_dt)
+
+
+def richardson3(c1: np.ndarray, c2: np.ndarray, c3: np.ndarray) -> np.ndarray:
+    """Extrapolate lag-1, 2, 3 estimates ``c(h) = c0 + a h + b h^2 + O(h^3)`` to ``h = 0``."""
+    return 3.0 * c1 - 3.0 * c2 + c3

@@ -1,0 +1,314 @@
+"""Is an identified SDE usable as a generator? Plain-language diagnostics of (f, g^2).
+
+Checks (METHOD.md section 2, "what we measured"): where the polynomial g^2 is negative on the
+data range (clipped to 0 in simulation); simulation of the identified SDE from the data's first
+sample (Euler-Maruyama, several paths) classified as collapsing to a point, blowing up or
+stationary; Wasserstein-1 distance and KDE overlap between simulated and data distributions;
+lag-1 autocorrelation of data and model; normality of the standardised drift residuals.
+The paper (Cheng, Gao, Duan 2025, arXiv 2505.09327) reports f = -5.8878 x,
+g^2 = -0.115 x + 4.0277 x^2 + 0.0375 x^3, which these checks flag as collapsing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from eegctl.simulate import PolynomialSDE, euler_maruyama
+
+from .basis import polyval
+
+__all__ = ["Diagnostics", "diagnose", "negative_intervals", "VERDICTS"]
+
+VERDICTS = ("usable", "poor fit", "collapses", "blows up")
+COLLAPSE_REL_STD = 1e-3  # a path "is a point" when its spread < this x data std
+POOR_W1_REL = 0.5  # W1 / data std above this: distribution not reproduced
+POOR_OVERLAP = 0.5  # KDE overlap below this: distribution not reproduced
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Diagnostics of one identified model (see :func:`diagnose`).
+
+    Attributes
+    ----------
+    verdict : str
+        One of ``VERDICTS``: "collapses", "blows up", "poor fit" or "usable".
+    messages : list of str
+        Plain-language sentences with the numbers.
+    negative_g2_intervals : list of [float, float]
+        Sub-intervals of the data range [min, max] where g^2 < 0.
+    negative_g2_fraction : float
+        Fraction of data samples where g^2 < 0.
+    behaviour : str
+        "collapse", "blow-up" or "stationary" (majority of simulated paths).
+    n_paths, horizon : int
+        Simulated paths and steps per path.
+    collapse_fraction, blowup_fraction : float
+        Fraction of paths that collapse / diverge.
+    collapse_time_s : float or None
+        Median time (s) at which collapsing paths settle within ``1e-3`` data std of their end.
+    log_growth_per_sample : float or None
+        Mean ``d ln|x - x_end|`` per sample before collapse (negative = decay).
+    blowup_time_s : float or None
+        Median divergence time (s) of diverging paths.
+    wasserstein : float or None
+        Wasserstein-1 distance between pooled simulated and data samples (units of x).
+    wasserstein_rel : float or None
+        The same divided by the data std.
+    kde_overlap : float or None
+        ``integral min(p_data, p_model)`` of Gaussian KDEs, in [0, 1].
+    acf1_data, acf1_model : float or None
+        Lag-1 autocorrelation of the data and of the simulated paths (mean over paths).
+    residual_skew, residual_excess_kurtosis, residual_normaltest_p : float or None
+        Of the standardised residuals ``(dX - f dt) / sqrt(g^2 dt)`` where g^2 > 0.
+    residual_verdict : str
+        "close to normal", "not normal" or "unavailable".
+    simulated : ndarray, shape (horizon + 1, n_paths)
+        The simulated paths (NaN after divergence); not part of :meth:`to_dict`.
+    """
+
+    verdict: str
+    messages: list[str]
+    negative_g2_intervals: list[list[float]]
+    negative_g2_fraction: float
+    behaviour: str
+    n_paths: int
+    horizon: int
+    collapse_fraction: float
+    blowup_fraction: float
+    collapse_time_s: float | None
+    log_growth_per_sample: float | None
+    blowup_time_s: float | None
+    wasserstein: float | None
+    wasserstein_rel: float | None
+    kde_overlap: float | None
+    acf1_data: float | None
+    acf1_model: float | None
+    residual_skew: float | None
+    residual_excess_kurtosis: float | None
+    residual_normaltest_p: float | None
+    residual_verdict: str
+    simulated: np.ndarray = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of every field except ``simulated``."""
+        d = asdict(self)
+        d.pop("simulated")
+        return d
+
+
+def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[float]]:
+    """Sub-intervals of [lo, hi] where the polynomial ``sum coef[k] x^k`` is negative."""
+    coef = np.asarray(coef, dtype=float)
+    roots = np.roots(coef[::-1]) if np.any(coef[1:] != 0) else np.array([])
+    real = np.sort(roots[np.abs(roots.imag) < 1e-9].real) if roots.size else np.array([])
+    cuts = np.concatenate([[lo], real[(real > lo) & (real < hi)], [hi]])
+    out: list[list[float]] = []
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if polyval(coef, np.array([(a + b) / 2]))[0] < 0:
+            if out and np.isclose(out[-1][1], a):
+                out[-1][1] = float(b)
+            else:
+                out.append([float(a), float(b)])
+    return out
+
+
+def _acf1(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    if x.size < 3 or np.std(x) == 0:
+        return None
+    xc = x - x.mean()
+    return float(np.dot(xc[:-1], xc[1:]) / np.dot(xc, xc))
+
+
+def _kde_overlap(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> float:
+    a = rng.choice(a, 2000, replace=False) if a.size > 2000 else a
+    b = rng.choice(b, 2000, replace=False) if b.size > 2000 else b
+    lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
+    span = hi - lo
+    grid = np.linspace(lo - 0.1 * span, hi + 0.1 * span, 512)
+    dens = []
+    for s in (a, b):
+        if np.std(s) < 1e-12 * max(1.0, span):
+            return 0.0  # one distribution is a point mass: no overlap with a density
+        try:
+            dens.append(stats.gaussian_kde(s)(grid))
+        except (np.linalg.LinAlgError, ValueError):
+            return 0.0
+    return float(np.clip(np.trapezoid(np.minimum(*dens), grid), 0.0, 1.0))
+
+
+def diagnose(
+    drift_coef,
+    diffusion_coef,
+    x,
+    dt: float,
+    *,
+    random_state: int | np.random.Generator | None = None,
+    n_paths: int = 16,
+    horizon: int | None = None,
+    burn_in: float = 0.1,
+    substeps: int = 1,
+) -> Diagnostics:
+    """Diagnose the identified SDE ``dX = f dt + g dW`` against the data it came from.
+
+    Parameters
+    ----------
+    drift_coef, diffusion_coef : array_like, shape (n_basis,)
+        Coefficients of f and g^2 in the basis [1, x, x^2, ...].
+    x : array_like, shape (n_samples,)
+        The data series.
+    dt : float
+        Sampling interval, s.
+    random_state : int or numpy.random.Generator, optional
+        Seed of the simulation noise.
+    n_paths : int
+        Simulated paths, all from ``x[0]``.
+    horizon : int, optional
+        Steps per path; default ``n_samples - 1`` (the data length). Cost is about
+        50 us per step whatever ``n_paths``: pass a smaller horizon for speed.
+    burn_in : float
+        Fraction of the horizon discarded before comparing distributions.
+    substeps : int
+        Fine Euler steps per sample. 1 (the paper's plain Euler at ``dt``) re-introduces the
+        finite-dt bias the corrected estimator removed (e.g. lag-1 autocorrelation
+        ``1 - theta dt`` instead of ``e^{-theta dt}``); more substeps cost proportionally.
+
+    Returns
+    -------
+    Diagnostics
+    """
+    x = np.asarray(x, dtype=float)
+    rng = np.random.default_rng(random_state)
+    drift_coef = np.asarray(drift_coef, dtype=float)
+    diffusion_coef = np.asarray(diffusion_coef, dtype=float)
+    horizon = x.size - 1 if horizon is None else int(horizon)
+    sd = float(np.std(x))
+    msgs: list[str] = []
+
+    lo, hi = float(x.min()), float(x.max())
+    neg = negative_intervals(diffusion_coef, lo, hi)
+    neg_frac = float(np.mean(polyval(diffusion_coef, x) < 0))
+    if neg:
+        txt = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in neg)
+        msgs.append(
+            f"g^2(x) is negative on {txt} ({100 * neg_frac:.1f} % of the data samples); "
+            "the simulation clips it to 0 there."
+        )
+
+    system = PolynomialSDE(tuple(drift_coef), tuple(diffusion_coef))
+    bound = 1e3 * max(abs(lo), abs(hi), sd)
+    paths = euler_maruyama(
+        system, np.full((n_paths, 1), x[0]), dt, horizon, rng=rng, bound=bound, substeps=substeps
+    )
+    sim = paths.x[:, :, 0]
+    diverged = paths.diverged
+    tail = sim[-max(2, horizon // 10) :]
+    end = tail[-1]
+    spread = np.nanstd(tail, axis=0)
+    collapsed = ~diverged & (spread < COLLAPSE_REL_STD * sd)
+    c_frac, b_frac = float(collapsed.mean()), float(diverged.mean())
+    collapse_t = growth = blow_t = None
+    if collapsed.any():
+        times, rates = [], []
+        for p in np.flatnonzero(collapsed):
+            far = np.abs(sim[:, p] - end[p]) >= COLLAPSE_REL_STD * sd
+            k = int(np.flatnonzero(far)[-1]) + 1 if far.any() else 0
+            times.append(k * dt)
+            d = np.abs(sim[:, p] - end[p])
+            nz = np.flatnonzero((d > 0) & np.isfinite(d))
+            if nz.size > 1:
+                i0, i1 = nz[0], nz[-1]
+                rates.append((np.log(d[i1]) - np.log(d[i0])) / (i1 - i0))
+        collapse_t = float(np.median(times))
+        growth = float(np.mean(rates)) if rates else None
+    if diverged.any():
+        blow_t = float(np.median(paths.diverged_at[diverged]) * dt)
+    if b_frac >= 0.5:
+        behaviour = "blow-up"
+        msgs.append(
+            f"The identified SDE blows up: {int(diverged.sum())} of {n_paths} simulated paths "
+            f"leave |x| <= {bound:.3g} (median after {blow_t:.3g} s)."
+        )
+    elif c_frac >= 0.5:
+        behaviour = "collapse"
+        g = "" if growth is None else f", mean log-growth {growth:.3f} per sample"
+        msgs.append(
+            f"The identified SDE collapses to a point: {int(collapsed.sum())} of {n_paths} "
+            f"paths settle at x = {np.median(end[collapsed]):.3g} within "
+            f"{collapse_t:.3g} s (median{g}); it cannot generate EEG-like signals."
+        )
+    else:
+        behaviour = "stationary"
+        msgs.append(
+            f"Simulated paths stay bounded and fluctuating ({int(collapsed.sum())} collapsed, "
+            f"{int(diverged.sum())} diverged of {n_paths})."
+        )
+
+    pooled = sim[int(burn_in * horizon) + 1 :].ravel()
+    pooled = pooled[np.isfinite(pooled)]
+    w1 = w1r = overlap = None
+    if pooled.size > 1:
+        w1 = float(stats.wasserstein_distance(pooled, x))
+        w1r = w1 / sd
+        overlap = _kde_overlap(x, pooled, rng)
+        msgs.append(
+            f"Simulated vs data distribution: Wasserstein-1 = {w1:.3g} ({w1r:.2f} data std), "
+            f"KDE overlap = {overlap:.2f}."
+        )
+    acf_d = _acf1(x)
+    acf_m_list = [a for a in (_acf1(sim[:, p]) for p in range(n_paths)) if a is not None]
+    acf_m = float(np.mean(acf_m_list)) if acf_m_list else None
+    if acf_d is not None:
+        am = "undefined" if acf_m is None else f"{acf_m:.3f}"
+        msgs.append(f"Lag-1 autocorrelation: data {acf_d:.3f}, model {am}.")
+
+    skew = kurt = pval = None
+    res_verdict = "unavailable"
+    g2 = polyval(diffusion_coef, x[:-1])
+    ok = g2 > 0
+    if ok.sum() >= 20:
+        z = (np.diff(x) - polyval(drift_coef, x[:-1]) * dt)[ok] / np.sqrt(g2[ok] * dt)
+        skew, kurt = float(stats.skew(z)), float(stats.kurtosis(z))
+        pval = float(stats.normaltest(z).pvalue)
+        res_verdict = "close to normal" if abs(skew) < 0.5 and abs(kurt) < 1.0 else "not normal"
+        msgs.append(
+            f"Drift residuals are {res_verdict} (skew {skew:.2f}, excess kurtosis {kurt:.2f}, "
+            f"normaltest p = {pval:.2g})."
+        )
+
+    if behaviour == "blow-up":
+        verdict = "blows up"
+    elif behaviour == "collapse":
+        verdict = "collapses"
+    elif w1r is None or w1r > POOR_W1_REL or (overlap is not None and overlap < POOR_OVERLAP):
+        verdict = "poor fit"
+    else:
+        verdict = "usable"
+    return Diagnostics(
+        verdict=verdict,
+        messages=msgs,
+        negative_g2_intervals=neg,
+        negative_g2_fraction=neg_frac,
+        behaviour=behaviour,
+        n_paths=int(n_paths),
+        horizon=int(horizon),
+        collapse_fraction=c_frac,
+        blowup_fraction=b_frac,
+        collapse_time_s=collapse_t,
+        log_growth_per_sample=growth,
+        blowup_time_s=blow_t,
+        wasserstein=w1,
+        wasserstein_rel=w1r,
+        kde_overlap=overlap,
+        acf1_data=acf_d,
+        acf1_model=acf_m,
+        residual_skew=skew,
+        residual_excess_kurtosis=kurt,
+        residual_normaltest_p=pval,
+        residual_verdict=res_verdict,
+        simulated=sim,
+    )

@@ -1,0 +1,390 @@
+"""Kramers-Moyal identification of a 1-D SDE ``dX = f(X) dt + g(X) dW`` from one series.
+
+Method of Cheng, Gao & Duan (2025), "Adaptive control for multi-scale stochastic dynamical
+systems with stochastic next generation reservoir computing", arXiv 2505.09327 (METHOD.md
+section 2): ``f`` and ``g^2`` are polynomials in the basis ``[1, x, x^2, x^3]``, fitted by
+Lasso (penalty by contiguous K-fold cross-validation, no separate intercept) to the targets
+``y1 = (X_{i+1} - X_i) / dt`` and ``y2 = (X_{i+1} - X_i)^2 / dt``; coefficients whose
+contribution is below ``threshold`` are zeroed. The first ``1 - test_size`` of the samples
+train, the rest test (the paper's 1200/300).
+
+Two estimators
+--------------
+``estimator="paper"``
+    Exactly the above (raw, unscaled basis). Biased at finite ``dt``: for OU with
+    ``theta dt = 0.37`` the drift slope is ``(1 - e^{-theta dt}) / dt``, 16 % short, and
+    ``E[y2] = g^2 + dt f^2 + ...``; block-averaged data make ``g^2`` about a third low.
+
+``estimator="corrected"`` (default)
+    Columns are scaled to unit RMS before the Lasso (scale-free penalty; coefficients are
+    mapped back). Then:
+
+    1. *Drift as a one-step map.* For lags ``k = 1, 2, 3`` the rate
+       ``a_k(x) = E[X_{i+k} - X_i | X_i = x] / (k dt)`` is fitted (alpha chosen by CV on
+       lag 1, reused for lags 2, 3). ``a_k = f + (k dt)/2 L f + O((k dt)^2)``
+       (``L`` the generator), so the Richardson combination ``3 a_1 - 3 a_2 + a_3`` removes
+       the ``O(dt)`` and ``O(dt^2)`` bias. The linear coefficient is first mapped through the
+       exact OU relation ``ln(1 + a dt_k) / dt_k`` (``dt_k = k dt``), which makes the result
+       exact for any linear drift at any ``dt``.
+    2. *Block averages* (``block_size = B > 1``: each sample is the mean of ``B`` fine
+       samples). Then ``X_i`` is correlated with the noise of the next step, and ordinary
+       regression is biased (for OU at 16 Hz the one-step slope comes out as if
+       ``theta = 3.8`` instead of 5.9). The lag-``k`` regressions use ``X_{i+1}`` as regressor,
+       ``X_{i+1+k} - X_{i+1}`` as increment and ``Theta(X_i)`` as instrument (two-stage least
+       squares, Lasso in the second stage). For OU, ``Cov(X_{i+1+k} - X_{i+1}, X_i) /
+       Cov(X_{i+1}, X_i) = e^{-k theta dt} - 1`` exactly, as for plain samples.
+    3. *Diffusion from the conditional variance.* The residual after the fitted lag-1 map,
+       ``e_i = X_{i+1} - X_i - dt a_1(X_i)``, removes the ``dt f^2`` term. Its variance is
+       ``g^2 dt R(theta dt, B)`` with ``R`` the exact OU factor
+       (:func:`eegctl.identify.corrections.ou_variance_factor`: ``(1 - e^{-2 z}) / (2 z)``
+       for plain samples, a closed form in ``e^{-z/B}`` for block means, ``2/3`` in the
+       Brownian limit). Each squared residual is divided by ``dt R`` evaluated at the local
+       stiffness ``theta = -f'(X_i)`` of the corrected drift, then regressed on the basis.
+
+Limits of ``corrected``: exact (up to sampling noise) for linear drift with constant
+diffusion; for nonlinear drift the lag extrapolation leaves ``O(dt^3)`` bias and the diffusion
+factor is a local linearisation; state-dependent ``g^2`` under block averaging is corrected
+only through the local OU factor; the instrumental step (``B > 1``) is noisier than plain
+regression and assumes the series really are block means of a Markov diffusion. Measurement
+noise or filtering other than block averaging is not modelled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.utils.validation import check_is_fitted
+
+from eegctl.errors import ConfigError, InputError, check_option
+
+from .basis import basis_names, format_polynomial, monomials, polyder, polyval
+from .corrections import log_rate, ou_variance_factor, richardson3
+from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv, lasso_gram
+
+__all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS"]
+
+MIN_SAMPLES = 50
+ESTIMATORS = ("corrected", "paper")
+_N_LAGS = 3
+
+
+@dataclass(frozen=True)
+class KMTargets:
+    """Regression targets of a fitted :class:`KramersMoyal` on one series, for plotting.
+
+    Attributes
+    ----------
+    index : ndarray of int, shape (n_rows,)
+        Sample index (into the series) of the state each row is regressed on.
+    x : ndarray, shape (n_rows,)
+        That state.
+    y1, y1_fit : ndarray, shape (n_rows,)
+        Drift target ``(X_{j+1} - X_j) / dt`` (``j = index``) and its fitted value: the
+        fitted one-step rate (corrected) or ``f(x)`` (paper). Units of x per second.
+    f : ndarray, shape (n_rows,)
+        The identified drift ``f(x)``.
+    y2, y2_fit : ndarray, shape (n_rows,)
+        Diffusion target (``(dX)^2 / dt`` for paper, the corrected squared residual for
+        corrected) and the fitted ``g^2(x)``. Units of x^2 per second.
+    n_train : int
+        Rows ``[:n_train]`` are the training part, the rest the test part.
+    """
+
+    index: np.ndarray
+    x: np.ndarray
+    y1: np.ndarray
+    y1_fit: np.ndarray
+    f: np.ndarray
+    y2: np.ndarray
+    y2_fit: np.ndarray
+    n_train: int
+
+
+def _rmse(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
+
+
+class KramersMoyal(BaseEstimator):
+    """Polynomial Kramers-Moyal estimator of drift ``f`` and squared diffusion ``g^2``.
+
+    See the module docstring for the method (paper: arXiv 2505.09327) and the corrections.
+
+    Parameters
+    ----------
+    degree : int
+        Polynomial degree of f and g^2 (1..5; basis ``[1, x, ..., x^degree]``).
+    estimator : {"corrected", "paper"}
+        ``paper`` reproduces the naive method; ``corrected`` removes finite-dt and
+        block-average bias.
+    threshold : float
+        Relative sparsity threshold: a coefficient is set to 0 when its RMS contribution
+        ``|c_k| * rms(x^k)`` over the training data is below ``threshold`` times the largest
+        term's contribution. Scale-free (the same for normalised or raw data); 0 disables.
+    n_alphas : int
+        Length of the Lasso alpha grid (``geomspace(alpha_max, 1e-3 alpha_max)``).
+    cv : int
+        Contiguous cross-validation folds (>= 2).
+    test_size : float
+        Fraction (0 <= test_size < 1) of the rows at the end held out as the test part.
+    block_size : int
+        Fine samples averaged into each sample of the series (1 = plain samples; 16 for
+        256 Hz -> 16 Hz). Used only by ``corrected``.
+
+    Attributes
+    ----------
+    drift_coef_, diffusion_coef_ : ndarray, shape (degree + 1,)
+        Coefficients of f (x/s) and g^2 (x^2/s) in ``basis_names_``.
+    drift_map_coef_ : ndarray, shape (degree + 1,)
+        Fitted lag-1 rate ``E[dX | X = x] / dt`` (equals ``drift_coef_`` for paper).
+    drift_alpha_, diffusion_alpha_ : float
+        CV-chosen Lasso penalties (on the scaled basis for corrected).
+    drift_rmse_, diffusion_rmse_ : dict
+        ``{"train", "test"}`` RMSE of the drift and diffusion regression targets.
+    n_train_, n_test_ : int
+        Regression rows in the two parts.
+    basis_names_ : list of str
+    dt_ : float
+        Sampling interval of the fitted series, s.
+    """
+
+    def __init__(
+        self,
+        *,
+        degree: int = 3,
+        estimator: str = "corrected",
+        threshold: float = 1e-3,
+        n_alphas: int = 100,
+        cv: int = 5,
+        test_size: float = 0.2,
+        block_size: int = 1,
+    ) -> None:
+        self.degree = degree
+        self.estimator = estimator
+        self.threshold = threshold
+        self.n_alphas = n_alphas
+        self.cv = cv
+        self.test_size = test_size
+        self.block_size = block_size
+
+    # ------------------------------------------------------------------ validation
+    def _check_params(self) -> None:
+        check_option("estimator", self.estimator, ESTIMATORS)
+        d = self.degree
+        if not isinstance(d, int | np.integer) or not 1 <= d <= MAX_EXACT_FEATURES - 1:
+            raise ConfigError(
+                f"degree must be an integer from 1 to {MAX_EXACT_FEATURES - 1}, got {d!r}. "
+                "Use degree=3 for the paper's cubic basis."
+            )
+        if not isinstance(self.cv, int | np.integer) or self.cv < 2:
+            raise ConfigError(f"cv must be an integer >= 2 (number of folds), got {self.cv!r}.")
+        if not isinstance(self.n_alphas, int | np.integer) or self.n_alphas < 1:
+            raise ConfigError(f"n_alphas must be a positive integer, got {self.n_alphas!r}.")
+        if not 0.0 <= float(self.test_size) < 1.0:
+            raise ConfigError(f"test_size must be in [0, 1), got {self.test_size!r}; e.g. 0.2.")
+        if not np.isfinite(self.threshold) or self.threshold < 0:
+            raise ConfigError(f"threshold must be a number >= 0, got {self.threshold!r}.")
+        b = self.block_size
+        if not isinstance(b, int | np.integer) or b < 1:
+            raise ConfigError(
+                f"block_size must be an integer >= 1 (fine samples per block), got {b!r}; "
+                "use 1 for plain samples, 16 for 256 Hz averaged to 16 Hz."
+            )
+
+    @staticmethod
+    def _check_series(x, dt) -> tuple[np.ndarray, float]:
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise InputError(f"dt must be a positive number of seconds, got {dt!r}.") from None
+        if not np.isfinite(dt) or dt <= 0:
+            raise InputError(
+                f"dt must be a positive, finite number of seconds, got {dt!r}; "
+                "pass 1 / sfreq (e.g. 0.0625 for 16 Hz)."
+            )
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 1:
+            raise InputError(
+                f"x must be a 1-D series (n_samples,), got shape {x.shape}; fit one channel."
+            )
+        if x.size < MIN_SAMPLES:
+            raise InputError(
+                f"the series is too short: {x.size} samples, at least {MIN_SAMPLES} are needed "
+                "for the train/test split and cross-validation; use a longer window."
+            )
+        bad = ~np.isfinite(x)
+        if bad.any():
+            raise InputError(
+                f"the series has {int(bad.sum())} non-finite samples (NaN/inf), first at index "
+                f"{int(np.flatnonzero(bad)[0])}; remove or interpolate them before fitting."
+            )
+        if np.ptp(x) == 0.0:
+            raise InputError(
+                f"the series is constant (every sample = {x[0]!r}); a flat channel has no "
+                "dynamics to identify."
+            )
+        return x, dt
+
+    # ------------------------------------------------------------------ design
+    def _rows(self, x: np.ndarray, corrected: bool, block: bool):
+        """Regressor index j, instrument index (or None) and number of rows."""
+        lags = _N_LAGS if corrected else 1
+        start = 1 if block else 0
+        n_rows = x.size - lags - start
+        j = np.arange(start, start + n_rows)
+        return j, (j - 1 if block else None)
+
+    def _threshold(self, coef: np.ndarray, design: np.ndarray) -> np.ndarray:
+        if self.threshold <= 0:
+            return coef
+        contrib = np.abs(coef) * np.sqrt(np.mean(design**2, axis=0))
+        out = coef.copy()
+        if contrib.max() > 0:
+            out[contrib < self.threshold * contrib.max()] = 0.0
+        return out
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, x, dt, y=None) -> KramersMoyal:
+        """Fit f and g^2 to the series ``x`` (shape (n_samples,)) sampled every ``dt`` s."""
+        self._check_params()
+        x, dt = self._check_series(x, dt)
+        corrected = self.estimator == "corrected"
+        block = corrected and self.block_size > 1
+        deg = int(self.degree)
+        j, inst = self._rows(x, corrected, block)
+        n_rows = j.size
+        n_train = int(np.floor((1.0 - float(self.test_size)) * n_rows))
+        if n_train < 2 * self.cv:
+            raise InputError(
+                f"the training part has {n_train} rows, fewer than 2 per fold for cv={self.cv}; "
+                "use a longer series or fewer folds."
+            )
+        tr = slice(0, n_train)
+        phi = monomials(x[j], deg)
+        scale = np.sqrt(np.mean(phi[tr] ** 2, axis=0)) if corrected else np.ones(deg + 1)
+        scale[scale == 0] = 1.0
+        phis = phi / scale
+        if block:
+            z = monomials(x[inst], deg) / scale
+            # first stage on the training rows: project the regressors on the instruments
+            b_proj = np.linalg.lstsq(z[tr], phis[tr], rcond=None)[0]
+            reg = z @ b_proj
+        else:
+            reg = phis
+
+        lags = range(1, (_N_LAGS if corrected else 1) + 1)
+        s0 = int(j[0])
+        xj = x[s0 : s0 + n_rows]
+        rates = [(x[s0 + k : s0 + k + n_rows] - xj) / (k * dt) for k in lags]
+        res1 = lasso_cv(reg[tr], rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
+        map_coef = res1.coef / scale
+        if corrected:
+            gram = (reg[tr].T @ reg[tr] / n_train)[None]
+            per_lag = [map_coef.copy()]
+            for k, r in zip(lags, rates, strict=True):
+                if k == 1:
+                    continue
+                b = (reg[tr].T @ r[tr] / n_train)[None]
+                per_lag.append(lasso_gram(gram, b, np.array([res1.alpha]))[0, 0] / scale)
+            for k, c in enumerate(per_lag, start=1):
+                c[1] = log_rate(c[1], k * dt)
+            drift = richardson3(*per_lag)
+        else:
+            drift = map_coef
+        drift = self._threshold(drift, phi[tr])
+        if not corrected:
+            map_coef = drift
+
+        y1 = rates[0]
+        y2 = self._diffusion_target(x, j, dt, y1, map_coef, drift)
+        res2 = lasso_cv(phis[tr], y2[tr], cv=self.cv, n_alphas=self.n_alphas)
+        diffusion = self._threshold(res2.coef / scale, phi[tr])
+
+        self.dt_ = dt
+        self.basis_names_ = basis_names(deg)
+        self.drift_coef_ = drift
+        self.drift_map_coef_ = map_coef
+        self.diffusion_coef_ = diffusion
+        self.drift_alpha_ = res1.alpha
+        self.diffusion_alpha_ = res2.alpha
+        self.n_train_ = n_train
+        self.n_test_ = n_rows - n_train
+        fit1 = phi @ map_coef
+        fit2 = phi @ diffusion
+        self.drift_rmse_ = {"train": _rmse((y1 - fit1)[tr]), "test": _rmse((y1 - fit1)[n_train:])}
+        self.diffusion_rmse_ = {
+            "train": _rmse((y2 - fit2)[tr]),
+            "test": _rmse((y2 - fit2)[n_train:]),
+        }
+        return self
+
+    def _diffusion_target(self, x, j, dt, y1, map_coef, drift) -> np.ndarray:
+        if self.estimator == "paper":
+            return y1**2 * dt
+        resid = (y1 - polyval(map_coef, x[j])) * dt
+        z = -polyval(polyder(drift), x[j]) * dt
+        factor = ou_variance_factor(z, int(self.block_size))
+        return resid**2 / (dt * factor)
+
+    # ------------------------------------------------------------------ use
+    def predict_drift(self, x) -> np.ndarray:
+        """Identified drift ``f(x)`` (x/s), same shape as ``x``."""
+        check_is_fitted(self, "drift_coef_")
+        return polyval(self.drift_coef_, x)
+
+    def predict_diffusion(self, x) -> np.ndarray:
+        """Identified ``g^2(x)`` (x^2/s), unclipped (may be negative), same shape as ``x``."""
+        check_is_fitted(self, "diffusion_coef_")
+        return polyval(self.diffusion_coef_, x)
+
+    def targets(self, x, dt=None) -> KMTargets:
+        """Regression targets and fitted values on the series ``x`` (the fitted one by default).
+
+        ``dt`` defaults to the fitted ``dt_``. The train/test boundary uses ``test_size``.
+        """
+        check_is_fitted(self, "drift_coef_")
+        x, dt = self._check_series(x, self.dt_ if dt is None else dt)
+        corrected = self.estimator == "corrected"
+        j, _ = self._rows(x, corrected, corrected and self.block_size > 1)
+        y1 = (x[j + 1] - x[j]) / dt
+        y2 = self._diffusion_target(x, j, dt, y1, self.drift_map_coef_, self.drift_coef_)
+        n_train = int(np.floor((1.0 - float(self.test_size)) * j.size))
+        return KMTargets(
+            index=j,
+            x=x[j],
+            y1=y1,
+            y1_fit=polyval(self.drift_map_coef_, x[j]),
+            f=polyval(self.drift_coef_, x[j]),
+            y2=y2,
+            y2_fit=polyval(self.diffusion_coef_, x[j]),
+            n_train=n_train,
+        )
+
+    def equations(self, precision: int = 4) -> list[str]:
+        """``["f(x) = ...", "g^2(x) = ..."]`` with ``precision`` decimals."""
+        check_is_fitted(self, "drift_coef_")
+        return [
+            format_polynomial("f(x)", self.drift_coef_, precision),
+            format_polynomial("g^2(x)", self.diffusion_coef_, precision),
+        ]
+
+    def to_dict(self) -> dict:
+        """JSON-ready ``{"basis", "estimator", "block_size", "drift": {...}, "diffusion": {...}}``."""
+        check_is_fitted(self, "drift_coef_")
+
+        def part(coef, alpha, rmse):
+            return {
+                "coef": [float(c) for c in coef],
+                "alpha": float(alpha),
+                "rmse_train": rmse["train"],
+                "rmse_test": rmse["test"],
+            }
+
+        return {
+            "basis": list(self.basis_names_),
+            "estimator": self.estimator,
+            "block_size": int(self.block_size),
+            "drift": part(self.drift_coef_, self.drift_alpha_, self.drift_rmse_),
+            "diffusion": part(self.diffusion_coef_, self.diffusion_alpha_, self.diffusion_rmse_),
+        }

@@ -1,0 +1,51 @@
+"""The sufficient-statistics Lasso CV agrees with scikit-learn's LassoCV."""
+
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.linear_model import Lasso, LassoCV
+from sklearn.model_selection import KFold
+
+from eegctl.identify.lasso_cv import alpha_grid, lasso_cv, lasso_gram
+
+
+@pytest.fixture(scope="module")
+def problem():
+    rng = np.random.default_rng(7)
+    n = 4000
+    x = rng.uniform(-0.5, 0.5, n)
+    design = np.column_stack([x**k for k in range(4)])
+    y = 0.02 - 5.0 * x + 0.4 * x**3 + rng.normal(0.0, 1.0, n)
+    return design, y
+
+
+def test_matches_sklearn_lassocv(problem):
+    design, y = problem
+    ours = lasso_cv(design, y, cv=5, n_alphas=100)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = LassoCV(fit_intercept=False, cv=KFold(5), tol=1e-12, max_iter=200_000).fit(design, y)
+    np.testing.assert_allclose(ours.alphas, ref.alphas_, rtol=1e-12)
+    assert ours.alpha == pytest.approx(ref.alpha_, rel=1e-9)
+    np.testing.assert_allclose(ours.mse_path, ref.mse_path_, rtol=1e-6)
+    np.testing.assert_allclose(ours.coef, ref.coef_, atol=1e-6)
+
+
+@pytest.mark.parametrize("alpha", [1e-4, 1e-2, 0.3, 10.0])
+def test_exact_solver_matches_sklearn_lasso(problem, alpha):
+    design, y = problem
+    n = design.shape[0]
+    w = lasso_gram((design.T @ design / n)[None], (design.T @ y / n)[None], np.array([alpha]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = Lasso(alpha=alpha, fit_intercept=False, tol=1e-12, max_iter=200_000).fit(design, y)
+    np.testing.assert_allclose(w[0, 0], ref.coef_, atol=1e-7)
+
+
+def test_alpha_grid_top_gives_zero(problem):
+    design, y = problem
+    n = design.shape[0]
+    grid = alpha_grid(design.T @ y, n)
+    w = lasso_gram((design.T @ design / n)[None], (design.T @ y / n)[None], grid[:1] * 1.0001)
+    assert np.all(w == 0)

@@ -35,3 +35,22 @@ def run_cli(capsys):
         return code, out.out, out.err
 
     return _run
+
+
+@pytest.fixture(scope="session")
+def sample_edf() -> Path:
+    """The bundled synthetic sample recording (data/chb00_01.edf, committed)."""
+    path = Path(__file__).resolve().parents[1] / "data" / "chb00_01.edf"
+    assert path.is_file(), "data/chb00_01.edf is missing: run 'eegctl sample-data --out data'"
+    return path
+
+
+@pytest.fixture
+def make_edf(tmp_path):
+    """Write a small EDF: make_edf(name, data_uv (n, ch), ch_names, sfreq=256) -> Path."""
+    from eegctl.io.edf_write import write_edf
+
+    def _make(name: str, data_uv, ch_names, sfreq: float = 256.0, **kw) -> Path:
+        return write_edf(tmp_path / name, data_uv, sfreq, ch_names, **kw)
+
+    return _make

@@ -1,0 +1,72 @@
+"""The demo job (README command 1): the main pipeline on the bundled sample recording."""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from eegctl.io import describe_recording
+from eegctl.io.sample import SAMPLE_EDF_NAME, write_sample_recording
+
+from .identify import RunOutput, load_eeg_config, run_identify
+
+__all__ = ["DemoOutput", "find_sample", "run_demo", "DEMO_CHANNEL"]
+
+logger = logging.getLogger("eegctl")
+
+DEMO_CHANNEL = "FP1-F7"
+
+
+@dataclass(frozen=True)
+class DemoOutput:
+    """What the demo did: the sample used, its description and each stage's outputs."""
+
+    sample: Path
+    regenerated: bool
+    info: dict
+    identify: RunOutput
+    control: dict = field(default_factory=dict)
+
+
+def find_sample(out: str | os.PathLike) -> tuple[Path, bool]:
+    """The bundled sample ``data/chb00_01.edf`` of a checkout, or a regenerated identical copy.
+
+    An installed eegctl run outside the checkout has no ``data/``: the sample is then written
+    (deterministically, from the same seed) to ``out/sample/``.
+    """
+    for folder in (Path.cwd() / "data", Path(__file__).resolve().parents[2] / "data"):
+        if (folder / SAMPLE_EDF_NAME).is_file():
+            return folder / SAMPLE_EDF_NAME, False
+    paths = write_sample_recording(Path(out) / "sample")
+    return Path(paths["edf"]), True
+
+
+def run_demo(
+    out: str | os.PathLike = "reports",
+    *,
+    progress: Callable[[str], None] | None = None,
+    command_line: list[str] | None = None,
+) -> DemoOutput:
+    """info + identify (all EEG channels) + control of :data:`DEMO_CHANNEL` in both noise modes."""
+    sample, regenerated = find_sample(out)
+    say = progress or (lambda msg: None)
+    say(f"sample recording: {sample}" + (" (regenerated)" if regenerated else ""))
+    info = describe_recording(sample)
+    cfg = load_eeg_config()
+    say("identifying every EEG channel")
+    ident = run_identify(sample, config=cfg, out=out, command_line=command_line)
+    control: dict = {}
+    try:
+        from .control import run_control
+    except ImportError:  # the control stage is not built yet
+        run_control = None
+    if run_control is not None:
+        model = ident.result_path
+        for mode in ("causal", "oracle"):
+            say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
+            mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
+            control[mode] = run_control(sample, DEMO_CHANNEL, config=mcfg, model=model, out=out, command_line=command_line)
+    return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control)

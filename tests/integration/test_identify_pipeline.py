@@ -1,0 +1,99 @@
+import json
+
+import numpy as np
+import pytest
+
+from eegctl.errors import InputError
+from eegctl.pipeline.identify import load_eeg_config, run_identify
+from tests.helpers import shared_file
+
+REQUIRED = {"schema_version", "kind", "eegctl_version", "input", "config", "channels", "skipped", "provenance"}
+
+
+def test_identify_sample_result_schema(sample_edf, tmp_path):
+    run = run_identify(sample_edf, channels=["FP1-F7", "T8-P8-0", "T8-P8-1"], out=tmp_path)
+    r = json.loads(run.result_path.read_text())
+    assert REQUIRED <= set(r)
+    assert r["schema_version"] == 1 and r["kind"] == "identify"
+    assert set(r["input"]) >= {"path", "sha256", "sfreq", "n_channels", "duration_s"}
+    assert len(r["input"]["sha256"]) == 64
+    assert r["config"]["seed"] == 0 and r["config"]["identify"]["estimator"] == "corrected"
+    assert r["skipped"] == {"T8-P8-1": "duplicate of T8-P8-0 (same header label, identical data)"}
+    ch = r["channels"]["FP1-F7"]
+    assert ch["basis"] == ["1", "x", "x^2", "x^3"]
+    assert ch["dt"] == 0.0625 and ch["estimator"] == "corrected"
+    assert ch["window"]["onset_s"] == 100.0
+    assert ch["window"]["start_s"] == pytest.approx(100 - 600 * 0.0625)
+    for part in ("drift", "diffusion"):
+        assert set(ch[part]) >= {"coef", "alpha", "rmse_train", "rmse_test"}
+        assert len(ch[part]["coef"]) == 4
+    assert ch["other_estimator"]["estimator"] == "paper"
+    assert ch["diagnostics"]["verdict"] in {"usable", "collapses", "blows up", "poor fit"}
+    assert run.out_dir == (tmp_path / "chb00_01" / "identify").resolve()
+    assert sorted(p.name for p in run.out_dir.iterdir() if not p.name.endswith(".csv")) == [
+        "arrays.npz", "report.html", "result.json"]
+    html = run.report_path.read_text()
+    assert "Synthetic_eegctl_sample" not in html  # identifiers hidden by default
+
+
+def test_regimes_fit_pre_ictal_and_ictal(sample_edf, tmp_path):
+    cfg = load_eeg_config(data={"identify": {"regimes": True}})
+    run = run_identify(sample_edf, channels=["FP1-F7"], config=cfg, out=tmp_path, report=False)
+    reg = run.result["channels"]["FP1-F7"]["regimes"]
+    assert {"pre-ictal", "ictal", "change"} <= set(reg)
+    assert len(reg["pre-ictal"]["drift"]["coef"]) == 4
+    assert run.report_path is None and not (run.out_dir / "report.html").exists()
+
+
+def test_paper_estimator_selected(sample_edf, tmp_path):
+    cfg = load_eeg_config(data={"identify": {"estimator": "paper"}})
+    run = run_identify(sample_edf, channels=["FP1-F7"], config=cfg, out=tmp_path, report=False)
+    ch = run.result["channels"]["FP1-F7"]
+    assert ch["estimator"] == "paper" and ch["other_estimator"]["estimator"] == "corrected"
+
+
+def test_bad_channels_skipped_others_run(make_edf, tmp_path):
+    rng = np.random.default_rng(3)
+    n = 256 * 120
+    good = np.cumsum(rng.normal(size=n)) * 0.5
+    good = 40 * (good - good.mean()) / good.std()
+    data = np.column_stack([good, np.full(n, 12.0), np.zeros(n)])
+    path = make_edf("rec_01.edf", data, ["C3-P3", "FLAT", "ZERO"])
+    run = run_identify(path, out=tmp_path / "out", report=False)
+    assert set(run.result["channels"]) == {"C3-P3"}
+    assert set(run.result["skipped"]) == {"FLAT", "ZERO"}
+    assert "flat" in run.result["skipped"]["FLAT"]
+
+
+def test_nothing_identifiable_is_an_error(make_edf, tmp_path):
+    n = 256 * 60
+    path = make_edf("rec_02.edf", np.full((n, 2), 5.0), ["A1", "A2"])
+    with pytest.raises(InputError, match="no channel of rec_02.edf could be identified"):
+        run_identify(path, out=tmp_path / "out", report=False)
+    assert not (tmp_path / "out" / "rec_02").exists()
+
+
+def test_nonfinite_samples_skip_the_channel(sample_edf, tmp_path, monkeypatch):
+    import eegctl.preprocess.prepare as prep_mod
+
+    real = prep_mod.read_recording
+
+    def poisoned(*a, **k):
+        rec = real(*a, **k)
+        rec.data[10:20, 0] = np.nan
+        return rec
+
+    monkeypatch.setattr(prep_mod, "read_recording", poisoned)
+    run = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=tmp_path, report=False)
+    assert "non-finite" in run.result["skipped"]["FP1-F7"]
+    assert "F7-T7" in run.result["channels"]
+
+
+@pytest.mark.parametrize("parts", [("chbmit", "chb01_03_NonSeizure.edf"), ("eegmmidb", "S001R03.edf")])
+def test_identify_real_recordings(parts, tmp_path):
+    path = shared_file(*parts)
+    run = run_identify(path, out=tmp_path)
+    assert run.result_path.is_file() and run.report_path.is_file()
+    assert len(run.result["channels"]) + len(run.result["skipped"]) == len(run.result["recording"]["channels"])
+    assert run.result["recording"]["seizures"] == []
+    assert "no seizure" in run.result["recording"]["window"]["placement"]

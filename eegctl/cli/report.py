@@ -1,0 +1,27 @@
+"""``eegctl report``: re-render the HTML report of any saved result."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+
+def report(
+    result: Path = typer.Argument(..., help="A saved result.json (or its folder).", show_default=False),
+    out: Path | None = typer.Option(None, "--out", help="Report file to write (default: report.html beside the result)."),
+    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers (patient, recording)."),
+) -> None:
+    """Re-render a report from a saved result alone (no science is recomputed).
+
+    Example: eegctl report reports/chb00_01/identify/result.json --out /tmp/identify.html
+    """
+    from eegctl.cli.main import console
+    from eegctl.report.render import render_result
+
+    path = render_result(result, out, show_identifiers=show_identifiers)
+    console.print(f"report: {path}", markup=False, highlight=False)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("report")(report)

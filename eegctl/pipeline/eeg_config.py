@@ -62,7 +62,24 @@ class IdentifyConfig:
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """S-NGRC control of an identified channel model (METHOD.md sections 3, 4 and 6)."""
+    """S-NGRC control of an identified channel model (METHOD.md sections 3, 4 and 6).
+
+    The phases share one time axis, the "seizure-state data": the window's samples after the
+    resting-state block (``window[target_samples:]``; paper: samples 501-1500, onset at 600).
+    Phase A = its samples ``[0, train_steps)``, Phase B = the next ``validate_steps``, Phase C =
+    ``[control_start, control_start + control_steps]`` (paper: 200 / 200 / from 400, 100 steps).
+    See :mod:`eegctl.pipeline.control` for every choice.
+
+    noise_mode: causal (O_n = 0, the only mode a device could run) | oracle (exact future noise,
+    the paper's idealization); gain: k of K = k I, |k| < 1; u_max: bound on |u| (normalized
+    units / s; the control enters the drift, dX = (f + u) dt), ``inf`` for none; trigger:
+    event-trigger threshold on |e| (normalized units; 0 = update every step);
+    perturbation_law / perturbation_amplitude A: the Phase A/B excitation, u ~ U(-A, A) or
+    N(0, A^2) drawn per step and held over it; train_steps / validate_steps: Phase A / B lengths
+    (steps); control_start: first Phase C sample of the seizure-state data (>= train_steps +
+    validate_steps); control_steps: Phase C length (0 = to the end of the seizure within the
+    window); target_samples: resting-state block at the start of the window (the target).
+    """
 
     noise_mode: str = "causal"
     gain: float = 0.0
@@ -70,7 +87,7 @@ class ControlConfig:
     trigger: float = 0.0
     perturbation_law: str = "uniform"
     perturbation_amplitude: float = 1.0
-    train_steps: int = 1000
+    train_steps: int = 200
     validate_steps: int = 200
     control_start: int = 400
     control_steps: int = 100
@@ -81,6 +98,25 @@ class ControlConfig:
         check_option("control.perturbation_law", self.perturbation_law, ("uniform", "gaussian"))
         if not abs(self.gain) < 1:
             raise ConfigError(f"control.gain must satisfy |k| < 1 (spectral radius), got {self.gain}.")
+        if not self.u_max > 0:
+            raise ConfigError(f"control.u_max must be > 0 (inf for no bound), got {self.u_max}; e.g. --u-max 5.")
+        if not (self.trigger >= 0 and self.trigger < float("inf")):
+            raise ConfigError(f"control.trigger must be a finite number >= 0, got {self.trigger}.")
+        if not (0 < self.perturbation_amplitude < float("inf")):
+            raise ConfigError(
+                f"control.perturbation_amplitude must be a finite number > 0, got {self.perturbation_amplitude}; "
+                "e.g. --perturbation-amplitude 1."
+            )
+        for name, low in (("train_steps", 1), ("validate_steps", 1), ("control_start", 1),
+                          ("control_steps", 0), ("target_samples", 1)):
+            if getattr(self, name) < low:
+                raise ConfigError(f"control.{name} must be >= {low}, got {getattr(self, name)}.")
+        if self.control_start < self.train_steps + self.validate_steps:
+            raise ConfigError(
+                f"control.control_start ({self.control_start}) must be >= train_steps + validate_steps "
+                f"({self.train_steps} + {self.validate_steps}): the three phases follow each other on one "
+                "time axis. Raise control_start or shorten the training/validation phases."
+            )
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,98 @@
+"""``eegctl control``: simulated seizure suppression on one channel (identify -> S-NGRC -> control)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from eegctl.cli.common import Estimator, NoiseMode, command_line, drop_none, progress_bar
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.4g}"
+
+
+def control(
+    recording: Path = typer.Argument(..., help="EDF/EDF+ recording with a known seizure.", show_default=False),
+    channel: str = typer.Option(..., "--channel", "-c", help="Channel to control, e.g. FP1-F7.", show_default=False),
+    model: Path | None = typer.Option(None, "--model", help="Identify result.json holding the channel (default: identify it now)."),
+    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
+    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording)."),
+    noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default causal]."),
+    gain: float | None = typer.Option(None, "--gain", help="Error gain k, |k| < 1 (e_(i+1) = k e_i) [default 0]."),
+    u_max: float | None = typer.Option(None, "--u-max", help="Bound on |u| in normalized units / s; 'inf' for none [default 5]."),
+    trigger: float | None = typer.Option(None, "--trigger", min=0.0, help="Event-trigger threshold on |e| (0: update every step) [default 0]."),
+    perturbation_amplitude: float | None = typer.Option(None, "--perturbation-amplitude", help="Amplitude A of the training perturbation [default 1]."),
+    control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default 100]."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default 0]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default corrected]."),
+    force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
+    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
+    out: Path = typer.Option(Path("reports"), "--out", help="Output folder."),
+    no_report: bool = typer.Option(False, "--no-report", help="Write result.json only."),
+    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers in the report."),
+) -> None:
+    """Simulate closed-loop seizure suppression on one channel with an S-NGRC controller.
+
+    Identifies the channel's SDE (or reads --model), trains S-NGRC on a perturbed trajectory
+    (Phase A), checks one-step prediction (Phase B) and drives the seizure state toward the
+    resting-state target (Phase C), beside an uncontrolled baseline with the same noise.
+
+    Example: eegctl control data/chb00_01.edf --channel FP1-F7 --noise-mode causal
+    """
+    from eegctl.cli.main import console, err_console
+    from eegctl.pipeline.control import run_control
+    from eegctl.pipeline.identify import load_eeg_config
+
+    data = drop_none({
+        "seed": seed,
+        "preprocess": {"onset": onset},
+        "identify": {"estimator": estimator},
+        "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
+                    "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
+    })
+    cfg = load_eeg_config(config, data=data)
+    with progress_bar("control pipeline") as update:
+        run = run_control(
+            recording, channel, config=cfg, model=model, summary=summary, out=out, report=not no_report,
+            force=force, show_identifiers=show_identifiers, progress=update, command_line=command_line(),
+        )
+    res = run.result
+    c, ng, mode = res["control"], res["ngrc"], res["noise_mode"]
+    for w in res["warnings"]:
+        err_console.print(f"warning: {' '.join(w.split())}", markup=False)
+    table = Table(title=f"Control of {res['channel']} ({Path(res['input']['path']).name}), noise mode: {mode}")
+    for col in ("metric", f"this run ({mode})", "paper (reported)"):
+        table.add_column(col)
+    floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
+    rows = [
+        ("model", "; ".join(res["model"]["equations"] or []) + f" [{res['model']['verdict']}]", ""),
+        ("ridge alpha", _fmt(ng["ridge_alpha"]), _fmt(res["paper"]["ridge_alpha"])),
+        ("one-step RMSE (Phase B)", _fmt(ng["one_step_rmse"]), _fmt(res["paper"]["one_step_rmse"])),
+        ("control RMSE", _fmt(c["rmse"]), _fmt(res["paper"]["control_rmse"])),
+        (floor_label, _fmt(c["causal_floor_reference"]), ""),
+        ("uncontrolled RMSE", _fmt(c["uncontrolled_rmse"]), ""),
+        ("amplitude ratio (controlled / uncontrolled)", _fmt(c["amplitude_ratio"]), ""),
+        ("Wasserstein-1 / KDE overlap to target", f"{_fmt(c['wasserstein'])} / {_fmt(c['kde_overlap'])}", ""),
+        ("max |u| / RMS u (bound)", f"{_fmt(c['max_abs_u'])} / {_fmt(c['rms_u'])} ({_fmt(c['u_max']) if c['u_max'] is not None else 'none'})", ""),
+        ("saturated steps / updates", f"{c['saturated']} / {c['n_updates']} of {c['n_steps']}", ""),
+        ("diverged", "no" if not c["diverged"] else f"yes, at step {c['diverged_at']}", ""),
+    ]
+    for r in rows:
+        table.add_row(*r)
+    console.print(table)
+    console.print(f"result: {run.result_path}", highlight=False, markup=False)
+    if run.report_path:
+        console.print(f"report: {run.report_path}", highlight=False, markup=False)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("control")(control)

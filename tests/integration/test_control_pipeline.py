@@ -1,0 +1,172 @@
+"""The control pipeline on the bundled sample (data/chb00_01.edf, FP1-F7) and on real data."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eegctl.errors import ConfigError, InputError, ModelError
+from eegctl.identify import diagnose
+from eegctl.pipeline.control import plan_phases, run_control
+from eegctl.pipeline.eeg_config import ControlConfig
+from eegctl.pipeline.identify import load_eeg_config, run_identify
+from tests.helpers import ROOT, shared_file
+
+SAMPLE = ROOT / "data" / "chb00_01.edf"
+CH = "FP1-F7"
+PAPER = {"drift": [0.0, -5.8878, 0.0, 0.0], "diffusion": [0.0, -0.1150, 4.0277, 0.0375]}
+
+
+def _cfg(**control):
+    return load_eeg_config(data={"control": control} if control else None)
+
+
+@pytest.fixture(scope="module")
+def causal(tmp_path_factory):
+    return run_control(SAMPLE, CH, config=_cfg(), out=tmp_path_factory.mktemp("causal"), report=True)
+
+
+@pytest.fixture(scope="module")
+def oracle(tmp_path_factory):
+    cfg = _cfg(noise_mode="oracle", u_max=float("inf"))
+    return run_control(SAMPLE, CH, config=cfg, out=tmp_path_factory.mktemp("oracle"), report=True)
+
+
+def test_outputs_written_in_both_modes(causal, oracle):
+    for run, mode in ((causal, "causal"), (oracle, "oracle")):
+        assert run.out_dir.name == f"control-{CH}" and run.out_dir.parent.name == "chb00_01"
+        res = json.loads(run.result_path.read_text())
+        assert res["kind"] == "control" and res["schema_version"] == 1 and res["noise_mode"] == mode
+        for key in ("eegctl_version", "input", "config", "provenance", "channel", "model", "ngrc", "control", "paper"):
+            assert key in res
+        for key in ("rmse", "uncontrolled_rmse", "causal_floor", "amplitude_ratio", "wasserstein", "kde_overlap",
+                    "max_abs_u", "rms_u", "saturated", "n_updates", "diverged", "diverged_at"):
+            assert key in res["control"]
+        assert res["paper"]["control_rmse"] == 0.0752 and "never used" in res["paper"]["note"]
+        assert set(res["input"]) >= {"path", "sha256", "sfreq", "n_channels", "duration_s", "identifiers"}
+        html = run.report_path.read_text()
+        assert f"{mode} mode" in html and "causal floor" in html and "0.1931" in html
+        assert (run.out_dir / "arrays.npz").is_file() and (run.out_dir / "control-series.csv").is_file()
+
+
+def test_causal_rmse_on_causal_floor(causal):
+    c = causal.result["control"]
+    assert c["causal_floor"] is not None and c["causal_floor"] > 0
+    assert abs(c["rmse"] / c["causal_floor"] - 1) <= 0.10
+
+
+def test_control_error_below_uncontrolled(causal):
+    c = causal.result["control"]
+    assert c["rmse"] < c["uncontrolled_rmse"]
+    assert not c["diverged"] and c["n_updates"] == c["n_steps"] == 100
+
+
+def test_oracle_exact_for_k0(oracle):
+    c, ng = oracle.result["control"], oracle.result["ngrc"]
+    assert c["rmse"] <= 1e-6
+    assert c["causal_floor"] is None and c["causal_floor_reference"] > 0.05  # shown as reference
+    assert ng["one_step_rmse"] <= 1e-8  # S-NGRC exact for a cubic polynomial SDE with the true noise
+    assert ng["W_u"] == pytest.approx(oracle.result["phases"]["dt"], rel=1e-6)
+    assert any("no device" in w for w in oracle.result["warnings"])
+
+
+def test_oracle_at_default_bound_saturates_and_says_so(tmp_path):
+    run = run_control(SAMPLE, CH, config=_cfg(noise_mode="oracle"), out=tmp_path, report=False)
+    c = run.result["control"]
+    assert c["saturated"] > 0 and c["max_abs_u"] == pytest.approx(5.0)
+    assert any("bound" in w for w in run.result["warnings"])
+
+
+def test_gain_raises_floor_and_is_met(tmp_path):
+    run = run_control(SAMPLE, CH, config=_cfg(gain=0.5, u_max=float("inf")), out=tmp_path, report=False)
+    c = run.result["control"]
+    assert abs(c["rmse"] / c["causal_floor"] - 1) <= 0.10
+
+
+def test_model_is_identify_model(tmp_path, causal):
+    ident = run_identify(SAMPLE, channels=[CH], out=tmp_path, report=False)
+    ch = ident.result["channels"][CH]
+    assert causal.result["model"]["drift_coef"] == ch["drift"]["coef"]
+    run = run_control(SAMPLE, CH, config=_cfg(), model=ident.result_path, out=tmp_path, report=False)
+    assert run.result["control"]["rmse"] == pytest.approx(causal.result["control"]["rmse"], rel=1e-12)
+
+
+def _paper_model(tmp_path: Path, drift=PAPER["drift"], diffusion=PAPER["diffusion"]) -> Path:
+    """An identify result.json whose FP1-F7 model is replaced (diagnostics recomputed for it)."""
+    ident = run_identify(SAMPLE, channels=[CH], out=tmp_path / "ident", report=False)
+    res = json.loads(ident.result_path.read_text())
+    x = np.load(ident.out_dir / "arrays.npz")["overview_normalized"][:, 0]
+    entry = res["channels"][CH]
+    entry["drift"]["coef"], entry["diffusion"]["coef"] = list(drift), list(diffusion)
+    entry["diagnostics"] = diagnose(drift, diffusion, x, entry["dt"], random_state=0, n_paths=20).to_dict()
+    entry["equations"] = [f"f(x) = {drift}", f"g^2(x) = {diffusion}"]
+    path = tmp_path / "paper.json"
+    path.write_text(json.dumps(res))
+    return path
+
+
+def test_degenerate_model_refused_then_forced(tmp_path):
+    path = _paper_model(tmp_path)
+    with pytest.raises(ModelError, match="collapses") as exc:
+        run_control(SAMPLE, CH, config=_cfg(), model=path, out=tmp_path, report=False)
+    msg = str(exc.value)
+    assert "--force" in msg and "another channel" in msg and "of 20 simulated paths" in msg
+    run = run_control(SAMPLE, CH, config=_cfg(), model=path, out=tmp_path, report=True, force=True)
+    assert run.result["model"]["verdict"] == "collapses"
+    assert any("degenerate" in w for w in run.result["warnings"])
+    assert run.result["model"]["clipped_fraction"] > 0  # g^2 < 0 for 0 < x < 0.03
+    assert run.report_path.is_file()
+
+
+def test_blowing_up_training_trajectory_is_a_clear_error(tmp_path):
+    path = _paper_model(tmp_path, drift=[0.0, 8.0, 0.0, 0.0], diffusion=[0.01, 0.0, 0.0, 0.0])
+    with pytest.raises(ModelError, match="blows up"):
+        run_control(SAMPLE, CH, config=_cfg(), model=path, out=tmp_path, report=False)
+    with pytest.raises(ModelError, match="diverged at step"):
+        run_control(SAMPLE, CH, config=_cfg(), model=path, out=tmp_path, report=False, force=True)
+
+
+def test_unknown_channel_in_model(tmp_path):
+    path = _paper_model(tmp_path)
+    with pytest.raises(InputError, match="no identified channel"):
+        run_control(SAMPLE, "F7-T7", config=_cfg(), model=path, out=tmp_path, report=False)
+
+
+def test_plan_phases_paper_and_scaled():
+    cc = ControlConfig()
+    ph, warn = plan_phases(cc, 1500, 600, None)
+    assert (ph["target_samples"], ph["train_steps"], ph["control_start"], ph["control_steps"], ph["scale"]) == (500, 200, 400, 100, 1.0)
+    assert warn == []
+    ph, warn = plan_phases(cc, 656, 320, None)
+    assert ph["scale"] == pytest.approx(0.64) and ph["target_samples"] == 320 and "scaled" in warn[0]
+    whole, _ = plan_phases(replace(cc, control_steps=0), 1500, 600, 1400)
+    assert whole["control_steps"] == 1400 - 900
+    with pytest.raises(InputError, match="too short"):
+        plan_phases(cc, 200, 60, None)
+
+
+def test_phase_order_is_checked():
+    with pytest.raises(ConfigError, match="control_start"):
+        ControlConfig(train_steps=1000)
+
+
+def test_no_seizure_asks_for_onset(tmp_path):
+    rec = shared_file("chbmit", "chb01_03_NonSeizure.edf")
+    with pytest.raises(InputError, match="--onset"):
+        run_control(rec, CH, config=_cfg(), out=tmp_path, report=False)
+
+
+def test_short_real_recording_scales_phases(tmp_path):
+    rec = shared_file("chbmit", "chb01_03_NonSeizure.edf")
+    cfg = load_eeg_config(data={"preprocess": {"onset": 20.0}})
+    # FP1-F7's identified model collapses there (g^2 = 0): a clear ModelError, not NaNs
+    with pytest.raises(ModelError, match="collapses"):
+        run_control(rec, CH, config=cfg, out=tmp_path, report=False)
+    run = run_control(rec, "T7-P7", config=cfg, out=tmp_path, report=False)
+    assert run.result["phases"]["scale"] < 1
+    assert any("scaled" in w for w in run.result["warnings"])
+    assert run.result["control"]["rmse"] < run.result["control"]["uncontrolled_rmse"]

@@ -1,7 +1,8 @@
 """The control pipeline: one EEG channel -> identified SDE -> S-NGRC -> simulated seizure suppression.
 
 Cheng, Gao, Duan 2025 (arXiv 2505.09327), METHOD.md sections 3, 4 and 6. Output folder
-``OUT/<recording stem>/control-<channel>/`` (the channel label made path-safe) with
+``OUT/<recording stem>/control-<channel>/`` (the channel label made path-safe; oracle-mode
+runs go to ``control-<channel>-oracle/`` so they never overwrite a causal result) with
 ``result.json``, ``arrays.npz`` (every plotted series) and ``report.html``, each written
 atomically. Every number in the result comes from this run; the paper's figures are stored
 apart (``result["paper"]``) for comparison only.
@@ -408,7 +409,8 @@ def run_control(
                    "seizures": [s.to_dict() for s in prep.seizures]},
         "paper": PAPER_FIGURES, "warnings": warnings,
     }
-    folder = output_dir(out, Path(info.path).stem, f"control-{name}")
+    suffix = "" if cc.noise_mode == "causal" else f"-{cc.noise_mode}"
+    folder = output_dir(out, Path(info.path).stem, f"control-{name}{suffix}")
     write_npz_atomic(folder / "arrays.npz", arrays)
     result_path = write_json_atomic(folder / "result.json", result)
     report_path = None

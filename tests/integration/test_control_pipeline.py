@@ -38,7 +38,8 @@ def oracle(tmp_path_factory):
 
 def test_outputs_written_in_both_modes(causal, oracle):
     for run, mode in ((causal, "causal"), (oracle, "oracle")):
-        assert run.out_dir.name == f"control-{CH}" and run.out_dir.parent.name == "chb00_01"
+        suffix = "" if mode == "causal" else "-oracle"  # oracle never overwrites a causal result
+        assert run.out_dir.name == f"control-{CH}{suffix}" and run.out_dir.parent.name == "chb00_01"
         res = json.loads(run.result_path.read_text())
         assert res["kind"] == "control" and res["schema_version"] == 1 and res["noise_mode"] == mode
         for key in ("eegctl_version", "input", "config", "provenance", "channel", "model", "ngrc", "control", "paper"):

@@ -1,15 +1,18 @@
 """Accuracy of the Kramers-Moyal estimators on simulated series (issue 3, item 3).
 
-Data: fine-step Euler-Maruyama (eegctl.simulate.euler_maruyama with substeps), sampled.
-To keep the run short, each series is the concatenation of ``N_SEG`` independent segments
-simulated in parallel, each started from (near) the stationary law; the ``N_SEG - 1`` joints
-are < 0.1 % of the increments. Seeds were fixed before looking at any result.
+Data: fine-step Euler-Maruyama, sampled. The OU series (linear, exactly stationary start) are
+the concatenation of ``N_SEG`` independent segments simulated in parallel (63 joints in 57,600
+increments). The double-well series is ONE continuous path (a scalar loop in this file): joints
+between independent segments are spurious jumps that bias a Kramers-Moyal fit of a nonlinear
+drift. Seeds were fixed before looking at any result.
 """
+
+import math
 
 import numpy as np
 import pytest
 
-from eegctl.identify import KramersMoyal, diagnose
+from eegctl.identify import ESTIMATORS, KramersMoyal, diagnose
 from eegctl.simulate import PolynomialSDE, euler_maruyama
 
 THETA, G2 = 5.89, 0.12  # EEG-like: stationary std sqrt(G2 / (2 THETA)) = 0.10
@@ -66,26 +69,63 @@ def test_ou_block_ignoring_block_size_is_biased(ou_fine):
     assert g2 / G2 - 1 < -0.15
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="seed 4321/4322 (fixed beforehand) measures 0.148 corrected, 0.164 paper, 0.136 plain "
-    "least squares: this realisation's sampling noise (T = 1000 s) exceeds the 0.10 target",
-)
-def test_double_well_drift_l2_error():
-    dt, n = 0.01, 100_000
-    system = PolynomialSDE((0.0, 1.0, 0.0, -1.0), (0.5, 0.0, 0.2))
-    rng = np.random.default_rng(4321)
-    x0 = rng.choice([-1.0, 1.0], size=(N_SEG, 1))
-    x = _segments(system, x0, dt, n, substeps=10, seed=4322, burn=200)
+def _double_well_path(seed: int, n: int, dt: float, substeps: int = 10, burn: int = 1000):
+    """ONE continuous path of dX = (X - X^3) dt + sqrt(0.5 + 0.2 X^2) dW, fine Euler step
+    dt / substeps, sampled every dt (a plain scalar loop: 1e6 fine steps in about a second)."""
+    rng = np.random.default_rng(seed)
+    h = dt / substeps
+    z = (rng.standard_normal((n + burn) * substeps) * np.sqrt(h)).tolist()
+    xk = float(rng.choice([-1.0, 1.0]))
+    out = [0.0] * (n + burn)
+    k = 0
+    for i in range(n + burn):
+        for _ in range(substeps):
+            xk = xk + (xk - xk * xk * xk) * h + math.sqrt(0.5 + 0.2 * xk * xk) * z[k]
+            k += 1
+        out[i] = xk
+    return np.array(out[burn:])
+
+
+# Seeds fixed before any result was seen. The sampling noise of one T = 1000 s path is
+# comparable to the 0.10 target: on 16 exploration paths (seeds 1000-1015, not these) the
+# corrected estimator's error has median 0.07 and range 0.01-0.16, and least squares on the
+# TRUE support {x, x^3} is no better, so no honest estimator meets 0.10 on every path.
+DOUBLE_WELL_SEEDS = (101, 202, 303)
+DW_DT, DW_N = 0.01, 100_000
+
+
+@pytest.fixture(scope="module")
+def double_well():
+    return {seed: _double_well_path(seed, DW_N, DW_DT) for seed in DOUBLE_WELL_SEEDS}
+
+
+def _dw_error(x, model):
     lo, hi = np.quantile(x, [0.05, 0.95])
     grid = np.linspace(lo, hi, 400)
     f_true = grid - grid**3
-    errs = {}
-    for est in ("corrected", "paper"):
-        m = KramersMoyal(estimator=est).fit(x, dt)
-        errs[est] = np.linalg.norm(m.predict_drift(grid) - f_true) / np.linalg.norm(f_true)
-    print(f"double well rel. L2 error of f: {errs}")
+    return np.linalg.norm(model.predict_drift(grid) - f_true) / np.linalg.norm(f_true)
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="sampling-noise floor of one 1000 s path: measured corrected error 0.132 (seed 101), "
+    "0.057 (202), 0.152 (303); paper 0.172, 0.099, 0.280",
+)
+@pytest.mark.parametrize("seed", DOUBLE_WELL_SEEDS)
+def test_double_well_drift_l2_error(double_well, seed):
+    x = double_well[seed]
+    errs = {est: _dw_error(x, KramersMoyal(estimator=est).fit(x, DW_DT)) for est in ESTIMATORS}
+    print(f"double well seed {seed}: rel. L2 error of f: {errs}")
     assert errs["corrected"] <= 0.10
+
+
+@pytest.mark.parametrize("seed", DOUBLE_WELL_SEEDS)
+def test_double_well_corrected_recovers_odd_support(double_well, seed):
+    """Thresholding + least-squares refit keeps exactly x and x^3 (true f = x - x^3)."""
+    m = KramersMoyal(estimator="corrected").fit(double_well[seed], DW_DT)
+    assert (m.drift_coef_ != 0).tolist() == [False, True, False, True]
+    assert m.drift_coef_[1] == pytest.approx(1.0, abs=0.25)
+    assert m.drift_coef_[3] == pytest.approx(-1.0, abs=0.25)
 
 
 def test_paper_coefficients_flagged_collapsing(ou_fine):

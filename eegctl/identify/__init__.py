@@ -3,10 +3,17 @@ Cheng, Gao, Duan 2025, arXiv 2505.09327)."""
 
 from .basis import basis_names, format_polynomial, monomials, polyval
 from .corrections import ou_variance_factor
-from .diagnostics import VERDICTS, Diagnostics, diagnose, negative_intervals
-from .kramers_moyal import ESTIMATORS, MIN_SAMPLES, KMTargets, KramersMoyal
+from .diagnostics import (
+    VERDICTS,
+    Diagnostics,
+    default_horizon,
+    diagnose,
+    diagnose_many,
+    negative_intervals,
+)
+from .kramers_moyal import DEFAULT_THRESHOLD, ESTIMATORS, MIN_SAMPLES, KMTargets, KramersMoyal
 from .lasso_cv import LassoCVResult, lasso_cv
-from .series import ChannelIdentification, identify_series
+from .series import ChannelIdentification, identify_many, identify_series
 
 __all__ = [
     "KramersMoyal",
@@ -14,10 +21,14 @@ __all__ = [
     "ESTIMATORS",
     "MIN_SAMPLES",
     "diagnose",
+    "diagnose_many",
+    "default_horizon",
+    "DEFAULT_THRESHOLD",
     "Diagnostics",
     "VERDICTS",
     "negative_intervals",
     "identify_series",
+    "identify_many",
     "ChannelIdentification",
     "basis_names",
     "format_polynomial",

@@ -20,7 +20,15 @@ from eegctl.simulate import PolynomialSDE, euler_maruyama
 
 from .basis import polyval
 
-__all__ = ["Diagnostics", "diagnose", "negative_intervals", "VERDICTS"]
+__all__ = [
+    "Diagnostics",
+    "diagnose",
+    "diagnose_many",
+    "default_horizon",
+    "DEFAULT_HORIZON",
+    "negative_intervals",
+    "VERDICTS",
+]
 
 VERDICTS = ("usable", "poor fit", "collapses", "blows up")
 COLLAPSE_REL_STD = 1e-3  # a path "is a point" when its spread < this x data std
@@ -141,6 +149,23 @@ def _kde_overlap(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> floa
     return float(np.clip(np.trapezoid(np.minimum(*dens), grid), 0.0, 1.0))
 
 
+DEFAULT_HORIZON = 4000  # simulated steps per path by default: min(n_samples - 1, this)
+
+
+def default_horizon(n_samples: int) -> int:
+    """Default simulation horizon: ``min(n_samples - 1, DEFAULT_HORIZON)`` steps.
+
+    4000 steps (250 s at 16 Hz) is far beyond the collapse (the paper's model: < 3 s) and
+    blow-up time scales of interest and long enough for distribution and autocorrelation
+    comparisons, while keeping the cost bounded for hour-long recordings.
+    """
+    return max(1, min(int(n_samples) - 1, DEFAULT_HORIZON))
+
+
+def _bound(x: np.ndarray) -> float:
+    return 1e3 * max(abs(float(x.min())), abs(float(x.max())), float(np.std(x)))
+
+
 def diagnose(
     drift_coef,
     diffusion_coef,
@@ -168,8 +193,7 @@ def diagnose(
     n_paths : int
         Simulated paths, all from ``x[0]``.
     horizon : int, optional
-        Steps per path; default ``n_samples - 1`` (the data length). Cost is about
-        50 us per step whatever ``n_paths``: pass a smaller horizon for speed.
+        Steps per path; default :func:`default_horizon` (``min(n_samples - 1, 4000)``).
     burn_in : float
         Fraction of the horizon discarded before comparing distributions.
     substeps : int
@@ -180,12 +204,104 @@ def diagnose(
     Returns
     -------
     Diagnostics
+
+    See Also
+    --------
+    diagnose_many : the same for many models in one vectorized simulation (identical results
+        for the same generators).
     """
-    x = np.asarray(x, dtype=float)
-    rng = np.random.default_rng(random_state)
-    drift_coef = np.asarray(drift_coef, dtype=float)
-    diffusion_coef = np.asarray(diffusion_coef, dtype=float)
-    horizon = x.size - 1 if horizon is None else int(horizon)
+    return diagnose_many(
+        [(drift_coef, diffusion_coef, x)],
+        dt,
+        random_state=[random_state],
+        n_paths=n_paths,
+        horizon=horizon,
+        burn_in=burn_in,
+        substeps=substeps,
+    )[0]
+
+
+def diagnose_many(
+    models,
+    dt: float,
+    *,
+    random_state=None,
+    n_paths: int = 16,
+    horizon: int | None = None,
+    burn_in: float = 0.1,
+    substeps: int = 1,
+) -> list[Diagnostics]:
+    """:func:`diagnose` for several identified models, simulated in ONE vectorized call.
+
+    The paths of all models are stacked (per-path coefficients of
+    :class:`eegctl.simulate.PolynomialSDE`) so that the per-step cost of Euler-Maruyama is
+    paid once, not once per model.
+
+    Parameters
+    ----------
+    models : sequence of (drift_coef, diffusion_coef, x)
+        Coefficients (shape (n_basis,), any lengths: padded with zeros) and the data series
+        (shape (n_samples,)) of each model; all share ``dt`` (s).
+    random_state : int, Generator, None, or sequence of them (one per model)
+        A sequence gives each model its own generator, and then model ``m`` gets exactly the
+        result ``diagnose(..., random_state=random_state[m])`` would give. A single seed or
+        Generator is split into independent per-model generators
+        (``numpy.random.SeedSequence`` spawning).
+    n_paths, horizon, burn_in, substeps
+        As in :func:`diagnose`; ``horizon`` defaults to :func:`default_horizon` of the
+        shortest series.
+
+    Returns
+    -------
+    list of Diagnostics, one per model, in order.
+    """
+    models = list(models)
+    if not models:
+        return []
+    rngs = _per_model_rngs(random_state, len(models))
+    xs = [np.asarray(m[2], dtype=float) for m in models]
+    drifts = [np.asarray(m[0], dtype=float) for m in models]
+    diffs = [np.asarray(m[1], dtype=float) for m in models]
+    horizon = default_horizon(min(x.size for x in xs)) if horizon is None else int(horizon)
+    width = max(c.size for c in drifts + diffs)
+    rep = lambda cs: np.repeat(  # noqa: E731
+        np.stack([np.pad(c, (0, width - c.size)) for c in cs]), n_paths, axis=0
+    )
+    # draw each model's Wiener increments from its own generator (as diagnose would)
+    h = dt / substeps
+    dw = np.concatenate(
+        [g.standard_normal((horizon * substeps, n_paths, 1)) * np.sqrt(h) for g in rngs], axis=1
+    )
+    x0 = np.repeat([x[0] for x in xs], n_paths)[:, None]
+    bound = np.repeat([_bound(x) for x in xs], n_paths)
+    system = PolynomialSDE(rep(drifts), rep(diffs))
+    paths = euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
+    out = []
+    for m, (x, fc, gc, g) in enumerate(zip(xs, drifts, diffs, rngs, strict=True)):
+        cols = slice(m * n_paths, (m + 1) * n_paths)
+        out.append(
+            _summarize(
+                fc, gc, x, dt, paths.x[:, cols, 0], paths.diverged_at[cols], g,
+                n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=_bound(x),
+            )
+        )
+    return out
+
+
+def _per_model_rngs(random_state, n: int) -> list[np.random.Generator]:
+    if isinstance(random_state, list | tuple):
+        if len(random_state) != n:
+            raise ValueError(f"random_state has {len(random_state)} entries for {n} models")
+        return [np.random.default_rng(r) for r in random_state]
+    if isinstance(random_state, np.random.Generator):
+        return list(random_state.spawn(n))
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(random_state).spawn(n)]
+
+
+def _summarize(
+    drift_coef, diffusion_coef, x, dt, sim, diverged_at, rng, *, n_paths, horizon, burn_in, bound
+) -> Diagnostics:
+    """Diagnostics of one model from its simulated paths ``sim`` (horizon + 1, n_paths)."""
     sd = float(np.std(x))
     msgs: list[str] = []
 
@@ -199,13 +315,7 @@ def diagnose(
             "the simulation clips it to 0 there."
         )
 
-    system = PolynomialSDE(tuple(drift_coef), tuple(diffusion_coef))
-    bound = 1e3 * max(abs(lo), abs(hi), sd)
-    paths = euler_maruyama(
-        system, np.full((n_paths, 1), x[0]), dt, horizon, rng=rng, bound=bound, substeps=substeps
-    )
-    sim = paths.x[:, :, 0]
-    diverged = paths.diverged
+    diverged = diverged_at >= 0
     tail = sim[-max(2, horizon // 10) :]
     end = tail[-1]
     spread = np.nanstd(tail, axis=0)
@@ -226,7 +336,7 @@ def diagnose(
         collapse_t = float(np.median(times))
         growth = float(np.mean(rates)) if rates else None
     if diverged.any():
-        blow_t = float(np.median(paths.diverged_at[diverged]) * dt)
+        blow_t = float(np.median(diverged_at[diverged]) * dt)
     if b_frac >= 0.5:
         behaviour = "blow-up"
         msgs.append(

@@ -63,11 +63,17 @@ from .basis import basis_names, format_polynomial, monomials, polyder, polyval
 from .corrections import log_rate, ou_variance_factor, richardson3
 from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv, lasso_gram
 
-__all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS"]
+__all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
 
 MIN_SAMPLES = 50
 ESTIMATORS = ("corrected", "paper")
 _N_LAGS = 3
+#: Default relative sparsity threshold per estimator (``threshold=None``). ``paper``: 1e-3,
+#: practically no thresholding (the paper does not state its threshold). ``corrected``: 0.1,
+#: with a least-squares refit on the support; chosen on exploration data (16 double-well
+#: series, seeds 1000-1015, none used by the tests: 16/16 recover the true support
+#: {x, x^3} at 0.1, 15/16 at 0.05, 3/16 at 0.01) and checked on OU series.
+DEFAULT_THRESHOLD = {"corrected": 0.1, "paper": 1e-3}
 
 
 @dataclass(frozen=True)
@@ -102,6 +108,14 @@ class KMTargets:
     n_train: int
 
 
+def _lstsq_gram(gram: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve the normal equations ``gram w = b`` (least squares from Gram statistics)."""
+    try:
+        return np.linalg.solve(gram, b)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(gram, b, rcond=None)[0]
+
+
 def _rmse(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
 
@@ -118,10 +132,11 @@ class KramersMoyal(BaseEstimator):
     estimator : {"corrected", "paper"}
         ``paper`` reproduces the naive method; ``corrected`` removes finite-dt and
         block-average bias.
-    threshold : float
+    threshold : float or None
         Relative sparsity threshold: a coefficient is set to 0 when its RMS contribution
         ``|c_k| * rms(x^k)`` over the training data is below ``threshold`` times the largest
         term's contribution. Scale-free (the same for normalised or raw data); 0 disables.
+        None (default): :data:`DEFAULT_THRESHOLD` of the estimator (0.1 corrected, 1e-3 paper).
     n_alphas : int
         Length of the Lasso alpha grid (``geomspace(alpha_max, 1e-3 alpha_max)``).
     cv : int
@@ -131,6 +146,11 @@ class KramersMoyal(BaseEstimator):
     block_size : int
         Fine samples averaged into each sample of the series (1 = plain samples; 16 for
         256 Hz -> 16 Hz). Used only by ``corrected``.
+    refit : bool
+        ``corrected`` only: after thresholding, refit the kept terms by (unpenalised) least
+        squares on the same rows and threshold again until the support is stable
+        (sequentially thresholded least squares, the debiasing step of STLSQ/SINDy). Removes
+        the Lasso shrinkage of the kept terms. ``paper`` never refits.
 
     Attributes
     ----------
@@ -145,6 +165,8 @@ class KramersMoyal(BaseEstimator):
     n_train_, n_test_ : int
         Regression rows in the two parts.
     basis_names_ : list of str
+    threshold_ : float
+        The threshold used (``threshold`` or the estimator's default).
     dt_ : float
         Sampling interval of the fitted series, s.
     """
@@ -154,11 +176,12 @@ class KramersMoyal(BaseEstimator):
         *,
         degree: int = 3,
         estimator: str = "corrected",
-        threshold: float = 1e-3,
+        threshold: float | None = None,
         n_alphas: int = 100,
         cv: int = 5,
         test_size: float = 0.2,
         block_size: int = 1,
+        refit: bool = True,
     ) -> None:
         self.degree = degree
         self.estimator = estimator
@@ -167,6 +190,7 @@ class KramersMoyal(BaseEstimator):
         self.cv = cv
         self.test_size = test_size
         self.block_size = block_size
+        self.refit = refit
 
     # ------------------------------------------------------------------ validation
     def _check_params(self) -> None:
@@ -183,8 +207,13 @@ class KramersMoyal(BaseEstimator):
             raise ConfigError(f"n_alphas must be a positive integer, got {self.n_alphas!r}.")
         if not 0.0 <= float(self.test_size) < 1.0:
             raise ConfigError(f"test_size must be in [0, 1), got {self.test_size!r}; e.g. 0.2.")
-        if not np.isfinite(self.threshold) or self.threshold < 0:
-            raise ConfigError(f"threshold must be a number >= 0, got {self.threshold!r}.")
+        th = self.threshold
+        if th is not None and (
+            not isinstance(th, int | float | np.integer | np.floating) or not np.isfinite(th) or th < 0
+        ):
+            raise ConfigError(f"threshold must be a number >= 0 or None, got {th!r}.")
+        if not isinstance(self.refit, bool | np.bool_):
+            raise ConfigError(f"refit must be True or False, got {self.refit!r}.")
         b = self.block_size
         if not isinstance(b, int | np.integer) or b < 1:
             raise ConfigError(
@@ -235,13 +264,19 @@ class KramersMoyal(BaseEstimator):
         j = np.arange(start, start + n_rows)
         return j, (j - 1 if block else None)
 
+    def _resolved_threshold(self) -> float:
+        if self.threshold is not None:
+            return float(self.threshold)
+        return DEFAULT_THRESHOLD[self.estimator]
+
     def _threshold(self, coef: np.ndarray, design: np.ndarray) -> np.ndarray:
-        if self.threshold <= 0:
+        th = self._resolved_threshold()
+        if th <= 0:
             return coef
         contrib = np.abs(coef) * np.sqrt(np.mean(design**2, axis=0))
         out = coef.copy()
         if contrib.max() > 0:
-            out[contrib < self.threshold * contrib.max()] = 0.0
+            out[contrib < th * contrib.max()] = 0.0
         return out
 
     # ------------------------------------------------------------------ fit
@@ -277,22 +312,18 @@ class KramersMoyal(BaseEstimator):
         s0 = int(j[0])
         xj = x[s0 : s0 + n_rows]
         rates = [(x[s0 + k : s0 + k + n_rows] - xj) / (k * dt) for k in lags]
-        res1 = lasso_cv(reg[tr], rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
-        map_coef = res1.coef / scale
+        reg_tr = reg[tr]
+        gram = reg_tr.T @ reg_tr / n_train
+        bs = [reg_tr.T @ r[tr] / n_train for r in rates]
+        res1 = lasso_cv(reg_tr, rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
+        per_lag = [res1.coef]
         if corrected:
-            gram = (reg[tr].T @ reg[tr] / n_train)[None]
-            per_lag = [map_coef.copy()]
-            for k, r in zip(lags, rates, strict=True):
-                if k == 1:
-                    continue
-                b = (reg[tr].T @ r[tr] / n_train)[None]
-                per_lag.append(lasso_gram(gram, b, np.array([res1.alpha]))[0, 0] / scale)
-            for k, c in enumerate(per_lag, start=1):
-                c[1] = log_rate(c[1], k * dt)
-            drift = richardson3(*per_lag)
-        else:
-            drift = map_coef
+            alpha1 = np.array([res1.alpha])
+            per_lag += [lasso_gram(gram[None], b[None], alpha1)[0, 0] for b in bs[1:]]
+        drift, map_coef = self._combine(per_lag, scale, dt)
         drift = self._threshold(drift, phi[tr])
+        if corrected and self.refit:
+            drift, map_coef = self._refit_drift(drift, gram, bs, scale, dt, phi[tr])
         if not corrected:
             map_coef = drift
 
@@ -300,8 +331,11 @@ class KramersMoyal(BaseEstimator):
         y2 = self._diffusion_target(x, j, dt, y1, map_coef, drift)
         res2 = lasso_cv(phis[tr], y2[tr], cv=self.cv, n_alphas=self.n_alphas)
         diffusion = self._threshold(res2.coef / scale, phi[tr])
+        if corrected and self.refit:
+            diffusion = self._refit_diffusion(diffusion, phis[tr], y2[tr], scale, phi[tr])
 
         self.dt_ = dt
+        self.threshold_ = self._resolved_threshold()
         self.basis_names_ = basis_names(deg)
         self.drift_coef_ = drift
         self.drift_map_coef_ = map_coef
@@ -318,6 +352,54 @@ class KramersMoyal(BaseEstimator):
             "test": _rmse((y2 - fit2)[n_train:]),
         }
         return self
+
+    def _combine(self, per_lag, scale, dt) -> tuple[np.ndarray, np.ndarray]:
+        """Per-lag scaled coefficients -> (drift, lag-1 map), see the module docstring."""
+        per_lag = [np.asarray(c, dtype=float) / scale for c in per_lag]
+        map_coef = per_lag[0].copy()
+        if self.estimator != "corrected":
+            return map_coef.copy(), map_coef
+        for k, c in enumerate(per_lag, start=1):
+            c[1] = log_rate(c[1], k * dt)
+        return richardson3(*per_lag), map_coef
+
+    def _refit_drift(self, drift, gram, bs, scale, dt, design):
+        """Least-squares refit on the thresholded support, repeated until it is stable
+        (sequentially thresholded least squares, the debiasing step of STLSQ/SINDy)."""
+        map_coef = None
+        for _ in range(drift.size):
+            support = np.flatnonzero(drift != 0.0)
+            if support.size == 0:
+                return drift, np.zeros_like(drift)
+            g = gram[np.ix_(support, support)]
+            per_lag = []
+            for b in bs:
+                c = np.zeros_like(drift)
+                c[support] = _lstsq_gram(g, b[support])
+                per_lag.append(c)
+            new, map_coef = self._combine(per_lag, scale, dt)
+            new[drift == 0.0] = 0.0
+            new = self._threshold(new, design)
+            if np.array_equal(new != 0.0, drift != 0.0):
+                return new, map_coef
+            drift = new
+        return drift, map_coef
+
+    def _refit_diffusion(self, coef, phis_tr, y_tr, scale, design):
+        """Least-squares refit of g^2 on its thresholded support (as for the drift)."""
+        gram = phis_tr.T @ phis_tr / phis_tr.shape[0]
+        b = phis_tr.T @ y_tr / phis_tr.shape[0]
+        for _ in range(coef.size):
+            support = np.flatnonzero(coef != 0.0)
+            if support.size == 0:
+                return coef
+            new = np.zeros_like(coef)
+            new[support] = _lstsq_gram(gram[np.ix_(support, support)], b[support])
+            new = self._threshold(new / scale, design)
+            if np.array_equal(new != 0.0, coef != 0.0):
+                return new
+            coef = new
+        return coef
 
     def _diffusion_target(self, x, j, dt, y1, map_coef, drift) -> np.ndarray:
         if self.estimator == "paper":

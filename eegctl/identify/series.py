@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from eegctl.errors import check_option
+from eegctl.errors import ConfigError, EegctlError, check_option
 
-from .diagnostics import Diagnostics, diagnose
+from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
 from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal
 
-__all__ = ["ChannelIdentification", "identify_series"]
+__all__ = ["ChannelIdentification", "identify_series", "identify_many"]
 
 
 @dataclass(frozen=True)
@@ -84,15 +85,12 @@ def identify_series(
     """Fit both Kramers-Moyal estimators to ``x`` (shape (n_samples,), spacing ``dt`` s) and
     diagnose the chosen one.
 
-    ``km_kwargs`` go to :class:`KramersMoyal` (threshold, n_alphas, cv, test_size);
-    ``n_paths`` / ``horizon`` to :func:`diagnose`. Raises :class:`eegctl.errors.InputError`
+    ``km_kwargs`` go to :class:`KramersMoyal` (threshold, n_alphas, cv, test_size, refit);
+    ``n_paths`` / ``horizon`` to :func:`diagnose` (default horizon ``min(n_samples - 1,
+    4000)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
     for unusable series (see :meth:`KramersMoyal.fit`).
     """
-    check_option("estimator", estimator, ESTIMATORS)
-    other_name = next(e for e in ESTIMATORS if e != estimator)
-    kw = dict(degree=degree, block_size=block_size, **km_kwargs)
-    model = KramersMoyal(estimator=estimator, **kw).fit(x, dt)
-    other = KramersMoyal(estimator=other_name, **kw).fit(x, dt)
+    model, other = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
     diag = diagnose(
         model.drift_coef_,
         model.diffusion_coef_,
@@ -102,6 +100,19 @@ def identify_series(
         n_paths=n_paths,
         horizon=horizon,
     )
+    return _assemble(x, dt, model, other, diag)
+
+
+def _fit_pair(x, dt, estimator, degree, block_size, km_kwargs):
+    check_option("estimator", estimator, ESTIMATORS)
+    other_name = next(e for e in ESTIMATORS if e != estimator)
+    kw = dict(degree=degree, block_size=block_size, **km_kwargs)
+    model = KramersMoyal(estimator=estimator, **kw).fit(x, dt)
+    other = KramersMoyal(estimator=other_name, **kw).fit(x, dt)
+    return model, other
+
+
+def _assemble(x, dt, model, other, diag) -> ChannelIdentification:
     return ChannelIdentification(
         dt=float(dt),
         model=model,
@@ -110,3 +121,91 @@ def identify_series(
         targets=model.targets(x),
         other_targets=other.targets(x),
     )
+
+
+def identify_many(
+    series: Mapping[str, np.ndarray],
+    dt: float,
+    *,
+    estimator: str = "corrected",
+    degree: int = 3,
+    block_size: int = 1,
+    random_state=None,
+    n_paths: int = 16,
+    horizon: int | None = None,
+    **km_kwargs,
+) -> dict[str, ChannelIdentification | EegctlError]:
+    """:func:`identify_series` for many series (e.g. all channels), diagnostics batched.
+
+    Every series is fitted as by :func:`identify_series`; the diagnostic simulations of all
+    fitted models run in ONE vectorized Euler-Maruyama call
+    (:func:`eegctl.identify.diagnostics.diagnose_many`), which is what makes a 23-channel
+    hour fast.
+
+    Parameters
+    ----------
+    series : mapping of name -> array_like, shape (n_samples,)
+        The series, all sampled every ``dt`` seconds.
+    dt : float
+        Sampling interval, s.
+    random_state : int, Generator, None, or mapping name -> int/Generator
+        A mapping gives each series its own generator; series ``name`` then gets exactly the
+        result of ``identify_series(x, dt, random_state=random_state[name], ...)``. A single
+        seed or Generator is split into one generator per series (SeedSequence spawning, in
+        the order of ``series``).
+    estimator, degree, block_size, n_paths, horizon, km_kwargs
+        As in :func:`identify_series`. ``horizon`` defaults per series to
+        ``min(n_samples - 1, 4000)``; series of different lengths are simulated in one
+        batch per horizon.
+
+    Returns
+    -------
+    dict name -> ChannelIdentification, or the :class:`eegctl.errors.EegctlError` that made
+    the series unusable (too short, flat, non-finite, degenerate fit ...), in input order.
+    Invalid options (e.g. an unknown estimator) raise immediately.
+    """
+    check_option("estimator", estimator, ESTIMATORS)
+    names = list(series)
+    if isinstance(random_state, Mapping):
+        missing = [n for n in names if n not in random_state]
+        if missing:
+            raise ConfigError(f"random_state has no generator for series {missing}.")
+        rngs = {n: np.random.default_rng(random_state[n]) for n in names}
+    elif isinstance(random_state, np.random.Generator):
+        rngs = dict(zip(names, random_state.spawn(len(names)), strict=True))
+    else:
+        seq = np.random.SeedSequence(random_state).spawn(len(names))
+        rngs = {n: np.random.default_rng(s) for n, s in zip(names, seq, strict=True)}
+    out: dict = {}
+    fitted: dict = {}
+    for name in names:
+        x = series[name]
+        try:
+            fitted[name] = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
+        except ConfigError:
+            raise
+        except EegctlError as exc:
+            out[name] = exc
+    groups: dict[int, list[str]] = {}
+    for name in fitted:
+        n = np.asarray(series[name]).size
+        h = default_horizon(n) if horizon is None else int(horizon)
+        groups.setdefault(h, []).append(name)
+    diags: dict = {}
+    for h, group in groups.items():
+        models = [
+            (fitted[n][0].drift_coef_, fitted[n][0].diffusion_coef_, series[n]) for n in group
+        ]
+        res = diagnose_many(
+            models, dt, random_state=[rngs[n] for n in group], n_paths=n_paths, horizon=h
+        )
+        diags.update(zip(group, res, strict=True))
+    result: dict = {}
+    for name in names:
+        if name in out:
+            result[name] = out[name]
+            continue
+        x = np.asarray(series[name], dtype=float)
+        model, other = fitted[name]
+        result[name] = _assemble(x, dt, model, other, diags[name])
+    return result

@@ -93,6 +93,15 @@ def _broadcast_u(u, n_steps: int, n_paths: int, n_dim: int) -> np.ndarray | None
     return np.broadcast_to(u, (n_steps, n_paths, n_dim))
 
 
+def _check_bound(bound, n_paths: int) -> np.ndarray | float:
+    b = np.asarray(bound, dtype=float)
+    if b.ndim == 0:
+        return float(b)
+    if b.shape != (n_paths,):
+        raise ValueError(f"bound must be a number or have shape ({n_paths},), got {b.shape}")
+    return b[:, None]
+
+
 def euler_maruyama(
     system: SDESystem,
     x0: np.ndarray,
@@ -128,9 +137,16 @@ def euler_maruyama(
     substeps : int
         Fine Euler steps per output step (``dt / substeps`` each); states are sampled every
         ``substeps`` fine steps.
-    bound : float
+    bound : float or ndarray of shape (n_paths,)
         A path whose state leaves ``|x| <= bound`` or becomes non-finite is stopped; its
-        step is recorded in ``diverged_at`` and its later states are NaN.
+        step is recorded in ``diverged_at`` and its later states are NaN. An array gives
+        each path its own bound.
+
+    Notes
+    -----
+    Systems that define ``em_step_inplace(x, u, h, dw, noise, buf)`` (e.g.
+    :class:`eegctl.simulate.systems.PolynomialSDE`) are stepped in place with preallocated
+    buffers; others through :func:`em_step`. Both give the same numbers.
 
     Returns
     -------
@@ -155,28 +171,51 @@ def euler_maruyama(
                 f"dw must have shape {(n_steps * substeps, n_paths, n_dim)}, got {dw.shape}"
             )
     u = _broadcast_u(u, n_steps, n_paths, n_dim)
+    bound_arr = _check_bound(bound, n_paths)
 
-    xs = np.full((n_steps + 1, n_paths, n_dim), np.nan)
+    xs = np.empty((n_steps + 1, n_paths, n_dim))
     noise = np.zeros((n_steps, n_paths, n_dim))
     xs[0] = x
     diverged_at = np.full(n_paths, -1, dtype=int)
     alive = np.all(np.isfinite(x), axis=1)
     diverged_at[~alive] = 0
-    for i in range(n_steps):
-        ui = None if u is None else u[i]
-        acc = np.zeros((n_paths, n_dim))
-        for s in range(substeps):
-            with np.errstate(over="ignore", invalid="ignore"):
-                x, eta = em_step(system, x, ui, h, dw[i * substeps + s])
-            acc += eta
-        bad = alive & ~(np.all(np.isfinite(x), axis=1) & np.all(np.abs(x) <= bound, axis=1))
-        if bad.any():
-            diverged_at[bad] = i + 1
-            alive &= ~bad
-            x[bad] = 0.0  # keep arithmetic finite; the recorded states stay NaN
-        xs[i + 1, alive] = x[alive]
-        noise[i, alive] = acc[alive]
-        if not alive.any():
-            break
+    x[~alive] = 0.0
+    # in-place stepping when the system offers it (no per-step allocation)
+    inplace = getattr(system, "em_step_inplace", None)
+    buf = np.empty_like(x)
+    eta = np.empty_like(x)
+    absx = np.empty_like(x)
+    within = np.empty(x.shape, dtype=bool)
+    stop = n_steps
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i in range(n_steps):
+            ui = None if u is None else u[i]
+            acc = noise[i]
+            for s in range(substeps):
+                dwi = dw[i * substeps + s]
+                if inplace is not None:
+                    inplace(x, ui, h, dwi, eta if substeps > 1 else acc, buf)
+                else:
+                    x, e = em_step(system, x, ui, h, dwi)
+                    (eta if substeps > 1 else acc)[...] = e
+                if substeps > 1:
+                    acc += eta
+            # |x| <= bound is False for NaN too; dead paths are held at 0 (always within)
+            np.abs(x, out=absx)
+            np.less_equal(absx, bound_arr, out=within)
+            if not within.all():
+                bad = alive & ~within.all(axis=1)
+                diverged_at[bad] = i + 1
+                alive &= ~bad
+                x[bad] = 0.0  # keep arithmetic finite; the recorded states stay NaN
+            xs[i + 1] = x
+            if not alive.all():
+                dead = ~alive
+                xs[i + 1, dead] = np.nan
+                acc[dead] = 0.0
+                if not alive.any():
+                    stop = i + 1
+                    break
+    xs[stop + 1 :] = np.nan
     dw_out = dw.reshape(n_steps, substeps, n_paths, n_dim).sum(axis=1)
     return SDEPaths(x=xs, noise=noise, dw=dw_out, dt=float(dt), diverged_at=diverged_at)

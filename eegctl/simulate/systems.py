@@ -54,24 +54,83 @@ class PolynomialSDE:
 
     Parameters
     ----------
-    drift_coef : sequence of float
-        Coefficients of f in the monomial basis [1, x, x^2, ...].
-    diffusion_coef : sequence of float
-        Coefficients of g^2 in the same basis. Where g^2 < 0 it is clipped at 0
-        (see :meth:`clipped`).
+    drift_coef : sequence of float, or array_like of shape (n_paths, n_coef)
+        Coefficients of f in the monomial basis [1, x, x^2, ...]. A 2-D array gives every
+        path its own polynomial (row ``p`` for path ``p``): one vectorized simulation of many
+        identified models (e.g. all channels of a recording).
+    diffusion_coef : sequence of float, or array_like of shape (n_paths, n_coef)
+        Coefficients of g^2 in the same basis (per path if 2-D). Where g^2 < 0 it is clipped
+        at 0 (see :meth:`clipped`).
+
+    Notes
+    -----
+    1-D coefficients are stored as tuples of float, 2-D ones as tuples of row tuples. With
+    per-path coefficients, ``f``, ``g2``, ``drift`` and ``diffusion`` take ``x`` whose first
+    axis is the path axis (``(n_paths,)`` or ``(n_paths, 1)``).
     """
 
-    drift_coef: tuple[float, ...]
-    diffusion_coef: tuple[float, ...]
+    drift_coef: tuple
+    diffusion_coef: tuple
     n_dim: int = field(default=1, init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "drift_coef", tuple(float(c) for c in self.drift_coef))
-        object.__setattr__(self, "diffusion_coef", tuple(float(c) for c in self.diffusion_coef))
+        arrays = []
+        for name in ("drift_coef", "diffusion_coef"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.ndim not in (1, 2) or a.shape[-1] == 0:
+                raise ValueError(
+                    f"{name} must be a sequence of coefficients or an (n_paths, n_coef) array, "
+                    f"got shape {a.shape}"
+                )
+            value = tuple(float(c) for c in a) if a.ndim == 1 else tuple(
+                tuple(float(c) for c in row) for row in a
+            )
+            object.__setattr__(self, name, value)
+            arrays.append(a)
+        rows = {a.shape[0] for a in arrays if a.ndim == 2}
+        if len(rows) > 1:
+            raise ValueError(f"per-path drift and diffusion coefficients differ in rows: {rows}")
+        # Horner terms, highest power first: floats, or (n_paths, 1) columns for per-path rows
+        object.__setattr__(self, "_drift_terms", self._terms(arrays[0]))
+        object.__setattr__(self, "_diffusion_terms", self._terms(arrays[1]))
+
+    @property
+    def n_paths(self) -> int | None:
+        """Number of per-path polynomials, or None for one polynomial shared by all paths."""
+        for c in (self.drift_coef, self.diffusion_coef):
+            if c and isinstance(c[0], tuple):
+                return len(c)
+        return None
+
+    @staticmethod
+    def _terms(a: np.ndarray) -> tuple:
+        if a.ndim == 1:
+            return tuple(float(c) for c in a[::-1])
+        return tuple(np.ascontiguousarray(a[:, k : k + 1]) for k in range(a.shape[1] - 1, -1, -1))
+
+    @staticmethod
+    def _horner(terms: tuple, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``sum c_k x^k`` by Horner into ``out`` (allocated if None); ``terms`` highest first."""
+        if out is None:
+            out = np.empty(np.broadcast_shapes(x.shape, np.shape(terms[0])), dtype=float)
+        out[...] = terms[0]
+        for c in terms[1:]:
+            out *= x
+            out += c
+        return out
+
+    def _eval(self, terms: tuple, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if isinstance(terms[0], np.ndarray):  # per-path: path axis first
+            n = terms[0].shape[0]
+            if x.ndim == 0 or x.shape[0] != n:
+                raise ValueError(f"x must have n_paths={n} rows for per-path coefficients")
+            terms = tuple(c.reshape((n,) + (1,) * (x.ndim - 1)) for c in terms)
+        return self._horner(terms, x)
 
     @staticmethod
     def _poly(coef: tuple[float, ...], x: np.ndarray) -> np.ndarray:
-        # Horner, highest power first
+        # Horner, highest power first (shared 1-D coefficients)
         out = np.zeros_like(x, dtype=float)
         for c in reversed(coef):
             out = out * x + c
@@ -79,11 +138,11 @@ class PolynomialSDE:
 
     def f(self, x: np.ndarray) -> np.ndarray:
         """Drift f(x), elementwise."""
-        return self._poly(self.drift_coef, np.asarray(x, dtype=float))
+        return self._eval(self._drift_terms, x)
 
     def g2(self, x: np.ndarray) -> np.ndarray:
         """Unclipped g^2(x), elementwise (may be negative)."""
-        return self._poly(self.diffusion_coef, np.asarray(x, dtype=float))
+        return self._eval(self._diffusion_terms, x)
 
     def clipped(self, x: np.ndarray) -> np.ndarray:
         """Boolean mask of states where g^2 < 0 was clipped at 0."""
@@ -95,3 +154,28 @@ class PolynomialSDE:
 
     def diffusion(self, x: np.ndarray) -> np.ndarray:
         return np.sqrt(np.clip(self.g2(x), 0.0, None))
+
+    def em_step_inplace(
+        self,
+        x: np.ndarray,
+        u: np.ndarray | None,
+        h: float,
+        dw: np.ndarray,
+        noise: np.ndarray,
+        buf: np.ndarray,
+    ) -> None:
+        """One Euler-Maruyama step of length ``h`` in place, without allocating.
+
+        ``x`` (n_paths, 1) is advanced; ``noise`` receives ``g(x) dw``; ``buf`` is scratch of
+        the same shape. Same arithmetic (and results) as :func:`eegctl.simulate.sde.em_step`.
+        """
+        g = self._horner(self._diffusion_terms, x, buf)
+        np.maximum(g, 0.0, out=g)
+        np.sqrt(g, out=g)
+        np.multiply(g, dw, out=noise)
+        f = self._horner(self._drift_terms, x, buf)
+        if u is not None:
+            f += u
+        f *= h
+        x += f
+        x += noise

@@ -11,7 +11,23 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ou_variance_factor", "log_rate", "richardson3"]
+__all__ = [
+    "ou_variance_factor",
+    "log_rate",
+    "richardson3",
+    "cragg_donald",
+    "map_factor_problem",
+    "MIN_FIRST_STAGE_F",
+    "MIN_MAP_T",
+]
+
+#: Weak-instrument threshold on the Cragg-Donald first-stage statistic (the Staiger-Stock
+#: "F >= 10" rule of thumb): below it the two-stage least squares slope is not trusted.
+MIN_FIRST_STAGE_F = 10.0
+#: A lag-k one-step map factor must be at least this many standard errors above 0 for its
+#: logarithm (the OU correction) to be used: then the relative error of the factor, hence the
+#: absolute error of ``ln(m) / (k dt)`` times ``k dt``, is at most 1/4.
+MIN_MAP_T = 4.0
 
 _Z_MIN = 1e-4
 
@@ -90,3 +106,58 @@ def log_rate(slope: float, lag_dt: float) -> float:
 def richardson3(c1: np.ndarray, c2: np.ndarray, c3: np.ndarray) -> np.ndarray:
     """Extrapolate lag-1, 2, 3 estimates ``c(h) = c0 + a h + b h^2 + O(h^3)`` to ``h = 0``."""
     return 3.0 * c1 - 3.0 * c2 + c3
+
+
+def cragg_donald(instruments: np.ndarray, regressors: np.ndarray) -> float:
+    """Cragg-Donald weak-instrument statistic of a two-stage least squares design.
+
+    Both arrays have shape (n_rows, p) and hold the basis ``[1, x, ...]`` (column 0 the
+    constant, which is its own instrument and is partialled out by centring). The statistic is
+    the smallest eigenvalue of ``S^{-1/2} (X^T P_Z X) S^{-1/2} / L`` with ``X``, ``Z`` the
+    centred non-constant regressors and instruments, ``P_Z`` the projection on ``Z``, ``S``
+    the first-stage residual covariance and ``L = p - 1`` instruments. With one regressor it
+    is the first-stage F statistic. Returns 0 for a rank-deficient design, ``inf`` when the
+    first stage is exact.
+    """
+    xz = np.asarray(regressors, dtype=float)[:, 1:]
+    zz = np.asarray(instruments, dtype=float)[:, 1:]
+    n, L = zz.shape
+    if L == 0 or n <= 2 * L + 1:
+        return 0.0
+    xz = xz - xz.mean(axis=0)
+    zz = zz - zz.mean(axis=0)
+    coef, *_ = np.linalg.lstsq(zz, xz, rcond=None)
+    fitted = zz @ coef
+    resid = xz - fitted
+    s = resid.T @ resid / (n - L - 1)
+    evals, evecs = np.linalg.eigh(s)
+    if evals.min() <= 1e-14 * max(evals.max(), 1e-300):
+        return float("inf") if evals.max() <= 0 else 0.0
+    s_half_inv = evecs @ np.diag(evals**-0.5) @ evecs.T
+    m = s_half_inv @ (fitted.T @ fitted) @ s_half_inv / L
+    return float(max(np.linalg.eigvalsh(m).min(), 0.0))
+
+
+def map_factor_problem(m: float, se: float, k: int, t_min: float = MIN_MAP_T) -> str | None:
+    """Why the OU log correction ``ln(m) / (k dt)`` of a lag-``k`` map factor is ill-posed.
+
+    ``m = 1 + slope * k dt`` is the fitted lag-``k`` one-step map factor of the linear term
+    (``e^{-k theta dt}`` for OU) and ``se`` its standard error. Returns None when
+    ``0 < m <= 1`` (a contraction, as for any stable linear drift) and ``m >= t_min * se``,
+    else a plain-language reason.
+    """
+    if not np.isfinite(m):
+        return f"lag-{k} map factor is not finite"
+    if m <= 0.0:
+        return (
+            f"lag-{k} map factor {m:.3g} <= 0 (1 + theta k dt <= 0: the series oscillates "
+            f"or decorrelates within {k} sample(s), which a 1-D SDE cannot represent)"
+        )
+    if m > 1.0:
+        return f"lag-{k} map factor {m:.3g} > 1 (locally unstable linear drift)"
+    if not m >= t_min * se:
+        return (
+            f"lag-{k} map factor {m:.3g} is within {t_min:g} standard errors ({se:.2g}) of 0: "
+            "its logarithm would be mostly noise"
+        )
+    return None

@@ -60,8 +60,9 @@ from sklearn.utils.validation import check_is_fitted
 from eegctl.errors import ConfigError, InputError, check_option
 
 from .basis import basis_names, format_polynomial, monomials, polyder, polyval
-from .corrections import log_rate, ou_variance_factor, richardson3
-from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv, lasso_gram
+from .corrected_drift import fit_corrected_drift
+from .corrections import ou_variance_factor
+from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv
 
 __all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
 
@@ -300,32 +301,36 @@ class KramersMoyal(BaseEstimator):
         scale = np.sqrt(np.mean(phi[tr] ** 2, axis=0)) if corrected else np.ones(deg + 1)
         scale[scale == 0] = 1.0
         phis = phi / scale
-        if block:
-            z = monomials(x[inst], deg) / scale
-            # first stage on the training rows: project the regressors on the instruments
-            b_proj = np.linalg.lstsq(z[tr], phis[tr], rcond=None)[0]
-            reg = z @ b_proj
-        else:
-            reg = phis
-
         lags = range(1, (_N_LAGS if corrected else 1) + 1)
         s0 = int(j[0])
         xj = x[s0 : s0 + n_rows]
         rates = [(x[s0 + k : s0 + k + n_rows] - xj) / (k * dt) for k in lags]
-        reg_tr = reg[tr]
-        gram = reg_tr.T @ reg_tr / n_train
-        bs = [reg_tr.T @ r[tr] / n_train for r in rates]
-        res1 = lasso_cv(reg_tr, rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
-        per_lag = [res1.coef]
         if corrected:
-            alpha1 = np.array([res1.alpha])
-            per_lag += [lasso_gram(gram[None], b[None], alpha1)[0, 0] for b in bs[1:]]
-        drift, map_coef = self._combine(per_lag, scale, dt)
-        drift = self._threshold(drift, phi[tr])
-        if corrected and self.refit:
-            drift, map_coef = self._refit_drift(drift, gram, bs, scale, dt, phi[tr])
-        if not corrected:
-            map_coef = drift
+            dfit = fit_corrected_drift(
+                phis,
+                monomials(x[inst], deg) / scale if block else None,
+                rates,
+                n_train,
+                scale,
+                dt,
+                phi[tr],
+                threshold=lambda c: self._threshold(c, phi[tr]),
+                refit=bool(self.refit),
+                cv=int(self.cv),
+                n_alphas=int(self.n_alphas),
+            )
+            drift, map_coef, alpha1 = dfit.drift, dfit.map_coef, dfit.alpha
+            corrections = dfit.corrections
+        else:
+            res1 = lasso_cv(phis[tr], rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
+            drift = self._threshold(res1.coef / scale, phi[tr])
+            map_coef, alpha1 = drift, res1.alpha
+            corrections = {
+                "drift": "naive",
+                "instrument": "none (OLS)",
+                "fallbacks": [],
+                "summary": "none: the paper's naive estimator",
+            }
 
         y1 = rates[0]
         y2 = self._diffusion_target(x, j, dt, y1, map_coef, drift)
@@ -340,7 +345,8 @@ class KramersMoyal(BaseEstimator):
         self.drift_coef_ = drift
         self.drift_map_coef_ = map_coef
         self.diffusion_coef_ = diffusion
-        self.drift_alpha_ = res1.alpha
+        self.drift_alpha_ = alpha1
+        self.corrections_ = corrections
         self.diffusion_alpha_ = res2.alpha
         self.n_train_ = n_train
         self.n_test_ = n_rows - n_train
@@ -352,38 +358,6 @@ class KramersMoyal(BaseEstimator):
             "test": _rmse((y2 - fit2)[n_train:]),
         }
         return self
-
-    def _combine(self, per_lag, scale, dt) -> tuple[np.ndarray, np.ndarray]:
-        """Per-lag scaled coefficients -> (drift, lag-1 map), see the module docstring."""
-        per_lag = [np.asarray(c, dtype=float) / scale for c in per_lag]
-        map_coef = per_lag[0].copy()
-        if self.estimator != "corrected":
-            return map_coef.copy(), map_coef
-        for k, c in enumerate(per_lag, start=1):
-            c[1] = log_rate(c[1], k * dt)
-        return richardson3(*per_lag), map_coef
-
-    def _refit_drift(self, drift, gram, bs, scale, dt, design):
-        """Least-squares refit on the thresholded support, repeated until it is stable
-        (sequentially thresholded least squares, the debiasing step of STLSQ/SINDy)."""
-        map_coef = None
-        for _ in range(drift.size):
-            support = np.flatnonzero(drift != 0.0)
-            if support.size == 0:
-                return drift, np.zeros_like(drift)
-            g = gram[np.ix_(support, support)]
-            per_lag = []
-            for b in bs:
-                c = np.zeros_like(drift)
-                c[support] = _lstsq_gram(g, b[support])
-                per_lag.append(c)
-            new, map_coef = self._combine(per_lag, scale, dt)
-            new[drift == 0.0] = 0.0
-            new = self._threshold(new, design)
-            if np.array_equal(new != 0.0, drift != 0.0):
-                return new, map_coef
-            drift = new
-        return drift, map_coef
 
     def _refit_diffusion(self, coef, phis_tr, y_tr, scale, design):
         """Least-squares refit of g^2 on its thresholded support (as for the drift)."""
@@ -469,4 +443,5 @@ class KramersMoyal(BaseEstimator):
             "block_size": int(self.block_size),
             "drift": part(self.drift_coef_, self.drift_alpha_, self.drift_rmse_),
             "diffusion": part(self.diffusion_coef_, self.diffusion_alpha_, self.diffusion_rmse_),
+            "corrections": self.corrections_,
         }

@@ -77,8 +77,9 @@ def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
     return write_text_atomic(path, json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
-def write_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> Path:
-    """Write a compressed ``.npz`` of named arrays atomically."""
+def write_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray], *, compress: bool = False) -> Path:
+    """Write an ``.npz`` of named arrays atomically (uncompressed by default: fast)."""
+    save = np.savez_compressed if compress else np.savez
     with atomic_open(path, "wb") as fh:
-        np.savez_compressed(fh, **{k: np.asarray(v) for k, v in arrays.items()})
+        save(fh, **{k: np.asarray(v) for k, v in arrays.items()})
     return Path(path)

@@ -42,14 +42,15 @@ class IdentifyConfig:
     """Kramers-Moyal identification (METHOD.md section 2).
 
     estimator: corrected (default; dt- and block-average-aware) | paper (the naive method);
-    threshold: relative sparsity threshold; test_size: the held-out tail (paper 300/1500);
+    threshold: relative sparsity threshold (None: the estimator's default, 0.1 for corrected
+    with its least-squares refit, 1e-3 for paper); test_size: the held-out tail (paper 300/1500);
     regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
     paths of the identified SDE used by the diagnostics.
     """
 
     estimator: str = "corrected"
     degree: int = 3
-    threshold: float = 1e-3
+    threshold: float | None = None
     n_alphas: int = 100
     cv: int = 5
     test_size: float = 0.2

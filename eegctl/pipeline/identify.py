@@ -78,10 +78,12 @@ def identify_channel(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: in
 def _channel_arrays(fit) -> dict[str, np.ndarray]:
     """The per-channel series the report plots (targets, fits, simulated paths)."""
     t, o = fit.targets, fit.other_targets
+    f32 = np.float32  # plotting precision keeps an hour-long result small
     return {
-        "index": t.index, "x": t.x, "f_true": t.y1, "f_fit": t.y1_fit, "f": t.f,
-        "g2_true": t.y2, "g2_fit": t.y2_fit, "n_train": np.array(t.n_train),
-        "other_index": o.index, "other_f": o.f, "other_g2_fit": o.y2_fit, "simulated": fit.simulated[:, :4],
+        "index": t.index.astype(np.int32), "f_true": t.y1.astype(f32), "f": t.f.astype(f32),
+        "g2_true": t.y2.astype(f32), "g2_fit": t.y2_fit.astype(f32), "n_train": np.array(t.n_train),
+        "other_index": o.index.astype(np.int32), "other_f": o.f.astype(f32), "other_g2_fit": o.y2_fit.astype(f32),
+        "simulated": fit.simulated[:, :4].astype(f32),
     }
 
 
@@ -124,6 +126,7 @@ def run_identify(
     summary: str | os.PathLike | None = None,
     out: str | os.PathLike = "reports",
     report: bool = True,
+    save_arrays: bool = True,
     show_identifiers: bool = False,
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
@@ -144,6 +147,9 @@ def run_identify(
         Output root; results go to ``out/<stem>/identify/``.
     report : bool
         Also render ``report.html``.
+    save_arrays : bool
+        Save the plotted series (``arrays.npz``) beside the result; needed by the report
+        (a batch that only wants the table turns it off).
     progress : callable(done, total), optional
 
     Raises
@@ -163,7 +169,8 @@ def run_identify(
     seeds = np.random.SeedSequence(cfg.seed).spawn(len(prep.ch_names))
     channels_out: dict = {}
     skipped: dict = {}
-    arrays: dict = {"overview": prep.raw_overview, "overview_normalized": prep.data, "time": prep.times}
+    arrays: dict = {"overview": prep.raw_overview.astype(np.float32),
+                    "overview_normalized": prep.data.astype(np.float32), "time": prep.times}
     onset = prep.onset_index
     for i, name in enumerate(prep.ch_names):
         if progress:
@@ -216,7 +223,8 @@ def run_identify(
         "skipped": skipped,
     }
     folder = output_dir(out, Path(info.path).stem, "identify")
-    write_npz_atomic(folder / "arrays.npz", arrays)
+    if save_arrays or report:
+        write_npz_atomic(folder / "arrays.npz", arrays)
     result_path = write_json_atomic(folder / "result.json", result)
     report_path = None
     if report:

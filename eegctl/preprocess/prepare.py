@@ -13,7 +13,7 @@ from eegctl.errors import InputError
 from eegctl.io.annotations import Seizure, find_seizures
 from eegctl.io.edf import RecordingInfo, read_info, read_recording, resolve_channels
 
-from .transforms import block_average, normalize
+from .transforms import apply_normalization, block_average, normalization_params
 from .window import Window, choose_window
 
 __all__ = ["Prepared", "prepare_recording"]
@@ -120,13 +120,23 @@ def prepare_recording(
         n_samples=n_samples, onset_sample=onset_sample,
     )
     rec = read_recording(info, names, tmin=window.start_s, tmax=window.stop_s)
-    raw = rec.data
-    nonfinite_counts = np.count_nonzero(~np.isfinite(raw), axis=0)
-    bad = nonfinite_counts > 0
-    clean = np.where(np.isfinite(raw), raw, 0.0) if bad.any() else raw
-    normed, flat = normalize(clean, normalization)
-    data = block_average(normed, downsample)
-    overview = block_average(clean, downsample)
+    raw = rec.data  # (n_times, n_channels) microvolts, a view of the loader's array
+    # Non-finite samples: min/max propagate NaN and inf, so a cheap reduction finds them.
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.isfinite(raw.min(axis=0)) & np.isfinite(raw.max(axis=0)))
+    nonfinite_counts = np.zeros(raw.shape[1], dtype=int)
+    if bad.any():
+        raw = raw.copy()
+        for j in np.flatnonzero(bad):
+            col_bad = ~np.isfinite(raw[:, j])
+            nonfinite_counts[j] = int(col_bad.sum())
+            raw[col_bad, j] = 0.0
+    # Block averaging commutes with the per-channel affine normalization, so the window is
+    # averaged first and normalized after, with statistics from the full-rate samples: the
+    # same numbers as normalize-then-average, without a full-size copy.
+    center, scale, flat = normalization_params(raw, normalization)
+    overview = block_average(raw, downsample)
+    data = apply_normalization(overview, center, scale, flat)
     if bad.any():
         data[:, bad] = np.nan
     if data.shape[0] < 2:

@@ -6,7 +6,7 @@ import numpy as np
 
 from eegctl.errors import check_option
 
-__all__ = ["NORMALIZATIONS", "normalize", "block_average"]
+__all__ = ["NORMALIZATIONS", "normalize", "normalization_params", "apply_normalization", "block_average"]
 
 NORMALIZATIONS = ("minmax", "zscore", "none")
 
@@ -28,23 +28,37 @@ def normalize(x: np.ndarray, method: str = "minmax") -> tuple[np.ndarray, np.nda
     flat : ndarray of bool, shape (n_channels,)
         Channels with no spread, which cannot be normalized.
     """
+    center, scale, flat = normalization_params(x, method)
+    return apply_normalization(x, center, scale, flat), flat
+
+
+def normalization_params(x: np.ndarray, method: str = "minmax") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-channel affine normalization ``y = (x - center) / scale`` without copying ``x``.
+
+    Returns ``(center, scale, flat)`` for each column; flat columns get scale 1 (and are set
+    to 0 by :func:`apply_normalization`). Because the map is affine it commutes with block
+    averaging: normalizing then averaging equals averaging then normalizing.
+    """
     check_option("normalize", method, NORMALIZATIONS)
     x = np.asarray(x, dtype=float)
-    if method == "none":
-        spread = np.ptp(x, axis=0)
-        return x.copy(), ~(spread > 0)
     if method == "minmax":
         lo, hi = x.min(axis=0), x.max(axis=0)
-        spread = hi - lo
-        flat = ~(spread > 0)
-        scale = np.where(flat, 1.0, spread)
-        y = (x - (lo + hi) / 2) / scale
+        center, spread = (lo + hi) / 2, hi - lo
+    elif method == "zscore":
+        center, spread = x.mean(axis=0), x.std(axis=0)
     else:
-        mu, sd = x.mean(axis=0), x.std(axis=0)
-        flat = ~(sd > 0)
-        y = (x - mu) / np.where(flat, 1.0, sd)
-    y[:, flat] = 0.0
-    return y, flat
+        center, spread = np.zeros(x.shape[1]), np.ptp(x, axis=0)
+        flat = ~(spread > 0)
+        return center, np.ones(x.shape[1]), flat
+    flat = ~(spread > 0)
+    return center, np.where(flat, 1.0, spread), flat
+
+
+def apply_normalization(y: np.ndarray, center: np.ndarray, scale: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """``(y - center) / scale`` per column, flat columns set to 0 (a new array)."""
+    out = (np.asarray(y, dtype=float) - center) / scale
+    out[:, flat] = 0.0
+    return out
 
 
 def block_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -60,4 +74,8 @@ def block_average(x: np.ndarray, n: int) -> np.ndarray:
         return np.asarray(x)
     x = np.asarray(x)
     m = x.shape[0] // n
+    if x.ndim == 2 and x.flags.f_contiguous and not x.flags.c_contiguous:
+        # samples-first view of channels-first memory (what the loader returns): average
+        # along the contiguous axis without copying the whole array
+        return x.T[:, : m * n].reshape(x.shape[1], m, n).mean(axis=2).T
     return x[: m * n].reshape((m, n) + x.shape[1:]).mean(axis=1)

@@ -136,13 +136,14 @@ def _channel_figure(ch: str, d: dict, arrays: dict, i: int, dt: float):
     sim = a["simulated"]
     ax = axes[1, 1]
     ts = np.arange(sim.shape[0]) * dt
-    ax.plot(np.arange(a["x"].size) * dt, a["x"], lw=0.6, color="0.4", label="data")
+    xdata = arrays["overview_normalized"][:, i]
+    ax.plot(np.arange(xdata.size) * dt, xdata, lw=0.6, color="0.4", label="data")
     for j in range(min(2, sim.shape[1])):
         ok = np.isfinite(sim[:, j])
         ax.plot(ts[ok], sim[ok, j], lw=0.8, color=PALETTE[2 + j], label=f"simulated path {j + 1}")
     ax.set(xlabel="time in window (s)", ylabel="x (normalized)", title="Data vs simulated identified SDE")
     ax.legend(fontsize=7, loc="upper right")
-    return fig, bw, a
+    return fig, bw, {**a, "x": arrays["overview_normalized"][a["index"], i]}
 
 
 def render_identify(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:

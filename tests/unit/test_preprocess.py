@@ -66,3 +66,15 @@ def test_prepare_eegmmidb_dt(eegmmidb_s001):
     p = prepare_recording(eegmmidb_s001, ["Cz"])
     assert p.dt == pytest.approx(0.1)
     assert p.data.shape == (1250, 1)
+
+
+def test_average_then_normalize_equals_normalize_then_average():
+    from eegctl.preprocess.transforms import apply_normalization, normalization_params
+
+    rng = np.random.default_rng(5)
+    x = np.asfortranarray(rng.normal(size=(1600, 3)) * [10, 50, 1])  # samples-first view, like the loader's
+    for method in ("minmax", "zscore", "none"):
+        direct = block_average(normalize(x, method)[0], 16)
+        c, s, flat = normalization_params(x, method)
+        np.testing.assert_allclose(apply_normalization(block_average(x, 16), c, s, flat), direct, atol=1e-12)
+    np.testing.assert_allclose(block_average(x, 16), block_average(np.ascontiguousarray(x), 16), atol=1e-12)

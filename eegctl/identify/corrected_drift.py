@@ -1,0 +1,287 @@
+"""Drift of the ``corrected`` Kramers-Moyal estimator, with checked corrections and fallbacks.
+
+Method of :mod:`eegctl.identify.kramers_moyal` (Cheng, Gao, Duan 2025, arXiv 2505.09327,
+corrected for finite ``dt`` and block averaging). Each correction is applied only when it is
+well posed on the series at hand; otherwise the next, simpler method is used. Real EEG holds
+oscillations (alpha, seizure rhythms) that a 1-D SDE cannot represent: lag-2/3
+autocorrelations can be small or negative and the previous sample can be a weak instrument,
+and then the multi-lag corrections amplify noise without bound.
+
+Candidates, in order (the first that passes its checks is used)::
+
+    1. multi-lag, 2SLS   (block_size > 1 and a strong instrument only)
+    2. lag-1,     2SLS   (block_size > 1 and a strong instrument only)
+    3. multi-lag, OLS
+    4. lag-1,     OLS
+    5. naive,     OLS    (lag-1 rate, no log correction: always well posed)
+
+Checks:
+
+- *instrument* (2SLS): the Cragg-Donald first-stage statistic of the basis at ``X_{i+1}`` on
+  the basis at ``X_i`` must be >= :data:`~eegctl.identify.corrections.MIN_FIRST_STAGE_F`;
+- *log correction* of lag ``k`` (multi-lag: k = 1, 2, 3; lag-1: k = 1): the map factor
+  ``m_k = 1 + c_k k dt`` of the linear coefficient ``c_k`` must be in ``(0, 1]`` and at least
+  :data:`~eegctl.identify.corrections.MIN_MAP_T` standard errors above 0 (i.i.d. least-squares
+  standard error; it understates the error of overlapping lag-2/3 increments, so the check is
+  lenient there);
+- *extrapolation* (multi-lag): the Richardson step may not change ``f`` (RMS over the training
+  data) by more than the lag-1 OU correction itself changed it. For a linear drift the
+  extrapolation should change nothing (the log correction is exact), so a larger change is
+  noise; for a nonlinear drift both are ``O(dt)`` effects of the same size.
+
+Every check runs again after the least-squares refit of the thresholded support (the
+coefficients then change); a candidate failing it there is rejected too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .corrections import MIN_FIRST_STAGE_F, cragg_donald, log_rate, map_factor_problem, richardson3
+from .lasso_cv import LassoCVResult, lasso_cv, lasso_gram
+
+__all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "CANDIDATES"]
+
+N_LAGS = 3
+#: (instrumented, method) in the order tried.
+CANDIDATES = (
+    (True, "multi-lag"),
+    (True, "lag-1"),
+    (False, "multi-lag"),
+    (False, "lag-1"),
+    (False, "naive"),
+)
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a**2))) if a.size else 0.0
+
+
+def _solve(g: np.ndarray, b: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(g, b)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(g, b, rcond=None)[0]
+
+
+@dataclass
+class DriftDesign:
+    """Gram statistics of one drift design (2SLS or OLS) on the training rows (scaled basis).
+
+    ``gram = R^T R / n`` and ``bs[k] = R^T r_k / n`` with ``R`` the second-stage regressors
+    (projected for 2SLS) and ``r_k`` the lag-``k`` rate; ``gpp``, ``bp``, ``rr`` the same with
+    the actual regressors, for residual variances.
+    """
+
+    instrumented: bool
+    gram: np.ndarray
+    bs: list
+    gpp: np.ndarray
+    bp: list
+    rr: list
+    n: int
+    lasso: LassoCVResult | None = None
+    per_lag: list = field(default_factory=list)
+
+    @classmethod
+    def build(cls, reg_tr, phis_tr, rates_tr, instrumented, cv, n_alphas) -> DriftDesign:
+        n = reg_tr.shape[0]
+        d = cls(
+            instrumented=instrumented,
+            gram=reg_tr.T @ reg_tr / n,
+            bs=[reg_tr.T @ r / n for r in rates_tr],
+            gpp=phis_tr.T @ phis_tr / n,
+            bp=[phis_tr.T @ r / n for r in rates_tr],
+            rr=[float(r @ r) / n for r in rates_tr],
+            n=n,
+        )
+        d.lasso = lasso_cv(reg_tr, rates_tr[0], cv=cv, n_alphas=n_alphas)
+        alpha = np.array([d.lasso.alpha])
+        d.per_lag = [d.lasso.coef] + [
+            lasso_gram(d.gram[None], b[None], alpha)[0, 0] for b in d.bs[1:]
+        ]
+        return d
+
+    def lstsq(self, support: np.ndarray) -> list:
+        """Per-lag least-squares coefficients (scaled basis) on ``support``."""
+        out = []
+        g = self.gram[np.ix_(support, support)]
+        for b in self.bs:
+            c = np.zeros(self.gram.shape[0])
+            c[support] = _solve(g, b[support])
+            out.append(c)
+        return out
+
+    def se_linear(self, per_lag: list, support: np.ndarray) -> list:
+        """Standard error of each lag's linear coefficient (scaled basis), i.i.d. errors."""
+        if 1 not in support:
+            return [0.0] * len(per_lag)
+        pos = int(np.flatnonzero(support == 1)[0])
+        inv = np.linalg.pinv(self.gram[np.ix_(support, support)])[pos, pos]
+        out = []
+        for c, bp, rr in zip(per_lag, self.bp, self.rr, strict=False):
+            s2 = max(rr - 2.0 * c @ bp + c @ self.gpp @ c, 0.0)
+            out.append(float(np.sqrt(s2 * max(inv, 0.0) / self.n)))
+        return out
+
+
+@dataclass(frozen=True)
+class DriftFit:
+    """Outcome of :func:`fit_corrected_drift`: drift and lag-1 map coefficients (original
+    basis), the CV penalty, and ``corrections`` (JSON-ready record of what was applied)."""
+
+    drift: np.ndarray
+    map_coef: np.ndarray
+    alpha: float
+    corrections: dict
+
+
+def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
+    """Combine per-lag scaled coefficients by ``method``; return (drift, map, problem, m)."""
+    c = [np.asarray(v, dtype=float) / scale for v in per_lag]
+    map_coef = c[0].copy()
+    if method == "naive":
+        return map_coef.copy(), map_coef, None, []
+    lags = N_LAGS if method == "multi-lag" else 1
+    se = design.se_linear(per_lag[:lags], support)
+    factors = []
+    for k in range(1, lags + 1):
+        m = 1.0 + c[k - 1][1] * k * dt
+        factors.append(float(m))
+        problem = map_factor_problem(m, se[k - 1] / scale[1] * k * dt, k)
+        if problem:
+            return None, None, problem, factors
+    logc = [v.copy() for v in c[:lags]]
+    for k, v in enumerate(logc, start=1):
+        v[1] = log_rate(v[1], k * dt)
+    if method == "lag-1":
+        return logc[0], map_coef, None, factors
+    drift = richardson3(*logc)
+    d_ex = _rms(design_tr @ (drift - logc[0]))
+    d_log = _rms(design_tr @ (logc[0] - c[0]))
+    if not d_ex <= d_log:
+        return None, None, (
+            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), more than the lag-1 "
+            f"OU correction itself ({d_log:.3g})"
+        ), factors
+    return drift, map_coef, None, factors
+
+
+def _try(design, method, scale, dt, design_tr, threshold: Callable, refit: bool):
+    """Fit one candidate: Lasso per lag, combine, threshold, STLSQ refit (checks each time)."""
+    p = scale.size
+    full = np.arange(p)
+    drift, map_coef, problem, factors = _evaluate(
+        design.per_lag, full, design, method, scale, dt, design_tr
+    )
+    if problem:
+        return None, problem, factors
+    drift = threshold(drift)
+    if not refit:
+        return (drift, map_coef), None, factors
+    for _ in range(p):
+        support = np.flatnonzero(drift != 0.0)
+        if support.size == 0:
+            return (drift, np.zeros_like(drift)), None, factors
+        new, map_coef, problem, factors = _evaluate(
+            design.lstsq(support), support, design, method, scale, dt, design_tr
+        )
+        if problem:
+            return None, f"after the least-squares refit, {problem}", factors
+        new[drift == 0.0] = 0.0
+        new = threshold(new)
+        if np.array_equal(new != 0.0, drift != 0.0):
+            return (new, map_coef), None, factors
+        drift = new
+    return (drift, map_coef), None, factors
+
+
+def fit_corrected_drift(
+    phis: np.ndarray,
+    inst: np.ndarray | None,
+    rates: list,
+    n_train: int,
+    scale: np.ndarray,
+    dt: float,
+    design_tr: np.ndarray,
+    *,
+    threshold: Callable[[np.ndarray], np.ndarray],
+    refit: bool,
+    cv: int,
+    n_alphas: int,
+) -> DriftFit:
+    """Corrected drift with the fallback order of the module docstring.
+
+    Parameters
+    ----------
+    phis : ndarray, shape (n_rows, p)
+        Scaled basis at the regressor samples ``X_j``.
+    inst : ndarray, shape (n_rows, p), or None
+        Scaled basis at the instrument samples ``X_{j-1}`` (block averages), else None.
+    rates : list of ndarray, shape (n_rows,)
+        Lag-1..3 rates ``(X_{j+k} - X_j) / (k dt)``.
+    n_train : int
+        Training rows (the first ``n_train``).
+    scale : ndarray, shape (p,)
+        Column scales (coefficients are divided by them).
+    dt : float
+        Sampling interval, s.
+    design_tr : ndarray, shape (n_train, p)
+        Unscaled basis on the training rows (RMS of f and the threshold).
+    threshold : callable
+        Zeroes small coefficients (original basis).
+    """
+    tr = slice(0, n_train)
+    rates_tr = [r[tr] for r in rates]
+    record: dict = {"instrument": None, "first_stage_cd": None, "fallbacks": []}
+    designs: dict = {}
+    if inst is not None:
+        cd = cragg_donald(inst[tr], phis[tr])
+        record["first_stage_cd"] = cd
+        if cd >= MIN_FIRST_STAGE_F:
+            b_proj = np.linalg.lstsq(inst[tr], phis[tr], rcond=None)[0]
+            designs[True] = DriftDesign.build(
+                inst[tr] @ b_proj, phis[tr], rates_tr, True, cv, n_alphas
+            )
+        else:
+            record["fallbacks"].append(
+                f"2SLS (block averages): weak instrument, Cragg-Donald first-stage statistic "
+                f"{cd:.3g} < {MIN_FIRST_STAGE_F:g}; ordinary least squares used, so the "
+                "block-average bias of the drift is not removed"
+            )
+    for instrumented, method in CANDIDATES:
+        if instrumented and True not in designs:
+            continue
+        if not instrumented and False not in designs:
+            designs[False] = DriftDesign.build(phis[tr], phis[tr], rates_tr, False, cv, n_alphas)
+        design = designs[instrumented]
+        out, problem, factors = _try(design, method, scale, dt, design_tr, threshold, refit)
+        label = f"{method}, {'2SLS' if instrumented else 'OLS'}"
+        if problem is None:
+            drift, map_coef = out
+            record.update(
+                drift=method,
+                instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
+                map_factors=factors,
+                summary=_summary(method, instrumented, inst is not None, record["fallbacks"]),
+            )
+            return DriftFit(drift, map_coef, float(design.lasso.alpha), record)
+        record["fallbacks"].append(f"{label}: {problem}")
+    raise AssertionError("the naive candidate always succeeds")  # pragma: no cover
+
+
+def _summary(method, instrumented, block, fallbacks) -> str:
+    what = {
+        "multi-lag": "lag-1..3 OU log correction and extrapolation to lag 0",
+        "lag-1": "lag-1 OU log correction only",
+        "naive": "no finite-dt correction (naive lag-1 rate)",
+    }[method]
+    inst = ""
+    if block:
+        inst = ", block averages instrumented" if instrumented else ", block averages NOT instrumented"
+    n = len(fallbacks)
+    fb = f" ({n} correction(s) ill-posed, see fallbacks)" if n else ""
+    return f"drift: {what}{inst}{fb}"

@@ -1,0 +1,57 @@
+"""Metrics: RMSE definition, causal floor, distribution distances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eegctl.evaluate import (
+    amplitude_ratio,
+    causal_floor,
+    causal_floor_additive,
+    kde_overlap,
+    rmse,
+    wasserstein_1,
+)
+
+
+def test_rmse_skips_the_start_state_and_averages_components():
+    e = np.array([[100.0, 100.0], [1.0, 3.0], [1.0, 3.0]])
+    r = rmse(e)
+    assert r["total"] == pytest.approx(np.sqrt((1 + 9) / 2))
+    np.testing.assert_allclose(r["per_component"], [1.0, 3.0])
+    e3 = np.stack([e, 2 * e], axis=1)  # (time, paths, dim)
+    r3 = rmse(e3)
+    np.testing.assert_allclose(r3["total"], [np.sqrt(5), 2 * np.sqrt(5)])
+    assert r3["per_component"].shape == (2, 2)
+
+
+def test_causal_floor_formula_and_realized_agree_for_additive_noise():
+    sigma, dt, k = np.array([1.0, 2.0]), 0.02, 0.5
+    f = causal_floor_additive(sigma, dt, k)
+    np.testing.assert_allclose(f, sigma * np.sqrt(dt) / np.sqrt(1 - k**2))
+    noise = np.random.default_rng(0).standard_normal((200_000, 2)) * sigma * np.sqrt(dt)
+    real = causal_floor(noise, k)
+    np.testing.assert_allclose(real["per_component"], f, rtol=0.01)
+    assert real["total"] == pytest.approx(np.sqrt(np.mean(f**2)), rel=0.01)
+
+
+def test_ar1_error_reaches_the_floor():
+    k, n = 0.5, 200_000
+    eta = np.random.default_rng(1).standard_normal((n, 1)) * 0.1
+    e = np.zeros((n + 1, 1))
+    for i in range(n):
+        e[i + 1] = k * e[i] + eta[i]
+    assert rmse(e)["total"] == pytest.approx(causal_floor(eta, k)["total"], rel=0.01)
+
+
+def test_distribution_metrics():
+    rng = np.random.default_rng(2)
+    a = rng.normal(0, 1, 4000)
+    assert wasserstein_1(a, a + 0.5) == pytest.approx(0.5, abs=1e-9)
+    ov, bw = kde_overlap(a, rng.normal(0, 1, 4000))
+    assert ov > 0.9 and bw > 0
+    ov2, _ = kde_overlap(a, a + 20)
+    assert ov2 < 0.01
+    assert np.isnan(wasserstein_1(np.array([np.nan]), a))
+    np.testing.assert_allclose(amplitude_ratio(3 * a[:, None], a[:, None]), [3.0])

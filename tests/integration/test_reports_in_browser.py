@@ -1,0 +1,55 @@
+"""Every command's real report, opened in headless Chromium as a reader would."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from report_helpers import browser_problems, check_in_browser, find_chromium
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def chromium() -> str:
+    exe = find_chromium()
+    if exe is None:
+        msg = "chromium is not installed (apt-get install chromium); the report browser tests cannot run"
+        if os.environ.get("CI"):
+            pytest.fail(msg + " and CI is set: CI must install it.")
+        pytest.skip(msg)
+    return exe
+
+
+@pytest.fixture(scope="module")
+def reports(sample_edf, tmp_path_factory) -> dict:
+    from eegctl.pipeline.control import run_control
+    from eegctl.pipeline.identify import run_identify
+
+    out = tmp_path_factory.mktemp("reports")
+    ident = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=out)
+    ctrl = run_control(sample_edf, "FP1-F7", model=ident.result_path, out=out)
+    found = {"identify": ident.report_path, "control": ctrl.report_path}
+    try:
+        from eegctl.pipeline.validate import run_validate
+    except ImportError:
+        pass
+    else:
+        found["validate"] = run_validate(["low-noise"], seeds=1, out_dir=out)
+        if found["validate"].suffix != ".html":
+            found["validate"] = found["validate"].parent / "report.html" if found["validate"].is_file() else found["validate"] / "report.html"
+    return found
+
+
+@pytest.mark.parametrize("kind", ["identify", "control", "validate"])
+def test_report_in_browser(kind, reports, chromium, tmp_path):
+    if kind not in reports:
+        pytest.skip(f"the {kind} stage is not part of this build")
+    html = reports[kind]
+    info = check_in_browser(html, tmp_path / f"{kind}.png", full_page_path=tmp_path / f"{kind}-full.png", chromium=chromium)
+    assert browser_problems(info, min_images=1) == []
+    assert all(im["naturalWidth"] > 0 for im in info["images"])
+    assert info["external_requests"] == [] and info["console_errors"] == []
+    assert (tmp_path / f"{kind}.png").stat().st_size > 10_000
+    text = html.read_text()
+    assert "Summary" in text and "Provenance" in text

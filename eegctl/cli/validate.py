@@ -1,0 +1,111 @@
+"""``eegctl validate`` and ``eegctl run``: the Van der Pol validation of S-NGRC control."""
+
+from __future__ import annotations
+
+import json
+from enum import Enum
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from eegctl.cli.common import command_line, progress_bar
+
+
+class Case(str, Enum):
+    low_noise = "low-noise"
+    ngrc_vs_sngrc = "ngrc-vs-sngrc"
+    robustness = "robustness"
+    multiplicative = "multiplicative"
+
+
+class ValidateNoiseMode(str, Enum):
+    oracle = "oracle"
+    causal = "causal"
+    both = "both"
+
+
+def _fmt(v, spec: str = ".4g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _print_summary(result_json: Path) -> None:
+    from eegctl.cli.main import console
+
+    result = json.loads(result_json.read_text(encoding="utf-8"))
+    table = Table(title="Van der Pol validation (RMSE over the controlled states, mean ± std over seeds)")
+    for col in ("case", "setting", "model", "mode", "RMSE", "causal floor", "paper", "diverged"):
+        table.add_column(col, justify="right" if col in ("RMSE", "causal floor", "paper", "diverged") else "left")
+    for case, entries in result["cases"].items():
+        for e in entries:
+            p = e["params"]
+            setting = f"s1={p['s1']:g} s2={p['s2']:g} eps={p['eps']:g}"
+            for model, modes in e["models"].items():
+                for mode, st in modes.items():
+                    r = st["rmse"]["total"]
+                    rm = "-" if r["mean"] is None else f"{r['mean']:.4g} ± {r['std']:.2g}"
+                    floor = _fmt(e["causal_floor"]) if mode == "causal" else "-"
+                    paper = _fmt(e.get("paper")) if model == "sngrc" else "-"
+                    div = f"{st['diverged']}/{p['n_seeds']}"
+                    if st["diverged_at"]:
+                        div += f" (steps {', '.join(map(str, st['diverged_at']))})"
+                    label = "S-NGRC" if model == "sngrc" else "NG-RC"
+                    table.add_row(case, setting, label, mode, rm, floor, paper, div)
+    console.print(table)
+    console.print("'paper' = the value the paper reports (not our result).", highlight=False)
+    report = result_json.parent / "report.html"
+    console.print(f"result: {result_json}", highlight=False)
+    if report.exists():
+        console.print(f"report: {report}", highlight=False)
+
+
+def validate(
+    cases: list[Case] | None = typer.Argument(None, help="Cases to run (default: all four).", show_default=False),
+    seeds: int = typer.Option(5, "--seeds", min=1, help="Independent seeds per setting."),
+    noise_mode: ValidateNoiseMode = typer.Option(
+        ValidateNoiseMode.both, "--noise-mode", help="S-NGRC noise feature at control time (NG-RC is always causal)."
+    ),
+    gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 (default 0.5)."),
+    dt: float | None = typer.Option(None, "--dt", help="Time step in seconds (default 0.02)."),
+    out: Path = typer.Option(Path("reports"), "--out", help="Output folder; files go to OUT/validate/."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Processes running settings in parallel (same results)."),
+) -> None:
+    """Validate S-NGRC control on the stochastic Van der Pol cases of the paper.
+
+    Writes OUT/validate/result.json, arrays.npz and report.html.
+
+    Example: eegctl validate ngrc-vs-sngrc --seeds 10 --noise-mode causal --gain 0.5
+    """
+    from eegctl.pipeline.validate import run_validate
+
+    names = [c.value for c in cases] if cases else None
+    with progress_bar("validating") as update:
+        path = run_validate(
+            names, seeds=seeds, noise_mode=noise_mode.value, gain=gain, dt=dt, out_dir=out,
+            progress=update, command_line=command_line(), workers=workers,
+        )
+    _print_summary(path)
+
+
+def run(
+    pipeline: Path = typer.Argument(..., help="Pipeline TOML file (e.g. pipelines/low-noise.toml).", show_default=False),
+    set_: list[str] | None = typer.Option(
+        None, "--set", help="Override a setting: KEY=VALUE with a dotted key (repeatable)."
+    ),
+    out: Path | None = typer.Option(None, "--out", help="Output folder (default: execution.out_dir of the file)."),
+) -> None:
+    """Run a pipeline file: defaults < file < --set overrides.
+
+    Example: eegctl run pipelines/ngrc-vs-sngrc.toml --set n_seeds=10 --set control.gain=0
+    """
+    from eegctl.pipeline.validate import run_pipeline
+
+    with progress_bar("running pipeline") as update:
+        path = run_pipeline(pipeline, list(set_ or []), out_dir=out, progress=update,
+                            command_line=command_line())
+    _print_summary(path)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("validate")(validate)
+    app.command("run")(run)

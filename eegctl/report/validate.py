@@ -1,0 +1,253 @@
+"""Report of ``eegctl validate`` / ``eegctl run``: rendered from result.json + arrays.npz only."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from eegctl.report.html import Report
+from eegctl.report.style import PALETTE, figure
+
+__all__ = ["render_validate"]
+
+_LABEL = {"sngrc": "S-NGRC", "ngrc": "NG-RC"}
+
+
+def _finite_rows(a: np.ndarray) -> np.ndarray:
+    """Rows up to (excluding) the first non-finite one (no NaN reaches a plot)."""
+    a = np.asarray(a, dtype=float)
+    bad = ~np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=1)
+    return a[: int(np.argmax(bad))] if bad.any() else a
+
+
+def _mean(st: dict, key: str = "total"):
+    return st["rmse"][key]["mean"]
+
+
+def _fmt(v, spec=".4g") -> str:
+    return "n/a" if v is None else format(v, spec)
+
+
+def _phase(sec, arr, case, dt):
+    fig, ax = figure(1, 2, figsize=(9.0, 3.6))
+    orig, pert, des = (_finite_rows(arr[f"{case}__{k}"]) for k in ("original", "perturbed", "x_des"))
+    ax[0].plot(orig[:, 0], orig[:, 1], color=PALETTE[0], lw=0.8, label="original (u = 0)")
+    ax[0].plot(pert[:, 0], pert[:, 1], color=PALETTE[1], lw=0.6, alpha=0.8, label="perturbed (training)")
+    ax[0].set(xlabel="x (a.u.)", ylabel="y (a.u.)", title="Training run: original vs perturbed")
+    ax[0].legend(loc="upper right", fontsize=7)
+    ax[1].plot(des[:, 0], des[:, 1], color=PALETTE[2], lw=1.0)
+    ax[1].set(xlabel="x (a.u.)", ylabel="y (a.u.)", title="Desired trajectory (1.2x, 0.8x, 0.5x cycle)")
+    sec.figure(fig, alt=f"Phase portraits (x against y) of the original, perturbed and desired "
+               f"trajectories of case {case}.",
+               caption=f"Phase portraits; representative seed {int(arr[f'{case}__seed'])}, dt = {dt} s.")
+
+
+def _perturbation(sec, arr, case, dt):
+    u = arr[f"{case}__perturbation"]
+    t = np.arange(u.shape[0]) * dt
+    fig, ax = figure(2, 1, sharex=True, figsize=(9.0, 4.0))
+    for j, name in enumerate(("u1 (drives x)", "u2 (drives y)")):
+        ax[j].plot(t, u[:, j], color=PALETTE[j], lw=0.5)
+        ax[j].set(ylabel=f"{name} (a.u./s)")
+    ax[0].set_title("Training perturbation signals")
+    ax[1].set_xlabel("time since the end of the discarded transient (s)")
+    sec.figure(fig, alt=f"Time series of the two training perturbation signals of case {case}.")
+
+
+def _onestep(sec, arr, case):
+    fig, ax = figure(1, 2, figsize=(9.0, 3.4), sharey=True)
+    for j, comp in enumerate("xy"):
+        for k, m in enumerate(("sngrc", "ngrc")):
+            e = np.abs(arr[f"{case}__onestep_err_{m}"][:, j])
+            ax[j].semilogy(np.arange(e.size), np.maximum(e, 1e-17), lw=0.6, color=PALETTE[k], label=_LABEL[m])
+        ax[j].set(xlabel="test sample", ylabel=f"|error in {comp}| (a.u.)",
+                  title=f"One-step prediction error, {comp}")
+    ax[0].legend(fontsize=7)
+    sec.figure(fig, alt=f"Absolute one-step prediction errors of S-NGRC and NG-RC on the 500 test "
+               f"samples of case {case}, log scale.",
+               caption="Floored at 1e-17 for the log scale; S-NGRC with the exact noise feature is exact to rounding.")
+
+
+def _control(sec, arr, case, dt, params, mode):
+    key = f"{case}__ctrl_sngrc_{mode}"
+    if f"{key}_x" not in arr:
+        return
+    x, u, e = arr[f"{key}_x"], arr[f"{key}_u"], arr[f"{key}_e"]
+    des = arr[f"{case}__x_des"]
+    t0 = params["control_start"]
+    n = _finite_rows(x).shape[0]
+    t = (t0 + np.arange(x.shape[0])) * dt
+    fig, ax = figure(4, 1, sharex=True, figsize=(9.0, 8.0))
+    for j, comp in enumerate("xy"):
+        ax[j].plot(t[:n], des[:n, j], color="black", lw=0.8, label="desired")
+        ax[j].plot(t[:n], x[:n, j], color=PALETTE[0], lw=0.6, label=f"controlled (S-NGRC, {mode})")
+        ax[j].set(ylabel=f"{comp} (a.u.)")
+    ax[0].legend(fontsize=7, loc="upper right")
+    for j in range(2):
+        ax[2].plot(t[: max(n - 1, 0)], u[: max(n - 1, 0), j], lw=0.6, color=PALETTE[j], label=f"u{j + 1}")
+        ax[3].plot(t[:n], e[:n, j], lw=0.6, color=PALETTE[j], label=f"e_{'xy'[j]}")
+    ax[2].set(ylabel="control u (a.u./s)")
+    ax[3].set(ylabel="error e = x - x_des (a.u.)", xlabel="time (s)")
+    ax[2].legend(fontsize=7)
+    ax[3].legend(fontsize=7)
+    for a in ax:
+        for s in params["switches"]:
+            a.axvline(s * dt, color="grey", ls="--", lw=0.8)
+    ax[0].set_title(f"Control of case {case}: S-NGRC, noise mode {mode}, k = {params['gain']}")
+    sec.figure(fig, alt=f"Time series of x, y, control u and error e under S-NGRC {mode} control "
+               f"for case {case}; dashed lines mark the switch times.",
+               caption="Dashed vertical lines: desired-trajectory switches (unknown to the controller).")
+
+
+def _divergence(sec, arr, case, dt, params):
+    if f"{case}__ngrc_div_x" not in arr:
+        sec.text("NG-RC did not diverge in any seed of this setting.")
+        return
+    x = _finite_rows(arr[f"{case}__ngrc_div_x"])
+    sn = _finite_rows(arr[f"{case}__ngrc_div_sngrc_x"])
+    des = arr[f"{case}__ngrc_div_x_des"]
+    step = int(arr[f"{case}__ngrc_div_step"])
+    seed = int(arr[f"{case}__ngrc_div_seed"])
+    n_show = min(des.shape[0], max(4 * step, 60))
+    t = np.arange(n_show)
+    fig, ax = figure(2, 1, sharex=True, figsize=(9.0, 5.0))
+    for j, comp in enumerate("xy"):
+        ax[j].plot(t, des[:n_show, j], color="black", lw=0.9, label="desired")
+        ax[j].plot(t[: min(n_show, sn.shape[0])], sn[:n_show, j], color=PALETTE[0], lw=0.8, label="S-NGRC (causal)")
+        m = min(n_show, x.shape[0])
+        ax[j].plot(t[:m], x[:m, j], color=PALETTE[1], lw=1.2, label="NG-RC (causal)")
+        ax[j].axvline(step, color=PALETTE[1], ls=":", lw=1.0)
+        ax[j].set(ylabel=f"{comp} (a.u.)")
+        lim = 1.5 * np.nanmax(np.abs(des[:n_show, j])) + 1
+        ax[j].set_ylim(-lim, lim)
+    ax[0].legend(fontsize=7)
+    ax[0].set_title(f"NG-RC diverges at control step {step} (seed {seed}); S-NGRC keeps tracking")
+    ax[1].set_xlabel(f"control step (dt = {dt} s)")
+    sec.figure(fig, alt=f"NG-RC and S-NGRC controlled trajectories of seed {seed}; NG-RC leaves the "
+               f"plot range and diverges at control step {step}.",
+               caption="Dotted line: the step at which NG-RC left the divergence bound.")
+
+
+def _robustness(rep, entries):
+    rows = []
+    for e in entries:
+        st = e["models"]["sngrc"].get("causal")
+        if st is None:
+            return
+        p = e["params"]
+        rows.append({"sigma": p["s1"], "eps": p["eps"], "total": _mean(st), "x": _mean(st, "x"),
+                     "y": _mean(st, "y"), "floor": e["causal_floor"]})
+    df = pd.DataFrame(rows)
+    sec = rep.section("Robustness over noise level and time-scale ratio")
+    sigmas, epss = sorted(df.sigma.unique()), sorted(df.eps.unique(), reverse=True)
+    fig, ax = figure(1, 3, figsize=(10.0, 3.4))
+    for a, comp in zip(ax, ("total", "x", "y"), strict=True):
+        grid = df.pivot(index="eps", columns="sigma", values=comp).loc[epss, sigmas]
+        im = a.imshow(grid.to_numpy(dtype=float), cmap="viridis", aspect="auto")
+        a.grid(False)
+        a.set_xticks(range(len(sigmas)), [f"{s:g}" for s in sigmas])
+        a.set_yticks(range(len(epss)), [f"{v:g}" for v in epss])
+        for (r, c), v in np.ndenumerate(grid.to_numpy(dtype=float)):
+            a.text(c, r, f"{v:.3f}", ha="center", va="center", fontsize=7, color="white" if v < grid.to_numpy().mean() else "black")
+        a.set(xlabel="sigma = s1 = s2 (1/sqrt(s))", ylabel="eps", title=f"{comp} RMSE (a.u.)")
+        fig.colorbar(im, ax=a, shrink=0.8)
+    sec.figure(fig, alt="Heatmaps of the S-NGRC causal control RMSE (total, x, y) over sigma and eps.",
+               caption="S-NGRC, causal noise mode, mean over seeds.")
+    fig, ax = figure(1, 2, figsize=(9.0, 3.4))
+    for a, ev in zip(ax, (0.5, 0.1), strict=True):
+        sub = df[np.isclose(df.eps, ev)].sort_values("sigma")
+        for k, comp in enumerate(("total", "x", "y")):
+            a.plot(sub.sigma, sub[comp], marker="o", color=PALETTE[k], label=f"{comp} RMSE")
+        a.plot(sub.sigma, sub.floor, ls="--", color="black", label="causal floor (total)")
+        a.set(xlabel="sigma (1/sqrt(s))", ylabel="RMSE (a.u.)", title=f"RMSE against sigma, eps = {ev:g}")
+        a.legend(fontsize=7)
+    sec.figure(fig, alt="RMSE of S-NGRC causal control against sigma for eps 0.5 and 0.1, with the causal floor.")
+    sec.csv_export("robustness", df, "S-NGRC causal RMSE per (sigma, eps) cell")
+
+
+def _table_rows(result) -> list[dict]:
+    rows = []
+    for case, entries in result["cases"].items():
+        for e in entries:
+            p = e["params"]
+            m = e["models"]
+            orc = m["sngrc"].get("oracle")
+            cau = m["sngrc"].get("causal")
+            ng = m["ngrc"].get("causal")
+            rows.append({
+                "case": case,
+                "s1": p["s1"], "s2": p["s2"], "eps": p["eps"], "noise": p["noise"], "k": p["gain"],
+                "paper RMSE (reported)": e.get("paper"),
+                "ours S-NGRC oracle": _mean(orc) if orc else None,
+                "ours S-NGRC causal": _mean(cau) if cau else None,
+                "causal floor": e["causal_floor"],
+                "causal / floor": (_mean(cau) / e["causal_floor"]) if cau and _mean(cau) else None,
+                "ours NG-RC causal": _mean(ng) if ng else None,
+                "NG-RC diverged": f"{ng['diverged']}/{p['n_seeds']}" if ng else "n/a",
+                "seeds excluded": len(e["seeds_excluded"]["training_diverged"]) + len(e["seeds_excluded"]["precontrol_diverged"]),
+            })
+    return rows
+
+
+def render_validate(result_dir: Path, *, out: Path | None = None, show_identifiers: bool = False) -> Path:
+    """Render ``report.html`` from ``result_dir/result.json`` and ``arrays.npz``.
+
+    Returns the path of the written report.
+    """
+    result_dir = Path(result_dir)
+    result = json.loads((result_dir / "result.json").read_text(encoding="utf-8"))
+    npz = result_dir / "arrays.npz"
+    arr = {}
+    if npz.exists():
+        with np.load(npz, allow_pickle=False) as data:
+            arr = {k: data[k] for k in data.files}
+    rep = Report("Van der Pol validation of S-NGRC control", "validate", result,
+                 show_identifiers=show_identifiers)
+    rows = _table_rows(result)
+    warnings = []
+    for r in rows:
+        if r["seeds excluded"]:
+            warnings.append(f"{r['case']} (s1={r['s1']}, eps={r['eps']}): {r['seeds excluded']} seed(s) "
+                            "excluded because the uncontrolled simulated plant blew up numerically.")
+    n_div = [r for r in rows if r["NG-RC diverged"] not in ("n/a",) and not r["NG-RC diverged"].startswith("0/")]
+    paras = [
+        "This report tests the control method on a simulated oscillator (stochastic Van der Pol) where "
+        "the true system is known. A model (S-NGRC) learns from a perturbed trajectory how the control "
+        "input moves the system; a controller then uses it to make the system follow a target trajectory.",
+        "Two ways of using the model are shown. 'Oracle' knows the random kick of the coming step, which "
+        "is only possible in a simulation; 'causal' does not, as in any real use. A causal controller "
+        "cannot do better than the 'causal floor' (the size of the unpredictable random kicks); the "
+        "table compares our result with it and with the value the paper reports.",
+    ]
+    if n_div:
+        paras.append("The conventional model without the noise feature (NG-RC) lost control (diverged) in "
+                     + "; ".join(f"{r['case']} {r['NG-RC diverged']} seeds" for r in n_div) + ".")
+    rep.summary(paras, warnings)
+    sec = rep.section("Paper vs ours")
+    sec.text("RMSE over the states reached under control (X_t0+1 .. X_end), sqrt of the mean over time "
+             "and components, mean over seeds (diverged seeds excluded and counted). 'paper' is the value "
+             "the paper reports, not a result of this run.")
+    sec.table(rows, caption="Paper vs ours (oracle) vs ours (causal) vs causal floor")
+    sec.csv_export("summary", pd.DataFrame(rows), "one row per case and setting")
+    for case, entries in result["cases"].items():
+        if not entries:
+            continue
+        cfg = result.get("config", {}).get("cases", {}).get(case, {})
+        dt = entries[0]["params"]["dt"]
+        csec = rep.section(f"Case {case}")
+        csec.text(f"Setting shown: s1 = {entries[0]['params']['s1']}, s2 = {entries[0]['params']['s2']}, "
+                  f"eps = {entries[0]['params']['eps']}, noise {entries[0]['params']['noise']}, "
+                  f"training perturbation {entries[0]['params']['perturbation']}, base seed {cfg.get('seed')}.")
+        if f"{case}__original" in arr:
+            _phase(csec, arr, case, dt)
+            _perturbation(csec, arr, case, dt)
+            _onestep(csec, arr, case)
+            for mode in ("causal", "oracle"):
+                _control(csec, arr, case, dt, entries[0]["params"], mode)
+            _divergence(csec, arr, case, dt, entries[0]["params"])
+        if len(entries) > 1:
+            _robustness(rep, entries)
+    return rep.write(out if out is not None else result_dir / "report.html")

@@ -109,7 +109,7 @@ class ControlSection:
     switches: tuple[int, ...] = (1100, 1500)
     end: int = 2000
     scales: tuple[float, ...] = (1.2, 0.8, 0.5)
-    gain: float = 0.5
+    gain: float = 0.0
     u_max: float = float("inf")
     trigger: float = 0.0
     noise_modes: tuple[Literal["oracle", "causal"], ...] = ("oracle", "causal")

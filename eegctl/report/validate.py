@@ -192,6 +192,30 @@ def _table_rows(result) -> list[dict]:
     return rows
 
 
+def _outcome_sentence(result: dict) -> str:
+    """One plain sentence of what S-NGRC achieved in this run, over every case and setting."""
+    oracle, ratios, diverged, n, gains = [], [], 0, 0, set()
+    for entries in result["cases"].values():
+        for e in entries:
+            n += 1
+            gains.add(e["params"].get("gain"))
+            sn = e["models"]["sngrc"]
+            if "oracle" in sn and sn["oracle"]["rmse"]["total"]["mean"] is not None:
+                oracle.append(sn["oracle"]["rmse"]["total"]["mean"])
+            if "causal" in sn:
+                diverged += sn["causal"]["diverged"]
+                if sn["causal"]["rmse"]["total"]["mean"] is not None and e.get("causal_floor"):
+                    ratios.append(sn["causal"]["rmse"]["total"]["mean"] / e["causal_floor"])
+    parts = [f"Over {n} setting(s):"]
+    if oracle:
+        parts.append(f"oracle control reached an RMSE of at most {max(oracle):.2g} (gain k = "
+                     f"{', '.join(str(g) for g in sorted(gains, key=str))});")
+    if ratios:
+        parts.append(f"causal control landed at {min(ratios):.3f}-{max(ratios):.3f} times the causal floor;")
+    parts.append(f"S-NGRC lost control in {diverged} seed(s).")
+    return " ".join(parts)
+
+
 def render_validate(result_dir: Path, *, out: Path | None = None, show_identifiers: bool = False) -> Path:
     """Render ``report.html`` from ``result_dir/result.json`` and ``arrays.npz``.
 
@@ -222,9 +246,10 @@ def render_validate(result_dir: Path, *, out: Path | None = None, show_identifie
         "cannot do better than the 'causal floor' (the size of the unpredictable random kicks); the "
         "table compares our result with it and with the value the paper reports.",
     ]
+    paras.append(_outcome_sentence(result))
     if n_div:
         paras.append("The conventional model without the noise feature (NG-RC) lost control (diverged) in "
-                     + "; ".join(f"{r['case']} {r['NG-RC diverged']} seeds" for r in n_div) + ".")
+                     + "; ".join(f"{r['case']} (s1={r['s1']}, eps={r['eps']}) {r['NG-RC diverged']} seeds" for r in n_div) + ".")
     rep.summary(paras, warnings)
     sec = rep.section("Paper vs ours")
     sec.text("RMSE over the states reached under control (X_t0+1 .. X_end), sqrt of the mean over time "

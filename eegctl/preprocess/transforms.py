@@ -74,8 +74,12 @@ def block_average(x: np.ndarray, n: int) -> np.ndarray:
         return np.asarray(x)
     x = np.asarray(x)
     m = x.shape[0] // n
+    weights = np.full(n, 1.0 / n)
     if x.ndim == 2 and x.flags.f_contiguous and not x.flags.c_contiguous:
         # samples-first view of channels-first memory (what the loader returns): average
-        # along the contiguous axis without copying the whole array
-        return x.T[:, : m * n].reshape(x.shape[1], m, n).mean(axis=2).T
+        # along the contiguous axis, as one BLAS matrix-vector product, without a copy
+        blocks = x.T[:, : m * n].reshape(-1, n)
+        return (blocks @ weights).reshape(x.shape[1], m).T
+    if x.ndim == 2 and x.flags.c_contiguous:
+        return np.einsum("mnc,n->mc", x[: m * n].reshape(m, n, x.shape[1]), weights)
     return x[: m * n].reshape((m, n) + x.shape[1:]).mean(axis=1)

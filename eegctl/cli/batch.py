@@ -1,0 +1,88 @@
+"""``eegctl batch``: many recordings on Dask distributed, resumable, with a cohort report."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+
+import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from eegctl.cli.common import Estimator, command_line, drop_none
+
+
+class Stage(str, Enum):  # noqa: UP042 (as eegctl.cli.common)
+    identify = "identify"
+    control = "control"
+
+
+def batch(
+    inputs: list[str] = typer.Argument(..., help="EDF files, folders (searched recursively) or quoted globs.", show_default=False),
+    stage: Stage = typer.Option(Stage.identify, "--stage", help="What to run on each recording."),
+    channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel (repeatable; default: all EEG channels)."),
+    regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
+    scheduler: str | None = typer.Option(None, "--scheduler", help="Running Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)."),
+    workers: int | None = typer.Option(None, "--workers", min=1, help="Local cluster worker processes [default: one per core]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [pipeline default corrected]."),
+    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
+    out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
+    force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),
+    no_report: bool = typer.Option(False, "--no-report", help="Skip the cohort report.html."),
+) -> None:
+    """Run identify (or control) over many recordings on Dask; resumable; cohort report.
+
+    Exit code 0 when every recording succeeded, 1 when some failed (listed in OUT/batch/failures.csv).
+
+    Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
+    """
+    from eegctl.cli.main import console, err_console
+    from eegctl.pipeline.batch import run_batch
+    from eegctl.pipeline.identify import load_eeg_config
+
+    data = drop_none({"identify": {"estimator": estimator, "regimes": True if regimes else None}})
+    cfg = load_eeg_config(config, data=data)
+    counts = {"done": 0, "skipped": 0, "failed": 0}
+    with Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
+        TimeRemainingColumn(), console=err_console, transient=True, disable=not err_console.is_terminal,
+    ) as bar:
+        task = bar.add_task("starting the cluster", total=None)
+
+        def on_outcome(o) -> None:
+            counts[o.status] += 1
+            if o.status == "failed":
+                bar.console.print(f"failed: {Path(o.path).name} ({o.stage}): {o.error}", markup=False, highlight=False)
+            bar.update(task, description=f"done {counts['done']}, reused {counts['skipped']}, failed {counts['failed']}")
+
+        def progress(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        res = run_batch(
+            inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
+            n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
+            command_line=command_line(),
+        )
+    c = res.counts
+    console.print(
+        f"batch: {c['total']} recording(s) on {res.n_workers} worker(s) ({res.scheduler}) in {res.seconds:.1f} s: "
+        f"{c['done']} done, {c['skipped']} skipped (already done), {c['failed']} failed",
+        highlight=False, markup=False,
+    )
+    console.print(f"results: {res.results_dir}", highlight=False, markup=False)
+    if c["failed"]:
+        console.print(f"failures: {res.failures_path}", highlight=False, markup=False)
+    if res.report_path:
+        console.print(f"report: {res.report_path}", highlight=False, markup=False)
+    if res.exit_code:
+        raise typer.Exit(code=res.exit_code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("batch")(batch)

@@ -1,0 +1,216 @@
+"""The cohort report of a batch: rendered from ``OUT/batch/result.json`` and its Parquet rows alone.
+
+Shows the coefficient distributions across recordings, pre-ictal vs ictal per coefficient, the
+share of degenerate models (the simulated model collapses or blows up), the failures and the
+batch's provenance. Nothing is recomputed: every number is read from the saved rows.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .html import Report
+from .render import read_result_json
+from .style import PALETTE, figure, kde_plot
+
+__all__ = ["render_batch", "load_rows"]
+
+DEGENERATE = ("collapses", "blows up")
+_REGIME_COLORS = {"window": PALETTE[0], "pre-ictal": PALETTE[2], "ictal": PALETTE[3]}
+
+
+def load_rows(result_dir: str | os.PathLike, result: dict) -> pd.DataFrame:
+    """The rows of the recordings this batch holds (done or skipped), with its config hash."""
+    folder = Path(result_dir) / result["batch"].get("results_dir", "results")
+    frames = []
+    for rec in result["recordings"]:
+        name = rec.get("results_file")
+        if rec["status"] in ("done", "skipped") and name and (folder / name).is_file():
+            frames.append(pd.read_parquet(folder / name))
+    if not frames:
+        return pd.DataFrame(columns=["recording", "recording_name", "channel", "regime", "skipped", "verdict"])
+    rows = pd.concat(frames, ignore_index=True)
+    return rows[rows["config_hash"] == result["batch"]["config_hash"]].reset_index(drop=True)
+
+
+def _coef_columns(rows: pd.DataFrame) -> list[str]:
+    cols = [c for c in rows.columns if c.startswith(("drift_c", "diffusion_c"))]
+    return sorted(cols, key=lambda c: (not c.startswith("drift"), int(c.rsplit("c", 1)[1])))
+
+
+def _label(col: str) -> str:
+    part, k = col.rsplit("_c", 1)
+    term = "1" if k == "0" else ("x" if k == "1" else f"x^{k}")
+    return f"{'f' if part == 'drift' else 'g^2'}: coefficient of {term}"
+
+
+def _summary(rep: Report, result: dict, fitted: pd.DataFrame) -> None:
+    b = result["batch"]
+    c = b["counts"]
+    paras = [
+        f"{c['total']} recording(s) through the {b['stage']} stage on {b['n_workers']} worker(s) "
+        f"({b['scheduler']}) in {b['seconds']:.1f} s: {c['done']} computed now, {c['skipped']} already done "
+        f"with the same input file and configuration (reused), {c['failed']} failed.",
+    ]
+    warnings = []
+    if len(fitted):
+        for regime, grp in fitted.groupby("regime", sort=False):
+            share = grp["verdict"].isin(DEGENERATE).mean()
+            paras.append(
+                f"{regime}: {len(grp)} channel model(s) from {grp['recording'].nunique()} recording(s); "
+                f"{100 * share:.1f} % are degenerate (the simulated model collapses or blows up)."
+            )
+            if share > 0:
+                warnings.append(f"{100 * share:.1f} % of the {regime} models are degenerate: they cannot stand in for the recording in simulation or control.")
+        neg = fitted["negative_g2_fraction"].fillna(0) > 0 if "negative_g2_fraction" in fitted else pd.Series(dtype=bool)
+        if neg.any():
+            warnings.append(f"{int(neg.sum())} model(s) have a fitted g^2 that is negative on part of the data; simulations clip it at 0.")
+    if c["failed"]:
+        warnings.append(f"{c['failed']} recording(s) failed (see Failures and failures.csv); they are not in the cohort figures.")
+    rep.summary(paras, warnings)
+
+
+def _recordings(rep: Report, result: dict) -> None:
+    sec = rep.section("Recordings")
+    table = [{"recording": Path(r["path"]).name, "status": r["status"], "rows": r["n_rows"],
+              "task time (s)": r["seconds"], "worker": r["worker"], "worker peak RSS (MiB)": r["peak_rss_mb"]}
+             for r in result["recordings"]]
+    sec.text("One task per recording. Task time is measured on the worker; the worker's peak resident memory "
+             "is its whole process so far (Python, libraries and the largest recording it has held).")
+    sec.table(table, caption="Recordings of this batch")
+
+
+def _distributions(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
+    sec = rep.section("Coefficient distributions across recordings")
+    win = fitted[fitted["regime"] == "window"]
+    if win.empty:
+        sec.text("No fitted channel model: nothing to show.")
+        return
+    sec.text("Each value is one channel of one recording over the analysis window (the paper's layout). "
+             "f(x) = sum_k a_k x^k is the drift and g^2(x) = sum_k b_k x^k the squared diffusion of dX = f dt + g dW, "
+             "with X the normalized signal.")
+    ncols = len(coefs) // 2
+    fig, axes = figure(2, ncols, figsize=(9.0, 5.8), squeeze=False)
+    hidden = 0
+    for ax, col in zip(axes.ravel(), coefs, strict=False):
+        values, n_out = _inliers(win[col])
+        hidden += n_out
+        kde_plot(ax, {"window": values}, xlabel=_label(col), colors=_REGIME_COLORS)
+        ax.set_title(f"{n_out} far outlier(s) not drawn" if n_out else "", fontsize=8)
+        ax.legend(fontsize=7)
+    sec.figure(fig, alt=f"Kernel density of each of the {len(coefs)} drift and diffusion coefficients across {len(win)} channel models.",
+               caption="Gaussian KDE per coefficient (bandwidth by Scott's rule, h in the legend) across channels and "
+                       f"recordings (analysis window); {hidden} far outlier(s) (beyond 5 IQR from the quartiles) are not "
+                       "drawn but are in the table below and in the data.")
+    stats = [{"coefficient": _label(c), "n": int(win[c].notna().sum()), "median": win[c].median(),
+              "25 %": win[c].quantile(0.25), "75 %": win[c].quantile(0.75), "share zero": float((win[c] == 0).mean())}
+             for c in coefs]
+    sec.table(stats, caption="Coefficient statistics (analysis window)")
+
+
+def _regimes(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
+    sec = rep.section("Pre-ictal vs ictal")
+    reg = fitted[fitted["regime"].isin(["pre-ictal", "ictal"])]
+    if reg.empty:
+        sec.text("No regime fits in this batch (run it with --regimes on recordings with a seizure inside the window).")
+        return
+    ncols = len(coefs) // 2
+    fig, axes = figure(2, ncols, figsize=(9.0, 5.8), squeeze=False)
+    for ax, col in zip(axes.ravel(), coefs, strict=False):
+        data = [reg.loc[reg["regime"] == r, col].dropna().to_numpy() for r in ("pre-ictal", "ictal")]
+        box = ax.boxplot(data, tick_labels=["pre-ictal", "ictal"], patch_artist=True, widths=0.55)
+        for patch, r in zip(box["boxes"], ("pre-ictal", "ictal"), strict=True):
+            patch.set_facecolor(_REGIME_COLORS[r])
+            patch.set_alpha(0.45)
+        ax.set_title(_label(col), fontsize=8)
+        both = np.concatenate(data) if any(d.size for d in data) else np.zeros(1)
+        iqr = float(np.subtract(*np.percentile(both, [75, 25])))
+        spread = float(np.max(np.abs(both)))
+        if spread > 100 * max(iqr, 1e-12):  # outliers span orders of magnitude: symmetric log axis
+            ax.set_yscale("symlog", linthresh=max(iqr, 1e-6))
+            ax.set_title(_label(col) + " (symlog)", fontsize=8)
+    sec.figure(fig, alt="Box plots of each coefficient, pre-ictal next to ictal, across channels and recordings.",
+               caption="Box: quartiles; line: median; whiskers: 1.5 IQR; dots: beyond. Panels marked symlog use a "
+                       "symmetric-log axis (linear within one IQR of 0) because outliers span orders of magnitude.")
+    paired = reg.pivot_table(index=["recording", "channel"], columns="regime", values=coefs, aggfunc="first")
+    table = []
+    for c in coefs:
+        pre = reg.loc[reg["regime"] == "pre-ictal", c]
+        ict = reg.loc[reg["regime"] == "ictal", c]
+        change = (paired[(c, "ictal")] - paired[(c, "pre-ictal")]).dropna() if (c, "ictal") in paired and (c, "pre-ictal") in paired else pd.Series(dtype=float)
+        table.append({"coefficient": _label(c), "median pre-ictal": pre.median(), "median ictal": ict.median(),
+                      "pairs": int(change.size), "median change (ictal - pre-ictal)": change.median() if change.size else None,
+                      "share increased": float((change > 0).mean()) if change.size else None})
+    sec.table(table, caption="Per coefficient: medians per regime and the change within the same recording and channel")
+
+
+def _verdicts(rep: Report, fitted: pd.DataFrame) -> None:
+    sec = rep.section("Degenerate models")
+    if fitted.empty:
+        sec.text("No fitted channel model.")
+        return
+    counts = pd.crosstab(fitted["regime"], fitted["verdict"])
+    counts["share degenerate"] = fitted.groupby("regime")["verdict"].apply(lambda v: float(v.isin(DEGENERATE).mean()))
+    sec.text("Verdict of the diagnostics of each identified model (simulated paths of the fitted SDE): 'collapses' "
+             "and 'blows up' mark degenerate models, which cannot generate EEG-like signals.")
+    sec.table(counts.rename_axis("regime"), caption="Model verdicts per regime")
+
+
+def render_batch(result_dir: str | os.PathLike, out: str | os.PathLike | None = None, *, show_identifiers: bool = False) -> Path:
+    """Render the cohort report of a batch from ``result.json`` and its Parquet rows.
+
+    Parameters
+    ----------
+    result_dir : path
+        ``OUT/batch`` (holding ``result.json`` and ``results/``).
+    out : path, optional
+        Default ``report.html`` in ``result_dir``.
+    show_identifiers : bool
+        Unused (a batch result holds no EDF header identifiers); kept for the renderer interface.
+    """
+    result_dir = Path(result_dir)
+    result = read_result_json(result_dir)
+    rows = load_rows(result_dir, result)
+    fitted = rows[rows["skipped"].isna()] if "skipped" in rows else rows
+    coefs = _coef_columns(rows)
+    rep = Report(f"Batch of {result['batch']['counts']['total']} recordings ({result['batch']['stage']})", "batch",
+                 result, show_identifiers=show_identifiers, result_path=result_dir / "result.json")
+    _summary(rep, result, fitted)
+    _recordings(rep, result)
+    if coefs:
+        _distributions(rep, fitted, coefs)
+        _regimes(rep, fitted, coefs)
+    if "verdict" in fitted:
+        _verdicts(rep, fitted)
+    sec = rep.section("Failures")
+    if result["failures"]:
+        sec.table(result["failures"], caption="Recordings that failed (also in failures.csv)")
+    else:
+        sec.text("No recording failed.")
+    skipped = rows[rows["skipped"].notna()] if "skipped" in rows else rows.iloc[:0]
+    if len(skipped):
+        sec.table(skipped[["recording_name", "channel", "regime", "skipped"]], caption="Channels and regimes not modelled")
+    data = rep.section("Data")
+    data.text("The rows behind this report are the Parquet files in results/ (one per recording, one row per "
+              "recording x channel x regime); read them with pandas.read_parquet('results').")
+    data.csv_export("batch_rows", rows, "all rows of this batch")
+    target = Path(out) if out is not None else result_dir / "report.html"
+    rep.write(target)
+    return target
+
+
+
+def _inliers(values: pd.Series) -> tuple[np.ndarray, int]:
+    """Finite values within 5 IQR of the quartiles (for drawing), and how many were left out."""
+    a = values.to_numpy(dtype=float)
+    a = a[np.isfinite(a)]
+    if a.size < 4:
+        return a, 0
+    q1, q3 = np.percentile(a, [25, 75])
+    iqr = q3 - q1
+    keep = (a >= q1 - 5 * iqr) & (a <= q3 + 5 * iqr)
+    return a[keep], int((~keep).sum())

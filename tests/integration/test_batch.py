@@ -1,0 +1,242 @@
+"""eegctl batch on a LocalCluster of 2 workers: rows, failures, cohort report, CLI in-process."""
+
+from __future__ import annotations
+
+import datetime as dt
+import importlib
+import json
+import logging
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import psutil
+import pytest
+
+from eegctl.errors import InputError
+from eegctl.io.edf_write import SummaryEntry, write_chbmit_summary, write_edf
+from eegctl.pipeline.batch import (
+    config_hash,
+    expand_inputs,
+    identify_rows,
+    read_manifest,
+    run_batch,
+)
+from eegctl.pipeline.identify import load_eeg_config, run_identify
+from eegctl.simulate.eeg_model import generate_sample
+from tests.helpers import ROOT
+
+CHANNELS = ["FP1-F7", "F7-T7"]
+#: Cheaper identification settings (these tests check the batch machinery, not the science).
+FAST = {"n_alphas": 20, "cv": 3, "diagnostic_paths": 5}
+
+
+def make_cohort(folder: Path, n: int = 3, duration_s: float = 60.0, corrupt: bool = True) -> list[Path]:
+    """``n`` generated CHB-MIT-like recordings (seeds 100..) + their summary (+ one corrupt file)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    entries, paths = [], []
+    for i in range(n):
+        data, names, meta = generate_sample(seed=100 + i, duration_s=duration_s)
+        name = f"chb98_{i + 1:02d}.edf"
+        paths.append(write_edf(folder / name, data, meta["sfreq"], names))
+        entries.append(SummaryEntry(name, dt.time(9, 0, 0), meta["duration_s"], ((meta["onset_s"], meta["offset_s"]),)))
+    write_chbmit_summary(folder / "chb98-summary.txt", entries, sfreq=meta["sfreq"], ch_names=names)
+    if corrupt:
+        good = (folder / "chb98_01.edf").read_bytes()
+        (folder / "chb98_99.edf").write_bytes(good[:256] + b"\x00" * 100)  # header only, truncated
+    return paths
+
+
+def _alive_worker(p: psutil.Process) -> bool:
+    """A live child that is not multiprocessing's own helper (resource tracker / forkserver)."""
+    try:
+        cmd = " ".join(p.cmdline())
+        return p.status() != psutil.STATUS_ZOMBIE and "resource_tracker" not in cmd and "forkserver" not in cmd
+    except psutil.NoSuchProcess:
+        return False
+
+
+def fast_toml(folder: Path) -> Path:
+    """A pipeline file with :data:`FAST` identification settings (for the CLI)."""
+    path = folder / "fast.toml"
+    path.write_text("[identify]\n" + "".join(f"{k} = {v}\n" for k, v in FAST.items()))
+    return path
+
+
+def child_processes(allowed: set[int] = frozenset()) -> list[psutil.Process]:
+    """Live children of this process other than ``allowed`` pids, after a short grace period."""
+    deadline = time.monotonic() + 10
+    while True:
+        kids = [p for p in psutil.Process().children(recursive=True) if p.pid not in allowed and _alive_worker(p)]
+        if not kids or time.monotonic() > deadline:
+            return kids
+        time.sleep(0.2)
+
+
+@pytest.fixture(scope="module")
+def cohort(tmp_path_factory) -> tuple[Path, list[Path]]:
+    folder = tmp_path_factory.mktemp("cohort")
+    return folder, make_cohort(folder)
+
+
+@contextmanager
+def local_cluster(n_workers: int = 2):
+    """A LocalCluster of single-threaded worker processes (eegctl imported on each), then shut down."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, scheduler_kwargs={"dashboard": False},
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        client.run(importlib.import_module, "eegctl.pipeline.identify")
+        yield cluster.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    with local_cluster(2) as address:
+        yield address
+
+
+@pytest.fixture(scope="module")
+def batch_run(cohort, scheduler, tmp_path_factory):
+    folder, _ = cohort
+    out = tmp_path_factory.mktemp("out")
+    cfg = load_eeg_config(data={"identify": {"regimes": True, **FAST}})
+    seen = []
+    res = run_batch([folder], channels=CHANNELS, config=cfg, out=out, scheduler=scheduler, progress=lambda d, t: seen.append((d, t)))
+    return res, cfg, out, seen
+
+
+@pytest.mark.timeout(120)
+def test_rows_for_every_good_file_and_the_corrupt_one_in_failures(cohort, batch_run):
+    folder, good = cohort
+    res, cfg, out, seen = batch_run
+    assert res.counts == {"done": 3, "skipped": 0, "failed": 1, "total": 4}
+    assert res.exit_code == 1
+    assert res.n_workers == 2
+    assert seen[0] == (0, 4) and seen[-1] == (4, 4)
+    files = sorted(res.results_dir.glob("*.parquet"))
+    assert len(files) == 3
+    rows = pd.read_parquet(res.results_dir)  # the folder reads as one Parquet dataset
+    assert sorted(rows["recording"].unique()) == sorted(str(p.resolve()) for p in good)
+    assert len(rows) == 3 * len(CHANNELS) * 3  # recording x channel x regime
+    assert set(rows["regime"]) == {"window", "pre-ictal", "ictal"}
+    assert {f"drift_c{k}" for k in range(4)} | {f"diffusion_c{k}" for k in range(4)} <= set(rows.columns)
+    assert rows["config_hash"].unique().tolist() == [config_hash(cfg, "identify", CHANNELS)]
+    failures = pd.read_csv(res.failures_path)
+    assert list(failures.columns) == ["path", "error", "stage"]
+    assert failures["path"].tolist() == [str((folder / "chb98_99.edf").resolve())]
+    assert failures["stage"].tolist() == ["read"]
+    assert "truncated" in failures["error"][0]
+    manifest = read_manifest(files[0])
+    assert manifest["n_rows"] == 6 and len(manifest["sha256"]) == 64
+
+
+@pytest.mark.timeout(120)
+def test_rows_equal_a_direct_identify_run(cohort, batch_run, tmp_path):
+    """The flattened rows hold exactly what run_identify computes for that recording."""
+    _, good = cohort
+    res, cfg, _, _ = batch_run
+    direct = run_identify(good[1], channels=CHANNELS, config=cfg, out=tmp_path, report=False).result
+    rows = pd.read_parquet(res.results_dir)
+    mine = rows[rows["recording"] == str(good[1].resolve())].set_index(["channel", "regime"])
+    for ch in CHANNELS:
+        fit = direct["channels"][ch]
+        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"drift_c{k}" for k in range(4)]].to_numpy(float), fit["drift"]["coef"])
+        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"diffusion_c{k}" for k in range(4)]].to_numpy(float), fit["diffusion"]["coef"])
+        assert mine.loc[(ch, "window"), "verdict"] == fit["diagnostics"]["verdict"]
+        ictal = fit["regimes"]["ictal"]
+        assert mine.loc[(ch, "ictal"), "drift_rmse_test"] == pytest.approx(ictal["drift"]["rmse_test"])
+        assert mine.loc[(ch, "pre-ictal"), "sha256"] == direct["input"]["sha256"]
+
+
+@pytest.mark.timeout(120)
+def test_cohort_report_and_result(batch_run):
+    res, _, _, _ = batch_run
+    result = json.loads(res.result_path.read_text())
+    assert result["kind"] == "batch"
+    assert result["batch"]["counts"]["failed"] == 1
+    assert [r["status"] for r in result["recordings"]].count("done") == 3
+    html = res.report_path.read_text()
+    for heading in ("Coefficient distributions across recordings", "Pre-ictal vs ictal", "Degenerate models", "Failures", "Provenance"):
+        assert heading in html
+    assert "chb98_99.edf" in html
+    assert html.count("<img") >= 2
+
+
+
+
+def test_identify_rows_keeps_skipped_channels_and_regimes():
+    fit = {"estimator": "corrected", "dt": 0.0625, "equations": ["f", "g"],
+           "drift": {"coef": [0, -5, 0, 0], "alpha": 1e-3, "rmse_train": 1, "rmse_test": 2},
+           "diffusion": {"coef": [0.1, 0, 4, 0], "alpha": 1e-5, "rmse_train": 1, "rmse_test": 2},
+           "diagnostics": {"verdict": "collapses", "negative_g2_fraction": 0.25}}
+    result = {"input": {"sha256": "ab" * 32}, "skipped": {"T8-P8-1": "duplicate of T8-P8-0"},
+              "channels": {"FP1-F7": {**fit, "window": {"start_s": 0.0, "stop_s": 93.75, "onset_s": 37.5},
+                                      "regimes": {"pre-ictal": fit, "ictal": {"skipped": "only 50 samples"}}}}}
+    rows = identify_rows(result, recording="/x/r.edf", config_hash="h")
+    by = {(r["channel"], r["regime"]): r for r in rows}
+    assert set(by) == {("FP1-F7", "window"), ("FP1-F7", "pre-ictal"), ("FP1-F7", "ictal"), ("T8-P8-1", "window")}
+    assert by[("FP1-F7", "window")]["drift_c1"] == -5 and by[("FP1-F7", "window")]["diffusion_c2"] == 4
+    assert by[("FP1-F7", "window")]["negative_g2_fraction"] == 0.25
+    assert by[("FP1-F7", "ictal")]["skipped"] == "only 50 samples"
+    assert by[("T8-P8-1", "window")]["skipped"].startswith("duplicate")
+
+
+def test_config_hash_tracks_what_changes_rows():
+    a = load_eeg_config()
+    assert config_hash(a, "identify", None) == config_hash(load_eeg_config(), "identify", None)
+    assert config_hash(a, "identify", None) != config_hash(load_eeg_config(data={"identify": {"regimes": True}}), "identify", None)
+    assert config_hash(a, "identify", None) != config_hash(a, "identify", ["FP1-F7"])
+    assert config_hash(a, "identify", None) != config_hash(a, "control", None)
+
+
+def test_expand_inputs(cohort, tmp_path, monkeypatch):
+    folder, good = cohort
+    assert len(expand_inputs([folder])) == 4
+    monkeypatch.chdir(folder)
+    assert expand_inputs(["chb98_0*.edf", "chb98_01.edf"]) == [str(p.resolve()) for p in good]  # deduplicated
+    with pytest.raises(InputError, match="not found"):
+        expand_inputs([tmp_path / "nope.edf"])
+    with pytest.raises(InputError, match="matches no EDF"):
+        expand_inputs([str(tmp_path / "*.edf")])
+
+
+@pytest.mark.timeout(120)
+def test_cli_in_process(cohort, tmp_path, run_cli):
+    folder, _ = cohort
+    before = {p.pid for p in child_processes()}
+    code, out, err = run_cli("batch", str(folder / "chb98_0*.edf"), "-c", "FP1-F7", "--workers", "2", "--out", tmp_path, "--no-report",
+                          "--config", fast_toml(tmp_path))
+    assert code == 0, err
+    assert "3 done, 0 skipped (already done), 0 failed" in " ".join(out.split())
+    assert not (tmp_path / "batch" / "report.html").exists()
+    assert pd.read_csv(tmp_path / "batch" / "failures.csv").empty
+    assert child_processes(before) == []  # the embedded cluster's workers are gone
+    code, out, err = run_cli("batch", str(tmp_path / "none*.edf"), "--out", tmp_path)
+    assert code == 2 and err.startswith("error:") and "matches no EDF" in err
+
+
+@pytest.mark.timeout(120)
+def test_stage_control(cohort, scheduler, tmp_path):
+    """--stage control: one row per recording x channel; a degenerate channel model is a skipped row, not a failure."""
+    _, good = cohort
+    try:
+        import eegctl.pipeline.control  # noqa: F401
+    except ImportError:
+        pytest.skip("eegctl.pipeline.control is not built yet")
+    sample = ROOT / "data" / "chb00_01.edf"
+    with pytest.raises(InputError, match="--channel"):
+        run_batch([sample], stage="control", out=tmp_path, scheduler=scheduler)
+    res = run_batch([sample, good[0]], stage="control", channels=["FP1-F7"], out=tmp_path, scheduler=scheduler)
+    assert res.counts["done"] == 2, res.outcomes
+    rows = pd.read_parquet(res.results_dir).set_index("recording_name")
+    assert rows["stage"].tolist() == ["control", "control"] and set(rows["channel"]) == {"FP1-F7"}
+    for name, row in rows.iterrows():
+        if pd.notna(row["skipped"]):
+            assert "in simulation" in row["skipped"], name  # run_control refused a degenerate model
+        else:
+            assert np.isfinite(row["drift_c1"]) and np.isfinite(row["control_rmse"]), name
+            assert row["verdict"] not in ("collapses", "blows up")
+    assert pd.isna(rows.loc["chb00_01.edf", "skipped"])  # the bundled sample's FP1-F7 model is usable

@@ -142,7 +142,6 @@ def run_closed_loop(
     x = np.where(alive[:, None], x, 0.0)
     xp = np.where(alive[:, None], xp, 0.0)
     u_held = np.zeros((n_paths, n_dim))
-    zeros_n = np.zeros((n_paths, n_dim))
     shared_M = bool(np.all(M == M[:1]))
     M0 = M[0].T if shared_M else None
     Mt = None if shared_M else np.swapaxes(M, 1, 2)

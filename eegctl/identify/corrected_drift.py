@@ -24,10 +24,13 @@ Checks:
   :data:`~eegctl.identify.corrections.MIN_MAP_T` standard errors above 0 (i.i.d. least-squares
   standard error; it understates the error of overlapping lag-2/3 increments, so the check is
   lenient there);
-- *extrapolation* (multi-lag): the Richardson step may not change ``f`` (RMS over the training
-  data) by more than the lag-1 OU correction itself changed it. For a linear drift the
-  extrapolation should change nothing (the log correction is exact), so a larger change is
-  noise; for a nonlinear drift both are ``O(dt)`` effects of the same size.
+- *extrapolation* (multi-lag): the Richardson step may not move ``f`` (RMS over the training
+  data) away from the lag-1 estimate by more than the larger of (a) the lag-1 OU correction
+  itself and (b) the spread between the log-corrected lag-1 and lag-3 estimates. For a
+  smooth ``a_k = f + k h A + (k h)^2 B`` the move is ``h A + h^2 B``, about half the spread
+  (b); for a linear drift it is 0 (the log correction is exact). A larger move means the lag
+  dependence is not the smooth finite-dt bias the extrapolation assumes (oscillations,
+  noise), and extrapolating would amplify it.
 
 Every check runs again after the least-squares refit of the thresholded support (the
 coefficients then change); a candidate failing it there is rejected too.
@@ -56,8 +59,9 @@ CANDIDATES = (
 )
 
 
-def _rms(a: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(a**2))) if a.size else 0.0
+def _rms(gram: np.ndarray, c: np.ndarray) -> float:
+    """RMS of the polynomial ``c`` over the training data, from its Gram ``Phi^T Phi / n``."""
+    return float(np.sqrt(max(c @ gram @ c, 0.0)))
 
 
 def _solve(g: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -150,8 +154,9 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
     factors = []
     for k in range(1, lags + 1):
         m = 1.0 + c[k - 1][1] * k * dt
-        factors.append(float(m))
-        problem = map_factor_problem(m, se[k - 1] / scale[1] * k * dt, k)
+        se_m = se[k - 1] / scale[1] * k * dt
+        factors.append((float(m), float(se_m)))
+        problem = map_factor_problem(m, se_m, k)
         if problem:
             return None, None, problem, factors
     logc = [v.copy() for v in c[:lags]]
@@ -160,12 +165,12 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
     if method == "lag-1":
         return logc[0], map_coef, None, factors
     drift = richardson3(*logc)
-    d_ex = _rms(design_tr @ (drift - logc[0]))
-    d_log = _rms(design_tr @ (logc[0] - c[0]))
-    if not d_ex <= d_log:
+    d_ex = _rms(design_tr, drift - logc[0])
+    d_ref = max(_rms(design_tr, logc[0] - c[0]), _rms(design_tr, logc[0] - logc[2]))
+    if not d_ex <= d_ref:
         return None, None, (
-            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), more than the lag-1 "
-            f"OU correction itself ({d_log:.3g})"
+            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), more than both the "
+            f"lag-1 OU correction and the lag-1 to lag-3 spread (largest {d_ref:.3g})"
         ), factors
     return drift, map_coef, None, factors
 
@@ -229,8 +234,8 @@ def fit_corrected_drift(
         Column scales (coefficients are divided by them).
     dt : float
         Sampling interval, s.
-    design_tr : ndarray, shape (n_train, p)
-        Unscaled basis on the training rows (RMS of f and the threshold).
+    design_tr : ndarray, shape (p, p)
+        Gram ``Phi^T Phi / n_train`` of the unscaled basis on the training rows (RMS of f).
     threshold : callable
         Zeroes small coefficients (original basis).
     """
@@ -265,7 +270,8 @@ def fit_corrected_drift(
             record.update(
                 drift=method,
                 instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
-                map_factors=factors,
+                map_factors=[m for m, _ in factors],
+                map_factor_se=[se for _, se in factors],
                 summary=_summary(method, instrumented, inst is not None, record["fallbacks"]),
             )
             return DriftFit(drift, map_coef, float(design.lasso.alpha), record)

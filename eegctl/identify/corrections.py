@@ -142,9 +142,10 @@ def map_factor_problem(m: float, se: float, k: int, t_min: float = MIN_MAP_T) ->
     """Why the OU log correction ``ln(m) / (k dt)`` of a lag-``k`` map factor is ill-posed.
 
     ``m = 1 + slope * k dt`` is the fitted lag-``k`` one-step map factor of the linear term
-    (``e^{-k theta dt}`` for OU) and ``se`` its standard error. Returns None when
-    ``0 < m <= 1`` (a contraction, as for any stable linear drift) and ``m >= t_min * se``,
-    else a plain-language reason.
+    (``e^{-k theta dt}`` for OU) and ``se`` its standard error. Returns None when ``m > 0``
+    and ``m >= t_min * se``, else a plain-language reason. ``m > 1`` is allowed: it is a
+    locally repelling linear term (the barrier of a double well, ``f = x - x^3``), for which
+    ``ln(m) / (k dt)`` is as exact as for a contraction; only ``m <= 0`` has no logarithm.
     """
     if not np.isfinite(m):
         return f"lag-{k} map factor is not finite"
@@ -153,8 +154,6 @@ def map_factor_problem(m: float, se: float, k: int, t_min: float = MIN_MAP_T) ->
             f"lag-{k} map factor {m:.3g} <= 0 (1 + theta k dt <= 0: the series oscillates "
             f"or decorrelates within {k} sample(s), which a 1-D SDE cannot represent)"
         )
-    if m > 1.0:
-        return f"lag-{k} map factor {m:.3g} > 1 (locally unstable linear drift)"
     if not m >= t_min * se:
         return (
             f"lag-{k} map factor {m:.3g} is within {t_min:g} standard errors ({se:.2g}) of 0: "

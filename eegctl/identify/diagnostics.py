@@ -14,11 +14,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import stats
+from scipy import signal, stats
 
 from eegctl.simulate import PolynomialSDE, euler_maruyama
 
-from .basis import polyval
+from .basis import polyder, polyval
 
 __all__ = [
     "Diagnostics",
@@ -26,6 +26,7 @@ __all__ = [
     "diagnose_many",
     "default_horizon",
     "DEFAULT_HORIZON",
+    "stable_substeps",
     "negative_intervals",
     "VERDICTS",
 ]
@@ -53,7 +54,10 @@ class Diagnostics:
     behaviour : str
         "collapse", "blow-up" or "stationary" (majority of simulated paths).
     n_paths, horizon : int
-        Simulated paths and steps per path.
+        Simulated paths and steps (samples of spacing dt) per path.
+    substeps : int
+        Fine Euler-Maruyama steps per sample used in the simulation; 0 = local-linearization
+        scheme, one step per sample.
     collapse_fraction, blowup_fraction : float
         Fraction of paths that collapse / diverge.
     collapse_time_s : float or None
@@ -63,11 +67,13 @@ class Diagnostics:
     blowup_time_s : float or None
         Median divergence time (s) of diverging paths.
     wasserstein : float or None
-        Wasserstein-1 distance between pooled simulated and data samples (units of x).
+        Wasserstein-1 distance between pooled simulated and data samples (units of x), from
+        linear-binned CDFs on the KDE grid (error below about a quarter KDE bandwidth).
     wasserstein_rel : float or None
         The same divided by the data std.
     kde_overlap : float or None
-        ``integral min(p_data, p_model)`` of Gaussian KDEs, in [0, 1].
+        ``integral min(p_data, p_model)`` of Gaussian KDEs (Scott bandwidth, binned on a
+        512-point grid and convolved by FFT, all samples), in [0, 1].
     acf1_data, acf1_model : float or None
         Lag-1 autocorrelation of the data and of the simulated paths (mean over paths).
     residual_skew, residual_excess_kurtosis, residual_normaltest_p : float or None
@@ -85,6 +91,7 @@ class Diagnostics:
     behaviour: str
     n_paths: int
     horizon: int
+    substeps: int
     collapse_fraction: float
     blowup_fraction: float
     collapse_time_s: float | None
@@ -132,32 +139,95 @@ def _acf1(x: np.ndarray) -> float | None:
     return float(np.dot(xc[:-1], xc[1:]) / np.dot(xc, xc))
 
 
-def _kde_overlap(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> float:
-    a = rng.choice(a, 2000, replace=False) if a.size > 2000 else a
-    b = rng.choice(b, 2000, replace=False) if b.size > 2000 else b
+KDE_GRID = 512  # grid points of the binned KDE
+
+
+def _acf1_paths(sim: np.ndarray) -> np.ndarray:
+    """:func:`_acf1` of every column of ``sim`` (horizon + 1, n_paths), vectorized; paths
+    with NaN (diverged) use their finite values; undefined values are dropped."""
+    out = []
+    whole = np.isfinite(sim).all(axis=0)
+    if whole.any():
+        vc = sim[:, whole] - sim[:, whole].mean(axis=0)
+        den = np.einsum("ij,ij->j", vc, vc)
+        num = np.einsum("ij,ij->j", vc[:-1], vc[1:])
+        ok = den > 0
+        out.extend((num[ok] / den[ok]).tolist())
+    for p in np.flatnonzero(~whole):
+        a = _acf1(sim[:, p])
+        if a is not None:
+            out.append(a)
+    return np.asarray(out, dtype=float)
+
+
+def _bin(s: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Linear binning of the samples ``s`` onto the uniform ``grid`` (weights sum to n)."""
+    step = grid[1] - grid[0]
+    pos = (s - grid[0]) / step
+    i = np.clip(np.floor(pos).astype(int), 0, grid.size - 2)
+    frac = np.clip(pos - i, 0.0, 1.0)
+    return np.bincount(i, 1.0 - frac, grid.size) + np.bincount(i + 1, frac, grid.size)
+
+
+def _binned_kde(s: np.ndarray, grid: np.ndarray, counts: np.ndarray | None = None) -> np.ndarray:
+    """Gaussian KDE of ``s`` on the uniform ``grid``, Scott's bandwidth (as
+    :class:`scipy.stats.gaussian_kde`): linear binning of all samples onto the grid, then
+    convolution with the sampled Gaussian kernel (FFT). Cost O(n + G log G) instead of
+    O(n G); the binning error is O((grid step / bandwidth)^2)."""
+    step = grid[1] - grid[0]
+    counts = _bin(s, grid) if counts is None else counts
+    bw = float(np.std(s, ddof=1)) * s.size ** (-1.0 / 5.0)
+    half = int(min(grid.size - 1, np.ceil(5.0 * bw / step)))
+    k = np.exp(-0.5 * (np.arange(-half, half + 1) * step / bw) ** 2)
+    dens = signal.fftconvolve(counts, k / (k.sum() * step), mode="same")
+    return np.clip(dens, 0.0, None) / s.size
+
+
+def _kde_grid(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """Common grid: >= KDE_GRID points, step <= half the smaller bandwidth, <= 2^16 points;
+    None when one sample is (numerically) a point mass."""
     lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
     span = hi - lo
-    grid = np.linspace(lo - 0.1 * span, hi + 0.1 * span, 512)
-    dens = []
     for s in (a, b):
-        if np.std(s) < 1e-12 * max(1.0, span):
-            return 0.0  # one distribution is a point mass: no overlap with a density
-        try:
-            dens.append(stats.gaussian_kde(s)(grid))
-        except (np.linalg.LinAlgError, ValueError):
-            return 0.0
-    return float(np.clip(np.trapezoid(np.minimum(*dens), grid), 0.0, 1.0))
+        if s.size < 2 or np.std(s) < 1e-12 * max(1.0, span):
+            return None
+    bw = min(float(np.std(s, ddof=1)) * s.size ** (-0.2) for s in (a, b))
+    n_grid = int(min(2**16, max(KDE_GRID, np.ceil(1.2 * span / (0.5 * bw)) + 1)))
+    return np.linspace(lo - 0.1 * span, hi + 0.1 * span, n_grid)
 
 
-DEFAULT_HORIZON = 4000  # simulated steps per path by default: min(n_samples - 1, this)
+def _kde_overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """``integral min(p_a, p_b)`` of the two binned Gaussian KDEs (all samples), in [0, 1]."""
+    return _compare(a, b)[1]
+
+
+def _compare(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(Wasserstein-1, KDE overlap) of the samples ``a`` and ``b`` on one binned grid.
+
+    W1 is ``integral |F_a - F_b|`` of the linear-binned empirical CDFs (error at most about
+    one grid step, i.e. a quarter of the smaller KDE bandwidth); a point mass gives the exact
+    :func:`scipy.stats.wasserstein_distance` and overlap 0.
+    """
+    grid = _kde_grid(a, b)
+    if grid is None:
+        return float(stats.wasserstein_distance(a, b)), 0.0
+    step = grid[1] - grid[0]
+    ca, cb = _bin(a, grid), _bin(b, grid)
+    w1 = float(np.sum(np.abs(np.cumsum(ca) / a.size - np.cumsum(cb) / b.size)) * step)
+    pa, pb = _binned_kde(a, grid, ca), _binned_kde(b, grid, cb)
+    return w1, float(np.clip(np.trapezoid(np.minimum(pa, pb), grid), 0.0, 1.0))
+
+
+DEFAULT_HORIZON = 1500  # simulated steps per path by default: min(n_samples - 1, this)
 
 
 def default_horizon(n_samples: int) -> int:
     """Default simulation horizon: ``min(n_samples - 1, DEFAULT_HORIZON)`` steps.
 
-    4000 steps (250 s at 16 Hz) is far beyond the collapse (the paper's model: < 3 s) and
-    blow-up time scales of interest and long enough for distribution and autocorrelation
-    comparisons, while keeping the cost bounded for hour-long recordings.
+    1500 steps (the paper's window, 93.75 s at 16 Hz) is 30x the collapse time of the paper's
+    model (< 3 s) and, with 20 paths, gives 27,000 post-burn-in samples for the distribution
+    and autocorrelation comparisons, while keeping the cost bounded for hour-long recordings
+    (a stiff drift needs several Euler substeps per sample, see :func:`stable_substeps`).
     """
     return max(1, min(int(n_samples) - 1, DEFAULT_HORIZON))
 
@@ -176,7 +246,7 @@ def diagnose(
     n_paths: int = 16,
     horizon: int | None = None,
     burn_in: float = 0.1,
-    substeps: int = 1,
+    substeps: int | str = 1,
 ) -> Diagnostics:
     """Diagnose the identified SDE ``dX = f dt + g dW`` against the data it came from.
 
@@ -196,10 +266,14 @@ def diagnose(
         Steps per path; default :func:`default_horizon` (``min(n_samples - 1, 4000)``).
     burn_in : float
         Fraction of the horizon discarded before comparing distributions.
-    substeps : int
+    substeps : int or "auto"
         Fine Euler steps per sample. 1 (the paper's plain Euler at ``dt``) re-introduces the
         finite-dt bias the corrected estimator removed (e.g. lag-1 autocorrelation
-        ``1 - theta dt`` instead of ``e^{-theta dt}``); more substeps cost proportionally.
+        ``1 - theta dt`` instead of ``e^{-theta dt}``) and makes stiff drifts blow up
+        numerically (:func:`stable_substeps` says how many fine steps Euler would need);
+        "auto" (what :func:`eegctl.identify.identify_series` uses) simulates with the
+        local-linearization scheme (:func:`_local_linear`, exact for OU, stable for stiff
+        drift) at one step per sample; ``Diagnostics.substeps`` is then 0.
 
     Returns
     -------
@@ -229,7 +303,7 @@ def diagnose_many(
     n_paths: int = 16,
     horizon: int | None = None,
     burn_in: float = 0.1,
-    substeps: int = 1,
+    substeps: int | str = 1,
 ) -> list[Diagnostics]:
     """:func:`diagnose` for several identified models, simulated in ONE vectorized call.
 
@@ -263,11 +337,41 @@ def diagnose_many(
     drifts = [np.asarray(m[0], dtype=float) for m in models]
     diffs = [np.asarray(m[1], dtype=float) for m in models]
     horizon = default_horizon(min(x.size for x in xs)) if horizon is None else int(horizon)
+    if substeps == "auto":
+        subs = [0] * len(models)  # 0: one local-linearization step per sample
+    else:
+        subs = [int(substeps)] * len(models)
+    groups: dict[int, list[int]] = {}
+    for m, s in enumerate(subs):
+        groups.setdefault(s, []).append(m)
+    out: list = [None] * len(models)
+    for s, idx in groups.items():
+        paths = _simulate(
+            [drifts[m] for m in idx], [diffs[m] for m in idx], [xs[m] for m in idx],
+            [rngs[m] for m in idx], dt, n_paths, horizon, s,
+        )
+        for pos, m in enumerate(idx):
+            cols = slice(pos * n_paths, (pos + 1) * n_paths)
+            out[m] = _summarize(
+                drifts[m], diffs[m], xs[m], dt, paths.x[:, cols, 0], paths.diverged_at[cols],
+                rngs[m], n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=_bound(xs[m]),
+                substeps=s,
+            )
+    return out
+
+
+def _simulate(drifts, diffs, xs, rngs, dt, n_paths, horizon, substeps):
+    """One vectorized run of all models' paths (each model's own noise): Euler-Maruyama with
+    ``substeps`` fine steps, or (``substeps == 0``) the local-linearization scheme."""
     width = max(c.size for c in drifts + diffs)
     rep = lambda cs: np.repeat(  # noqa: E731
         np.stack([np.pad(c, (0, width - c.size)) for c in cs]), n_paths, axis=0
     )
-    # draw each model's Wiener increments from its own generator (as diagnose would)
+    if substeps == 0:
+        xi = np.concatenate([g.standard_normal((horizon, n_paths)) for g in rngs], axis=1)
+        x0 = np.repeat([x[0] for x in xs], n_paths)
+        bound = np.repeat([_bound(x) for x in xs], n_paths)
+        return _local_linear(rep(drifts), rep(diffs), x0, dt, xi, bound)
     h = dt / substeps
     dw = np.concatenate(
         [g.standard_normal((horizon * substeps, n_paths, 1)) * np.sqrt(h) for g in rngs], axis=1
@@ -275,17 +379,82 @@ def diagnose_many(
     x0 = np.repeat([x[0] for x in xs], n_paths)[:, None]
     bound = np.repeat([_bound(x) for x in xs], n_paths)
     system = PolynomialSDE(rep(drifts), rep(diffs))
-    paths = euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
-    out = []
-    for m, (x, fc, gc, g) in enumerate(zip(xs, drifts, diffs, rngs, strict=True)):
-        cols = slice(m * n_paths, (m + 1) * n_paths)
-        out.append(
-            _summarize(
-                fc, gc, x, dt, paths.x[:, cols, 0], paths.diverged_at[cols], g,
-                n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=_bound(x),
-            )
-        )
-    return out
+    return euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
+
+
+@dataclass(frozen=True)
+class _Paths:
+    x: np.ndarray  # (horizon + 1, n_paths, 1)
+    diverged_at: np.ndarray  # (n_paths,)
+
+
+def _local_linear(fc, gc, x0, dt, xi, bound) -> _Paths:
+    """Local-linearization (Ozaki 1992; Shoji-Ozaki 1998) scheme, one step per sample.
+
+    ``x' = x + f(x) (e^{J dt} - 1) / J + g(x) sqrt((e^{2 J dt} - 1) / (2 J)) xi`` with the
+    local Jacobian ``J = f'(x)``, ``g = sqrt(max(g^2, 0))``, ``xi ~ N(0, 1)``. Exact for
+    linear drift with constant diffusion (OU) at any ``dt`` and stable for any ``J < 0``,
+    unlike explicit Euler, which blows up once ``|J| dt > 2`` (typical of drifts fitted to
+    16 Hz EEG). ``fc``, ``gc``: per-path coefficients (n_paths, n_basis); a path leaving
+    ``|x| <= bound`` or becoming non-finite is stopped (NaN afterwards), as in
+    :func:`eegctl.simulate.euler_maruyama`.
+    """
+    n_steps, n_paths = xi.shape
+    dc = fc[:, 1:] * np.arange(1, fc.shape[1])
+    out = np.full((n_steps + 1, n_paths), np.nan)
+    x = np.asarray(x0, dtype=float).copy()
+    out[0] = x
+    alive = np.isfinite(x) & (np.abs(x) <= bound)
+    diverged_at = np.where(alive, -1, 0)
+    x[~alive] = 0.0
+
+    def poly(c, v):
+        r = np.zeros_like(v)
+        for k in range(c.shape[1] - 1, -1, -1):
+            r = r * v + c[:, k]
+        return r
+
+    for i in range(n_steps):
+        # a path about to diverge can overflow here; it is then non-finite and stopped below
+        with np.errstate(over="ignore", invalid="ignore"):
+            f = poly(fc, x)
+            jz = poly(dc, x) * dt
+            small = np.abs(jz) < 1e-8
+            jz_safe = np.where(small, 1.0, jz)
+            phi1 = np.where(small, 1.0 + 0.5 * jz, np.expm1(jz) / jz_safe)
+            phi2 = np.where(small, 1.0 + jz, np.expm1(2.0 * jz) / (2.0 * jz_safe))
+            g = np.sqrt(np.maximum(poly(gc, x), 0.0) * dt * np.maximum(phi2, 0.0))
+            x = x + f * dt * phi1 + g * xi[i]
+        ok = alive & np.isfinite(x) & (np.abs(x) <= bound)
+        newly = alive & ~ok
+        diverged_at[newly] = i + 1
+        alive = ok
+        x[~alive] = 0.0
+        out[i + 1] = np.where(alive, x, np.nan)
+    return _Paths(x=out[:, :, None], diverged_at=diverged_at)
+
+
+MAX_STEP_STIFFNESS = 0.5  # auto substeps: fine step h with h * max|f'| <= this on the data range
+MAX_SUBSTEPS = 64
+
+
+def stable_substeps(drift_coef, x, dt: float) -> int:
+    """Fine Euler steps per sample so that ``h max|f'(x)| <= 0.5`` on the data range.
+
+    Explicit Euler of ``dx = f dt`` is unstable once ``h |f'| > 2`` and inaccurate well before
+    (one step of ``x' = -theta x`` gives ``1 - theta h`` instead of ``e^{-theta h}``). A drift
+    fitted to 16 Hz EEG typically has ``|f'| dt`` of 1 to 3, so plain Euler at ``dt`` makes a
+    stable SDE "blow up" numerically. ``f'`` is evaluated on a grid over [min x, max x]
+    extended by 10 % of the range; at most :data:`MAX_SUBSTEPS`.
+    """
+    x = np.asarray(x, dtype=float)
+    lo, hi = float(np.min(x)), float(np.max(x))
+    pad = 0.1 * (hi - lo)
+    grid = np.linspace(lo - pad, hi + pad, 101)
+    stiff = float(np.max(np.abs(polyval(polyder(np.asarray(drift_coef, dtype=float)), grid))))
+    if not np.isfinite(stiff):
+        return MAX_SUBSTEPS
+    return int(min(MAX_SUBSTEPS, max(1, np.ceil(stiff * dt / MAX_STEP_STIFFNESS))))
 
 
 def _per_model_rngs(random_state, n: int) -> list[np.random.Generator]:
@@ -299,7 +468,8 @@ def _per_model_rngs(random_state, n: int) -> list[np.random.Generator]:
 
 
 def _summarize(
-    drift_coef, diffusion_coef, x, dt, sim, diverged_at, rng, *, n_paths, horizon, burn_in, bound
+    drift_coef, diffusion_coef, x, dt, sim, diverged_at, rng, *, n_paths, horizon, burn_in, bound,
+    substeps=1,
 ) -> Diagnostics:
     """Diagnostics of one model from its simulated paths ``sim`` (horizon + 1, n_paths)."""
     sd = float(np.std(x))
@@ -318,8 +488,13 @@ def _summarize(
     diverged = diverged_at >= 0
     tail = sim[-max(2, horizon // 10) :]
     end = tail[-1]
-    spread = np.nanstd(tail, axis=0)
-    collapsed = ~diverged & (spread < COLLAPSE_REL_STD * sd)
+    # spread of the tail of each path that stayed finite (diverged paths are NaN after
+    # divergence and have no spread; computing it would be a variance of < 2 values)
+    finite = ~diverged & np.all(np.isfinite(tail), axis=0)
+    spread = np.full(n_paths, np.inf)
+    if finite.any():
+        spread[finite] = np.std(tail[:, finite], axis=0)
+    collapsed = finite & (spread < COLLAPSE_REL_STD * sd)
     c_frac, b_frac = float(collapsed.mean()), float(diverged.mean())
     collapse_t = growth = blow_t = None
     if collapsed.any():
@@ -362,16 +537,15 @@ def _summarize(
     pooled = pooled[np.isfinite(pooled)]
     w1 = w1r = overlap = None
     if pooled.size > 1:
-        w1 = float(stats.wasserstein_distance(pooled, x))
+        w1, overlap = _compare(pooled, x)
         w1r = w1 / sd
-        overlap = _kde_overlap(x, pooled, rng)
         msgs.append(
             f"Simulated vs data distribution: Wasserstein-1 = {w1:.3g} ({w1r:.2f} data std), "
             f"KDE overlap = {overlap:.2f}."
         )
     acf_d = _acf1(x)
-    acf_m_list = [a for a in (_acf1(sim[:, p]) for p in range(n_paths)) if a is not None]
-    acf_m = float(np.mean(acf_m_list)) if acf_m_list else None
+    acf_m_list = _acf1_paths(sim)
+    acf_m = float(np.mean(acf_m_list)) if acf_m_list.size else None
     if acf_d is not None:
         am = "undefined" if acf_m is None else f"{acf_m:.3f}"
         msgs.append(f"Lag-1 autocorrelation: data {acf_d:.3f}, model {am}.")
@@ -406,6 +580,7 @@ def _summarize(
         behaviour=behaviour,
         n_paths=int(n_paths),
         horizon=int(horizon),
+        substeps=int(substeps),
         collapse_fraction=c_frac,
         blowup_fraction=b_frac,
         collapse_time_s=collapse_t,

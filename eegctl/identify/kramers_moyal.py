@@ -61,7 +61,7 @@ from eegctl.errors import ConfigError, InputError, check_option
 
 from .basis import basis_names, format_polynomial, monomials, polyder, polyval
 from .corrected_drift import fit_corrected_drift
-from .corrections import ou_variance_factor
+from .corrections import MIN_MAP_T, ou_variance_factor
 from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv
 
 __all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
@@ -274,7 +274,8 @@ class KramersMoyal(BaseEstimator):
         th = self._resolved_threshold()
         if th <= 0:
             return coef
-        contrib = np.abs(coef) * np.sqrt(np.mean(design**2, axis=0))
+        rms = design if design.ndim == 1 else np.sqrt(np.mean(design**2, axis=0))
+        contrib = np.abs(coef) * rms
         out = coef.copy()
         if contrib.max() > 0:
             out[contrib < th * contrib.max()] = 0.0
@@ -301,6 +302,7 @@ class KramersMoyal(BaseEstimator):
         scale = np.sqrt(np.mean(phi[tr] ** 2, axis=0)) if corrected else np.ones(deg + 1)
         scale[scale == 0] = 1.0
         phis = phi / scale
+        col_rms = np.sqrt(np.mean(phi[tr] ** 2, axis=0))  # threshold statistics, once
         lags = range(1, (_N_LAGS if corrected else 1) + 1)
         s0 = int(j[0])
         xj = x[s0 : s0 + n_rows]
@@ -313,31 +315,33 @@ class KramersMoyal(BaseEstimator):
                 n_train,
                 scale,
                 dt,
-                phi[tr],
-                threshold=lambda c: self._threshold(c, phi[tr]),
+                phi[tr].T @ phi[tr] / n_train,
+                threshold=lambda c: self._threshold(c, col_rms),
                 refit=bool(self.refit),
                 cv=int(self.cv),
                 n_alphas=int(self.n_alphas),
             )
             drift, map_coef, alpha1 = dfit.drift, dfit.map_coef, dfit.alpha
             corrections = dfit.corrections
+            self.diffusion_z_max_, corrections["diffusion"] = self._diffusion_record(corrections)
         else:
             res1 = lasso_cv(phis[tr], rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
-            drift = self._threshold(res1.coef / scale, phi[tr])
+            drift = self._threshold(res1.coef / scale, col_rms)
             map_coef, alpha1 = drift, res1.alpha
             corrections = {
                 "drift": "naive",
                 "instrument": "none (OLS)",
                 "fallbacks": [],
                 "summary": "none: the paper's naive estimator",
+                "diffusion": {"method": "raw second moment (dX)^2 / dt"},
             }
 
         y1 = rates[0]
         y2 = self._diffusion_target(x, j, dt, y1, map_coef, drift)
         res2 = lasso_cv(phis[tr], y2[tr], cv=self.cv, n_alphas=self.n_alphas)
-        diffusion = self._threshold(res2.coef / scale, phi[tr])
+        diffusion = self._threshold(res2.coef / scale, col_rms)
         if corrected and self.refit:
-            diffusion = self._refit_diffusion(diffusion, phis[tr], y2[tr], scale, phi[tr])
+            diffusion = self._refit_diffusion(diffusion, phis[tr], y2[tr], scale, col_rms)
 
         self.dt_ = dt
         self.threshold_ = self._resolved_threshold()
@@ -379,9 +383,37 @@ class KramersMoyal(BaseEstimator):
         if self.estimator == "paper":
             return y1**2 * dt
         resid = (y1 - polyval(map_coef, x[j])) * dt
-        z = -polyval(polyder(drift), x[j]) * dt
-        factor = ou_variance_factor(z, int(self.block_size))
-        return resid**2 / (dt * factor)
+        return resid**2 / (dt * self._variance_factor(x[j], dt, drift))
+
+    def _variance_factor(self, xj, dt, drift) -> np.ndarray:
+        """Exact OU residual-variance factor at the local stiffness, clipped to ``z_max``."""
+        z = -polyval(polyder(drift), xj) * dt
+        z = np.clip(z, 0.0, self.diffusion_z_max_)
+        return ou_variance_factor(z, int(self.block_size))
+
+    @staticmethod
+    def _diffusion_record(drift_record: dict) -> tuple[float, dict]:
+        """Largest local stiffness ``z = theta dt`` the variance factor may use, and why.
+
+        With a log-corrected drift the factor is trusted up to ``z_max = -ln(t_min se)``, the
+        stiffest lag-1 map factor ``e^{-z}`` the data could still tell from 0 (the drift check
+        of :mod:`eegctl.identify.corrected_drift`). With the naive drift the one-step map is
+        not a contraction the OU relation can invert, so only the ``z -> 0`` (Brownian) limit
+        is used: ``1`` for plain samples, ``2/3 + 1/(3 B^2)`` for block means.
+        """
+        if drift_record["drift"] == "naive":
+            return 0.0, {
+                "method": "conditional variance, Brownian-limit factor only",
+                "reason": "the drift fell back to the naive lag-1 rate, so the local OU "
+                "stiffness is not identified; g^2 may be biased low",
+            }
+        se = drift_record["map_factor_se"][0]
+        floor = MIN_MAP_T * se
+        z_max = float(-np.log(floor)) if floor > 0 else float("inf")
+        return z_max, {
+            "method": "conditional variance / exact OU factor at the local stiffness",
+            "z_max": z_max,
+        }
 
     # ------------------------------------------------------------------ use
     def predict_drift(self, x) -> np.ndarray:

@@ -138,14 +138,23 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
         + np.einsum("mi,kmi->km", sign, u)
     )
     a2 = 0.5 * np.einsum("kmi,kmi->km", v, gv) - np.einsum("mi,kmi->km", sign, v)
+    # sign consistency s_i (u_i - alpha v_i) > 0 on the active set is an interval lo < alpha < hi
+    a = sign[None] * u  # (k, m, p); 0 off the active set
+    bq = sign[None] * v
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = a / bq
+    act = np.broadcast_to(mask[None], a.shape)
+    hi = np.min(np.where(act & (bq > 0), ratio, np.inf), axis=-1)  # (k, m)
+    lo = np.max(np.where(act & (bq < 0), ratio, -np.inf), axis=-1)
+    ok0 = np.all(~act | (bq != 0) | (a > 0), axis=-1)
     al = alphas[None, None, :]
+    consistent = ok0[..., None] & (al > lo[..., None]) & (al < hi[..., None])
     obj = a0[..., None] + a1[..., None] * al + a2[..., None] * al**2  # (k, m, n_alphas)
-    w = u[:, :, None, :] - al[..., None] * v[:, :, None, :]  # (k, m, n_alphas, p)
-    consistent = np.all(np.where(mask[None, :, None, :], w * sign[None, :, None, :] > 0, True), axis=-1)
     obj = np.where(consistent, obj, np.inf)
     best = np.argmin(obj, axis=1)  # (k, n_alphas)
-    out = np.take_along_axis(w, best[:, None, :, None], axis=1)[:, 0]
-    return out
+    ub = np.take_along_axis(u, best[..., None], axis=1)  # (k, n_alphas, p)
+    vb = np.take_along_axis(v, best[..., None], axis=1)
+    return ub - alphas[None, :, None] * vb
 
 
 def lasso_cv(

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from eegctl.errors import ConfigError, EegctlError, check_option
 
@@ -60,6 +61,7 @@ class ChannelIdentification:
             "drift": d["drift"],
             "diffusion": d["diffusion"],
             "equations": self.model.equations(),
+            "corrections": d["corrections"],
             "diagnostics": self.diagnostics.to_dict(),
             "other_estimator": {
                 "estimator": o["estimator"],
@@ -80,16 +82,28 @@ def identify_series(
     random_state: int | np.random.Generator | None = None,
     n_paths: int = 16,
     horizon: int | None = None,
+    substeps: int | str = "auto",
     **km_kwargs,
 ) -> ChannelIdentification:
     """Fit both Kramers-Moyal estimators to ``x`` (shape (n_samples,), spacing ``dt`` s) and
     diagnose the chosen one.
 
     ``km_kwargs`` go to :class:`KramersMoyal` (threshold, n_alphas, cv, test_size, refit);
-    ``n_paths`` / ``horizon`` to :func:`diagnose` (default horizon ``min(n_samples - 1,
+    ``n_paths`` / ``horizon`` / ``substeps`` (default "auto": fine Euler steps chosen by
+    :func:`eegctl.identify.diagnostics.stable_substeps` so that a stiff drift does not blow up
+    numerically) to :func:`diagnose` (default horizon ``min(n_samples - 1,
     4000)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
     for unusable series (see :meth:`KramersMoyal.fit`).
     """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify_series(
+            x, dt, estimator, degree, block_size, random_state, n_paths, horizon, substeps,
+            km_kwargs,
+        )
+
+
+def _identify_series(x, dt, estimator, degree, block_size, random_state, n_paths, horizon,
+                     substeps, km_kwargs):
     model, other = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
     diag = diagnose(
         model.drift_coef_,
@@ -99,6 +113,7 @@ def identify_series(
         random_state=random_state,
         n_paths=n_paths,
         horizon=horizon,
+        substeps=substeps,
     )
     return _assemble(x, dt, model, other, diag)
 
@@ -133,6 +148,7 @@ def identify_many(
     random_state=None,
     n_paths: int = 16,
     horizon: int | None = None,
+    substeps: int | str = "auto",
     **km_kwargs,
 ) -> dict[str, ChannelIdentification | EegctlError]:
     """:func:`identify_series` for many series (e.g. all channels), diagnostics batched.
@@ -153,7 +169,7 @@ def identify_many(
         result of ``identify_series(x, dt, random_state=random_state[name], ...)``. A single
         seed or Generator is split into one generator per series (SeedSequence spawning, in
         the order of ``series``).
-    estimator, degree, block_size, n_paths, horizon, km_kwargs
+    estimator, degree, block_size, n_paths, horizon, substeps, km_kwargs
         As in :func:`identify_series`. ``horizon`` defaults per series to
         ``min(n_samples - 1, 4000)``; series of different lengths are simulated in one
         batch per horizon.
@@ -165,6 +181,17 @@ def identify_many(
     Invalid options (e.g. an unknown estimator) raise immediately.
     """
     check_option("estimator", estimator, ESTIMATORS)
+    # BLAS threads: the regressions are tall-skinny (n x 4); multithreaded BLAS gains nothing
+    # there and thrashes on a shared machine (measured: 4x slower at load 5 on 2 cores)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify_many(
+            series, dt, estimator, degree, block_size, random_state, n_paths, horizon,
+            substeps, km_kwargs,
+        )
+
+
+def _identify_many(series, dt, estimator, degree, block_size, random_state, n_paths, horizon,
+                   substeps, km_kwargs):
     names = list(series)
     if isinstance(random_state, Mapping):
         missing = [n for n in names if n not in random_state]
@@ -197,7 +224,8 @@ def identify_many(
             (fitted[n][0].drift_coef_, fitted[n][0].diffusion_coef_, series[n]) for n in group
         ]
         res = diagnose_many(
-            models, dt, random_state=[rngs[n] for n in group], n_paths=n_paths, horizon=h
+            models, dt, random_state=[rngs[n] for n in group], n_paths=n_paths, horizon=h,
+            substeps=substeps,
         )
         diags.update(zip(group, res, strict=True))
     result: dict = {}

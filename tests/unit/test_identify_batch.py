@@ -77,8 +77,15 @@ def test_diagnose_many_equals_diagnose_and_default_horizon():
         assert d.to_dict() == one.to_dict()
         np.testing.assert_array_equal(d.simulated, one.simulated)
     long = np.tile(xs[0], 3)  # 9000 samples -> capped horizon
-    assert diagnose((0, -5.0), (0.1,), long, 0.0625, random_state=0, n_paths=2).horizon == 4000
-    assert diagnose((0, -5.0), (0.1,), xs[0], 0.0625, random_state=0, n_paths=2).horizon == 2999
+    assert diagnose((0, -5.0), (0.1,), long, 0.0625, random_state=0, n_paths=2).horizon == 1500
+    assert diagnose((0, -5.0), (0.1,), xs[0][:1000], 0.0625, random_state=0, n_paths=2).horizon == 999
+    # "auto" substeps: each model simulated with its own stable step, same as one by one
+    stiff = [((0, -40.0), (0.1,), xs[0]), ((0, -5.0), (0.1,), xs[0])]
+    batch = diagnose_many(stiff, 0.0625, random_state=[1, 2], n_paths=3, horizon=200, substeps="auto")
+    assert [d.substeps for d in batch] == [0, 0]
+    for m, d, seed in zip(stiff, batch, (1, 2), strict=True):
+        one = diagnose(*m, 0.0625, random_state=seed, n_paths=3, horizon=200, substeps="auto")
+        np.testing.assert_array_equal(d.simulated, one.simulated)
 
 
 def test_identify_many_matches_identify_series_and_reports_bad_series():

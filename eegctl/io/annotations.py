@@ -17,6 +17,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from eegctl.errors import InputError
 
 __all__ = [
@@ -92,6 +94,13 @@ def _clock(text: str, path: Path, lineno: int) -> float:
     return float(h * 3600 + mnt * 60 + sec)
 
 
+def _finite(text: str, path: Path, lineno: int) -> float:
+    value = float(text)
+    if not np.isfinite(value):
+        raise InputError(f"{path.name} line {lineno}: seizure time {text[:20]!r}... is not a finite number of seconds.")
+    return value
+
+
 def parse_chbmit_summary(path: str | os.PathLike) -> ChbmitSummary:
     """Parse a CHB-MIT summary file.
 
@@ -156,6 +165,8 @@ def parse_chbmit_summary(path: str | os.PathLike) -> ChbmitSummary:
                     sfreq = float(m.group(1))
                 except ValueError:
                     sfreq = None
+                if sfreq is not None and not (np.isfinite(sfreq) and sfreq > 0):
+                    sfreq = None
             continue
         if low.startswith("channels in edf files") or low.startswith("channels changed"):
             close(lineno)
@@ -183,11 +194,11 @@ def parse_chbmit_summary(path: str | os.PathLike) -> ChbmitSummary:
         elif (ms := _START.match(line)) is not None:
             if pending_start is not None:
                 raise InputError(f"{path.name} line {lineno}: a seizure start follows another start without an end.")
-            pending_start = float(ms.group(1))
+            pending_start = _finite(ms.group(1), path, lineno)
             if pending_start < 0:
                 raise InputError(f"{path.name} line {lineno}: negative seizure start time {pending_start:g} s.")
         elif (me := _END.match(line)) is not None:
-            end = float(me.group(1))
+            end = _finite(me.group(1), path, lineno)
             if pending_start is None:
                 raise InputError(f"{path.name} line {lineno}: 'Seizure End Time' without a start.")
             if end < pending_start:
@@ -225,33 +236,88 @@ def find_summary(recording: str | os.PathLike) -> Path | None:
     return None
 
 
+_MAX_ANNOTATION_BYTES = 16 * 2**20
+_FS_NOTE = re.compile(r"^## time resolution: ([0-9]+(?:\.[0-9]*)?)")
+_SKIP, _NUM, _SUB, _CHN, _AUX = 59, 60, 61, 62, 63
+_NOTE, _SEIZURE_ON, _SEIZURE_OFF = 22, 32, 33  # MIT codes of "[" and "]" (wfdb's "[" / "]")
+
+
+def _parse_mit_annotations(raw: bytes, name: str) -> tuple[float | None, list[tuple[int, int]]]:
+    """Parse a WFDB (MIT format) annotation file: ``(fs, [(sample, code), ...])``.
+
+    A bounded, strict reader: every step consumes at least two bytes, so a corrupt file ends
+    in an :class:`InputError`, never a loop (``wfdb.rdann`` can loop forever on a note that
+    starts with ``"## "``). Layout: 16-bit little-endian words, code = word >> 10, interval =
+    word & 1023; SKIP carries a 32-bit interval (high word first), AUX a text of ``interval``
+    bytes padded to an even length; a zero word ends the file.
+    """
+
+    def bad(why: str) -> InputError:
+        return InputError(f"{name}: not a readable WFDB annotation file ({why}); remove it or give --onset.")
+
+    if len(raw) > _MAX_ANNOTATION_BYTES:
+        raise bad(f"{len(raw)} bytes, more than an annotation file holds")
+    fs: float | None = None
+    out: list[tuple[int, int]] = []
+    sample, i, last_code = 0, 0, None
+    while True:
+        if i + 2 > len(raw):
+            raise bad("it ends without the end-of-file marker")
+        word = raw[i] | raw[i + 1] << 8
+        code, interval = word >> 10, word & 0x3FF
+        i += 2
+        if code == 0 and interval == 0:
+            break
+        if code == _SKIP:
+            if i + 4 > len(raw):
+                raise bad("a skip record is cut")
+            skip = ((raw[i] | raw[i + 1] << 8) << 16) | (raw[i + 2] | raw[i + 3] << 8)
+            sample += skip - (1 << 32) if skip >= 1 << 31 else skip
+            i += 4
+        elif code == _AUX:
+            if i + interval > len(raw):
+                raise bad("an annotation note is cut")
+            note = raw[i : i + interval].split(b"\x00", 1)[0].decode("ascii", "replace")
+            i += interval + (interval & 1)
+            if last_code == _NOTE and sample == 0 and fs is None and (m := _FS_NOTE.match(note)):
+                fs = float(m.group(1))
+        elif code in (_NUM, _SUB, _CHN):
+            continue
+        else:
+            sample += interval
+            last_code = code
+            if code in (_SEIZURE_ON, _SEIZURE_OFF):
+                if sample < 0:
+                    raise bad(f"a seizure mark at negative sample {sample}")
+                out.append((sample, code))
+    return fs, out
+
+
 def read_wfdb_seizures(recording: str | os.PathLike, sfreq: float | None = None) -> list[Seizure] | None:
-    """Read ``<recording>.seizures`` (WFDB annotations, ``[`` / ``]`` pairs) if it exists."""
+    """Read ``<recording>.seizures`` (WFDB annotations, ``[`` / ``]`` pairs) if it exists.
+
+    The sampling frequency comes from the file's ``## time resolution`` note, else ``sfreq``.
+    """
     rec = Path(recording)
     ann_path = rec.with_name(rec.name + ".seizures")
     if not ann_path.is_file():
         return None
-    import warnings
-
-    import wfdb
-
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # wfdb's pandas deprecation noise
-            ann = wfdb.rdann(os.fspath(rec), "seizures")
-    except Exception as exc:  # wfdb raises many types on corrupt files
-        raise InputError(f"{ann_path.name}: not a readable WFDB annotation file ({exc}).") from None
-    fs = ann.fs or sfreq
-    if not fs:
-        raise InputError(f"{ann_path.name}: the annotation file has no sampling frequency.")
+        raw = ann_path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read {ann_path.name}: {exc}") from None
+    fs_file, marks = _parse_mit_annotations(raw, ann_path.name)
+    fs = fs_file or sfreq
+    if not fs or not np.isfinite(fs) or fs <= 0:
+        raise InputError(f"{ann_path.name}: the annotation file has no usable sampling frequency ({fs!r}).")
     src = f"WFDB {ann_path.name}"
     out: list[Seizure] = []
     start = None
-    for sample, symbol in zip(ann.sample, ann.symbol, strict=True):
+    for sample, code in marks:
         t = float(sample) / float(fs)
-        if symbol == "[":
+        if code == _SEIZURE_ON:
             start = t
-        elif symbol == "]" and start is not None:
+        elif start is not None:
             out.append(Seizure(start, t, src))
             start = None
     if start is not None:

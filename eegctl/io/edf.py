@@ -192,6 +192,29 @@ def _number(text: str, what: str, path: Path, kind=int):
     return value
 
 
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def _label(raw: bytes, index: int, path: Path) -> str:
+    """A signal label: printable ASCII (the EDF rule); trailing NUL padding is tolerated.
+
+    Control characters (terminal escapes, newlines, tabs) are refused: labels are shown on
+    terminals and in reports, and a label must never carry instructions to either.
+    """
+    text = _field(raw.rstrip(b"\x00"), "label", path)
+    if _CONTROL.search(text):
+        raise InputError(
+            f"{path.name}: the label of signal {index + 1} ({text!r}) holds control characters; EDF "
+            "labels are printable ASCII only. Fix the label in the recording's header (re-export it)."
+        )
+    return text
+
+
+def _printable(raw: bytes) -> str:
+    """A free-text header field (patient, recording) decoded with control characters replaced."""
+    return _CONTROL.sub("?", raw.decode("ascii", "replace")).strip()
+
+
 def read_edf_header(path: str | os.PathLike) -> EDFHeader:
     """Read and validate the EDF header of ``path``.
 
@@ -237,7 +260,7 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
         sig = fh.read(256 * ns)
         if len(sig) < 256 * ns:
             raise InputError(f"{path.name}: the EDF header is truncated ({size} bytes); the file is incomplete.")
-    labels = tuple(_field(sig[16 * i : 16 * (i + 1)], "label", path) for i in range(ns))
+    labels = tuple(_label(sig[16 * i : 16 * (i + 1)], i, path) for i in range(ns))
     off = 216 * ns
     n_samples = tuple(
         _number(_field(sig[off + 8 * i : off + 8 * (i + 1)], "samples per record", path), "samples per record", path)
@@ -256,8 +279,8 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
             )
     header = EDFHeader(
         version="0",
-        patient=fixed[8:88].decode("ascii", "replace").strip(),
-        recording=fixed[88:168].decode("ascii", "replace").strip(),
+        patient=_printable(fixed[8:88]),
+        recording=_printable(fixed[88:168]),
         start=fixed[168:184].decode("ascii", "replace"),
         header_bytes=header_bytes,
         reserved=fixed[192:236].decode("ascii", "replace").strip(),

@@ -16,7 +16,7 @@ import numpy as np
 
 from eegctl import __version__
 from eegctl.errors import EegctlError, InputError
-from eegctl.identify import identify_series
+from eegctl.identify import identify_many, identify_series
 from eegctl.io import read_info, resolve_channels, write_json_atomic, write_npz_atomic
 from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
@@ -167,26 +167,36 @@ def run_identify(
         onset_sample=pp.onset_sample,
     )
     seeds = np.random.SeedSequence(cfg.seed).spawn(len(prep.ch_names))
+    rngs = {name: np.random.default_rng(seeds[i]) for i, name in enumerate(prep.ch_names)}
     channels_out: dict = {}
     skipped: dict = {}
     arrays: dict = {"overview": prep.raw_overview.astype(np.float32),
                     "overview_normalized": prep.data.astype(np.float32), "time": prep.times}
     onset = prep.onset_index
+    todo = {}
     for i, name in enumerate(prep.ch_names):
-        if progress:
-            progress(i, len(prep.ch_names))
         reason = _skip_reason(name, prep, list(prep.ch_names))
-        x = prep.data[:, i]
-        fit = None
         if reason is None:
-            try:
-                fit = identify_channel(x, prep.dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(seeds[i]))
-            except EegctlError as exc:
-                reason = str(exc)
-        if reason is not None:
+            todo[name] = prep.data[:, i]
+        else:
             skipped[name] = reason
-            logger.info("skipped %s: %s", name, reason)
+    if progress:
+        progress(0, len(prep.ch_names))
+    ic = cfg.identify
+    fits = identify_many(
+        todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
+        random_state={n: rngs[n] for n in todo}, n_paths=ic.diagnostic_paths,
+        threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
+    ) if todo else {}
+    for i, name in enumerate(prep.ch_names):
+        fit = fits.get(name)
+        if name in skipped:
             continue
+        if isinstance(fit, EegctlError):
+            skipped[name] = str(fit)
+            logger.info("skipped %s: %s", name, fit)
+            continue
+        x = prep.data[:, i]
         entry = fit.to_dict()
         entry["window"] = {"start_s": prep.window.start_s, "stop_s": prep.window.stop_s, "onset_s": prep.window.onset_s}
         entry["index"] = i

@@ -59,6 +59,12 @@ def _summary(rep: Report, result: dict) -> None:
                 f"{ch}: the fitted noise strength g^2 is negative for {100 * dg['negative_g2_fraction']:.1f} % of the "
                 "samples; simulations clip it at 0 there."
             )
+    naive = [ch for ch, d in chans.items() if d.get("corrections", {}).get("drift") == "naive" and d["estimator"] == "corrected"]
+    if naive:
+        warnings.append(
+            f"{len(naive)} channel(s) ({', '.join(naive[:6])}{' ...' if len(naive) > 6 else ''}): the finite-dt correction of the "
+            "drift was ill-posed for these data, so the naive estimate is shown (biased at this dt); see each channel's fallbacks."
+        )
     if result["skipped"]:
         warnings.append(f"{len(result['skipped'])} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result["skipped"].items()))
     rep.summary(paras, warnings)
@@ -173,6 +179,14 @@ def render_identify(result_dir: str | Path, out: str | Path | None = None, *, sh
     for ch, d in result["channels"].items():
         sec = rep.section(f"Channel {ch}")
         sec.equation("\n".join(d["equations"]))
+        corr = d.get("corrections")
+        if corr:
+            items = [f"Corrections applied ({d['estimator']} estimator): {corr.get('summary', '')}."]
+            items += [f"Fallback: {f}." for f in corr.get("fallbacks", [])]
+            diff = corr.get("diffusion")
+            if isinstance(diff, dict) and diff.get("reason"):
+                items.append(f"Diffusion: {diff.get('method')}: {diff['reason']}.")
+            sec.bullets(items)
         sec.table(_coef_rows(d, d["basis"]), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
         penalties = [{"part": part, "estimator": d["estimator"], "Lasso alpha": d[part]["alpha"],
                       "RMSE train": d[part]["rmse_train"], "RMSE test": d[part]["rmse_test"]} for part in ("drift", "diffusion")]

@@ -5,23 +5,25 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
-from enum import Enum
+from enum import Enum, StrEnum
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+from rich.text import Text
 
 
-class Estimator(str, Enum):
+class Estimator(StrEnum):
     corrected = "corrected"
     paper = "paper"
 
 
-class Normalize(str, Enum):
+class Normalize(StrEnum):
     minmax = "minmax"
     zscore = "zscore"
     none = "none"
 
 
-class NoiseMode(str, Enum):
+class NoiseMode(StrEnum):
     causal = "causal"
     oracle = "oracle"
 
@@ -59,3 +61,16 @@ def progress_bar(description: str) -> Iterator:
             bar.update(task, completed=done, total=total)
 
         yield update
+
+
+def text_table(title: str, columns) -> Table:
+    """A rich table whose title is plain text (names from input files never act as markup)."""
+    table = Table(title=Text(str(title)))
+    for col in columns:
+        table.add_column(Text(str(col)))
+    return table
+
+
+def add_text_row(table: Table, *cells) -> None:
+    """Add a row of plain-text cells: a label like ``[/bold]`` shows as typed."""
+    table.add_row(*(Text(str(c)) for c in cells))

@@ -5,9 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.table import Table
 
-from eegctl.cli.common import Estimator, NoiseMode, command_line, drop_none, progress_bar
+from eegctl.cli.common import (
+    Estimator,
+    NoiseMode,
+    add_text_row,
+    command_line,
+    drop_none,
+    progress_bar,
+    text_table,
+)
 
 
 def _fmt(v) -> str:
@@ -69,9 +76,8 @@ def control(
     c, ng, mode = res["control"], res["ngrc"], res["noise_mode"]
     for w in res["warnings"]:
         err_console.print(f"warning: {' '.join(w.split())}", markup=False)
-    table = Table(title=f"Control of {res['channel']} ({Path(res['input']['path']).name}), noise mode: {mode}")
-    for col in ("metric", f"this run ({mode})", "paper (reported)"):
-        table.add_column(col)
+    table = text_table(f"Control of {res['channel']} ({Path(res['input']['path']).name}), noise mode: {mode}",
+                       ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
         ("model", "; ".join(res["model"]["equations"] or []) + f" [{res['model']['verdict']}]", ""),
@@ -87,7 +93,7 @@ def control(
         ("diverged", "no" if not c["diverged"] else f"yes, at step {c['diverged_at']}", ""),
     ]
     for r in rows:
-        table.add_row(*r)
+        add_text_row(table, *r)
     console.print(table)
     console.print(f"result: {run.result_path}", highlight=False, markup=False)
     if run.report_path:

@@ -5,9 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.table import Table
 
-from eegctl.cli.common import Estimator, Normalize, command_line, drop_none, progress_bar
+from eegctl.cli.common import (
+    Estimator,
+    Normalize,
+    add_text_row,
+    command_line,
+    drop_none,
+    progress_bar,
+    text_table,
+)
 
 
 def identify(
@@ -55,18 +62,17 @@ def identify(
         f"estimator {res['config']['identify']['estimator']}",
         highlight=False, markup=False,
     )
-    table = Table(title=f"Identified SDEs: {Path(res['input']['path']).name}")
-    for col in ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"):
-        table.add_column(col)
+    table = text_table(f"Identified SDEs: {Path(res['input']['path']).name}",
+                       ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
     for name, ch in res["channels"].items():
         eq = ch.get("equations", ["", ""])
-        table.add_row(
-            name, eq[0].removeprefix("f(x) = "), eq[1].removeprefix("g^2(x) = "),
+        add_text_row(
+            table, name, eq[0].removeprefix("f(x) = "), eq[1].removeprefix("g^2(x) = "),
             f"{ch['drift']['rmse_test']:.3g} / {ch['diffusion']['rmse_test']:.3g}",
             ch["diagnostics"]["verdict"],
         )
     for name, reason in res["skipped"].items():
-        table.add_row(name, "-", "-", "-", f"skipped: {reason}")
+        add_text_row(table, name, "-", "-", "-", f"skipped: {reason}")
     console.print(table)
     console.print(f"result: {run.result_path}", highlight=False, markup=False)
     if run.report_path:

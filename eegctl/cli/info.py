@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 import typer
-from rich.table import Table
 
+from eegctl.cli.common import add_text_row, text_table
 from eegctl.io import describe_recording
 
 
@@ -28,29 +28,25 @@ def info(
     if as_json:
         typer.echo(json.dumps(desc))
         return
-    console.print(f"[bold]{desc['path']}[/bold]  ({desc['format']})", markup=True, highlight=False)
+    console.print(f"{desc['path']}  ({desc['format']})", markup=False, highlight=False, style="bold")
     console.print(
         f"{desc['n_channels']} channels at {desc['sfreq']:g} Hz, {desc['duration_s']:.2f} s "
         f"({desc['n_times']} samples), start {desc['start_time'] or 'unknown'}",
         highlight=False,
     )
-    table = Table(title="Channels", show_lines=False)
-    for col in ("#", "name", "header label", "kind", "note"):
-        table.add_column(col)
+    table = text_table("Channels", ("#", "name", "header label", "kind", "note"))
     for i, ch in enumerate(desc["channel_details"], start=1):
         note = f"duplicate of {ch['duplicate_of']}" if ch["duplicate_of"] else ""
         if ch["kind"] != "eeg":
             note = (note + "; " if note else "") + "not in the default channel set"
-        table.add_row(str(i), ch["name"], ch["label"], ch["kind"], note)
+        add_text_row(table, i, ch["name"], ch["label"], ch["kind"], note)
     console.print(table)
     if desc["dropped_channels"]:
         console.print(f"dropped dummy channels: {len(desc['dropped_channels'])}", highlight=False)
     if desc["seizures"]:
-        st = Table(title="Seizures")
-        for col in ("start (s)", "stop (s)", "source"):
-            st.add_column(col)
+        st = text_table("Seizures", ("start (s)", "stop (s)", "source"))
         for s in desc["seizures"]:
-            st.add_row(f"{s['start_s']:g}", "?" if s["stop_s"] is None else f"{s['stop_s']:g}", s["source"])
+            add_text_row(st, f"{s['start_s']:g}", "?" if s["stop_s"] is None else f"{s['stop_s']:g}", s["source"])
         console.print(st)
     else:
         console.print("no seizure annotation found (give --summary FILE or --onset SECONDS)")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 
 import typer
@@ -12,14 +12,14 @@ from rich.table import Table
 from eegctl.cli.common import command_line, progress_bar
 
 
-class Case(str, Enum):
+class Case(StrEnum):
     low_noise = "low-noise"
     ngrc_vs_sngrc = "ngrc-vs-sngrc"
     robustness = "robustness"
     multiplicative = "multiplicative"
 
 
-class ValidateNoiseMode(str, Enum):
+class ValidateNoiseMode(StrEnum):
     oracle = "oracle"
     causal = "causal"
     both = "both"

@@ -13,7 +13,15 @@ from .annotations import (
 )
 from .atomic import write_json_atomic, write_npz_atomic, write_text_atomic
 from .describe import describe_recording
-from .edf import ChannelInfo, Recording, RecordingInfo, read_edf_header, read_info, read_recording, resolve_channels
+from .edf import (
+    ChannelInfo,
+    Recording,
+    RecordingInfo,
+    read_edf_header,
+    read_info,
+    read_recording,
+    resolve_channels,
+)
 
 __all__ = [
     "ChbmitSummary", "Seizure", "find_seizures", "find_summary", "parse_chbmit_summary",

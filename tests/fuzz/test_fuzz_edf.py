@@ -52,24 +52,13 @@ def test_label_mutation(case):
         assert outcome.stdout.lstrip().startswith("{")
 
 
-MARKUP_BUG = ("eegctl/cli/info.py prints header labels into a rich Table as markup: '[/bold]' raises "
-              "rich.errors.MarkupError (traceback), '[red]x[/red]' is rendered as colour; wrap cells in "
-              "rich.text.Text(label) or rich.markup.escape(label)")
 
-
-def _table_param(case):
-    label = case[0].removeprefix("label=")
-    marks = [pytest.mark.xfail(strict=True, reason=MARKUP_BUG)] if "[" in label and "\\x1b" not in label else []
-    return pytest.param(case, marks=marks, id=_ids([case])[0])
-
-
-@pytest.mark.parametrize("case", [_table_param(c) for c in LABEL_CASES])
-def test_label_mutation_table(case, request):
+@pytest.mark.parametrize("case", LABEL_CASES, ids=_ids(LABEL_CASES))
+def test_label_mutation_table(case):
     """The same labels through the human-readable table: shown literally, never interpreted."""
-    known = MARKUP_BUG if request.node.get_closest_marker("xfail") else None
     with Sandbox() as sb:
         rec = sb.add("rec.edf", case[1])
-        outcome = run_cli(sb, ["info", rec], case=f"table {case[0]}", uses_out=False, known_bug=known)
+        outcome = run_cli(sb, ["info", rec], case=f"table {case[0]}", uses_out=False)
     assert outcome.ok, outcome.describe()
     assert "\x1b" not in outcome.stdout  # no terminal escape sequence reaches the terminal
     label = case[0].removeprefix("label=")

@@ -24,10 +24,6 @@ SAFE_HOSTILE = ["../../x", "..", ".", "/etc/passwd", "<script>", "a/b\\c", "C:\\
                 "$(reboot)", "`id`", "%s%s%n", "{0}{1}", "'\"quote", "&amp;&lt;", "CON", "x" * 16,
                 "..\\..\\x", "EDF Annotations"]
 MARKUP_LABELS = ["[/bold]", "[red]x[/red]"]
-MARKUP_BUG = ("eegctl/cli/identify.py and eegctl/cli/control.py print channel names into rich Tables as "
-              "markup: '[/bold]' raises rich.errors.MarkupError after the result is written; wrap "
-              "cells in rich.text.Text(name)")
-
 
 def _ids(values):
     return [repr(v).encode("ascii", "backslashreplace").decode() for v in values]
@@ -76,11 +72,10 @@ def test_control_hostile_label(label):
 
 @pytest.mark.parametrize("label", MARKUP_LABELS, ids=_ids(MARKUP_LABELS))
 @pytest.mark.parametrize("command", ["identify", "control"])
-@pytest.mark.xfail(strict=True, reason=MARKUP_BUG)
 def test_markup_label_in_tables(command, label):
     buf = corpus.set_labels(DATA, [label])
     extra = ["--no-report", *ONSET] + ([f"--channel={label}"] if command == "control" else [])
-    outcome, _ = _run(buf, [command, *extra], f"{command} label {label!r}", known_bug=MARKUP_BUG)
+    outcome, _ = _run(buf, [command, *extra], f"{command} label {label!r}")
     assert label in outcome.stdout
 
 

@@ -224,7 +224,7 @@ class Section:
         fig = fig if hasattr(fig, "savefig") else getattr(fig, "figure", fig)
         buf = io.BytesIO()
         try:
-            fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", facecolor="white",
+            fig.savefig(buf, format="png", dpi=110, facecolor="white",
                         metadata={"Software": None})
         finally:
             _close(fig)

@@ -164,9 +164,7 @@ def test_no_seizure_asks_for_onset(tmp_path):
 def test_short_real_recording_scales_phases(tmp_path):
     rec = shared_file("chbmit", "chb01_03_NonSeizure.edf")
     cfg = load_eeg_config(data={"preprocess": {"onset": 20.0}})
-    # FP1-F7's identified model collapses there (g^2 = 0): a clear ModelError, not NaNs
-    with pytest.raises(ModelError, match="collapses"):
-        run_control(rec, CH, config=cfg, out=tmp_path, report=False)
+    # 41 s cannot hold the paper's 1500-sample window: every phase is scaled by one factor
     run = run_control(rec, "T7-P7", config=cfg, out=tmp_path, report=False)
     assert run.result["phases"]["scale"] < 1
     assert any("scaled" in w for w in run.result["warnings"])

@@ -89,11 +89,19 @@ def test_nonfinite_samples_skip_the_channel(sample_edf, tmp_path, monkeypatch):
     assert "F7-T7" in run.result["channels"]
 
 
-@pytest.mark.parametrize("parts", [("chbmit", "chb01_03_NonSeizure.edf"), ("eegmmidb", "S001R03.edf")])
-def test_identify_real_recordings(parts, tmp_path):
+@pytest.mark.parametrize("parts, report", [(("chbmit", "chb01_03_NonSeizure.edf"), True),
+                                           (("eegmmidb", "S001R03.edf"), False)])
+def test_identify_real_recordings(parts, report, tmp_path):
+    """Every EEG channel of each real recording (the 64-channel report is rendered below)."""
     path = shared_file(*parts)
-    run = run_identify(path, out=tmp_path)
-    assert run.result_path.is_file() and run.report_path.is_file()
+    run = run_identify(path, out=tmp_path, report=report)
+    assert run.result_path.is_file() and (run.report_path is None) != report
     assert len(run.result["channels"]) + len(run.result["skipped"]) == len(run.result["recording"]["channels"])
     assert run.result["recording"]["seizures"] == []
     assert "no seizure" in run.result["recording"]["window"]["placement"]
+
+
+def test_identify_real_edf_plus_report(tmp_path):
+    run = run_identify(shared_file("eegmmidb", "S001R03.edf"), channels=["Fc5.", "Cz..", "Iz.."], out=tmp_path)
+    html = run.report_path.read_text()
+    assert "Fc5." in html and "Iz.." in html and "</html>" in html

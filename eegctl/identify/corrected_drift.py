@@ -30,7 +30,11 @@ Checks:
   smooth ``a_k = f + k h A + (k h)^2 B`` the move is ``h A + h^2 B``, about half the spread
   (b); for a linear drift it is 0 (the log correction is exact). A larger move means the lag
   dependence is not the smooth finite-dt bias the extrapolation assumes (oscillations,
-  noise), and extrapolating would amplify it.
+  noise), and extrapolating would amplify it. The move must also exceed
+  :data:`MIN_EXTRAPOLATION_Z` times its own sampling noise (``EXTRAPOLATION_NOISE sigma
+  sqrt(p / n)``, sigma the lag-1 residual standard deviation, p the terms kept): where the
+  finite-dt bias is below what the data resolve (small ``dt``), the lag-1 estimate has the
+  same accuracy with a third of the variance.
 
 Every check runs again after the least-squares refit of the thresholded support (the
 coefficients then change); a candidate failing it there is rejected too.
@@ -49,6 +53,12 @@ from .lasso_cv import LassoCVResult, lasso_cv, lasso_gram
 __all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "CANDIDATES"]
 
 N_LAGS = 3
+#: Standard error of the Richardson change ``2 a_1 - 3 a_2 + a_3`` (log-corrected rates) in
+#: units of the lag-1 rate's: with a_k the mean of k successive one-step rates whose errors
+#: e_j are independent, the change's error is 5/6 e_1 - 7/6 e_2 + 1/3 e_3, variance 2.17.
+EXTRAPOLATION_NOISE = float(np.sqrt((5 / 6) ** 2 + (7 / 6) ** 2 + (1 / 3) ** 2))
+#: The extrapolation is used only when its change exceeds this many standard errors.
+MIN_EXTRAPOLATION_Z = 2.0
 #: (instrumented, method) in the order tried.
 CANDIDATES = (
     (True, "multi-lag"),
@@ -119,6 +129,10 @@ class DriftDesign:
             out.append(c)
         return out
 
+    def resid_var(self, c: np.ndarray, k: int = 0) -> float:
+        """Residual variance of the lag-``k + 1`` rate regression at coefficients ``c`` (scaled)."""
+        return max(self.rr[k] - 2.0 * c @ self.bp[k] + c @ self.gpp @ c, 0.0)
+
     def se_linear(self, per_lag: list, support: np.ndarray) -> list:
         """Standard error of each lag's linear coefficient (scaled basis), i.i.d. errors."""
         if 1 not in support:
@@ -171,6 +185,13 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
         return None, None, (
             f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), more than both the "
             f"lag-1 OU correction and the lag-1 to lag-3 spread (largest {d_ref:.3g})"
+        ), factors
+    noise = EXTRAPOLATION_NOISE * np.sqrt(design.resid_var(per_lag[0]) * support.size / design.n)
+    if d_ex <= MIN_EXTRAPOLATION_Z * noise:
+        return None, None, (
+            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), within its own sampling noise "
+            f"({MIN_EXTRAPOLATION_Z:g} x {noise:.3g}): the finite-dt bias it would remove is not resolved by "
+            "these data, and extrapolating would only add variance"
         ), factors
     return drift, map_coef, None, factors
 

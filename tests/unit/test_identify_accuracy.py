@@ -108,8 +108,9 @@ def _dw_error(x, model):
 
 @pytest.mark.xfail(
     strict=False,
-    reason="sampling-noise floor of one 1000 s path: measured corrected error 0.132 (seed 101), "
-    "0.057 (202), 0.152 (303); paper 0.172, 0.099, 0.280",
+    reason="sampling-noise floor of one 1000 s path (80 % used for training): measured corrected error "
+    "0.153 (seed 101), 0.052 (202), 0.171 (303); paper 0.172, 0.099, 0.280; least squares on the true "
+    "support exceeds 0.10 on about 1 path in 12",
 )
 @pytest.mark.parametrize("seed", DOUBLE_WELL_SEEDS)
 def test_double_well_drift_l2_error(double_well, seed):

@@ -127,13 +127,16 @@ def test_oscillator_gives_finite_stable_model_with_fallback(oscillator):
     assert m.to_dict()["corrections"] == rec
 
 
-def test_plain_ou_keeps_multi_lag():
-    """No fallback where the corrections are well posed (here: OU, plain samples)."""
+def test_plain_ou_uses_the_exact_lag1_correction():
+    """OU, plain samples: every correction is well posed; the lag-0 extrapolation moves a
+    linear drift by nothing (the log correction is already exact), so it is not worth its
+    variance and the OU-corrected lag-1 estimate is used, with the reason recorded."""
     from eegctl.simulate import PolynomialSDE, euler_maruyama
 
     p = euler_maruyama(PolynomialSDE((0.0, -5.89), (0.12,)), [0.0], DT, 20_000, rng=31, substeps=2)
     m = KramersMoyal().fit(p.x[:, 0, 0], DT)
-    assert m.corrections_["drift"] == "multi-lag" and m.corrections_["fallbacks"] == []
+    assert m.corrections_["drift"] == "lag-1"
+    assert len(m.corrections_["fallbacks"]) == 1 and "sampling noise" in m.corrections_["fallbacks"][0]
 
 
 # ---------------------------------------------------------------- the checks themselves

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_open", "write_text_atomic", "write_json_atomic", "write_npz_atomic", "to_jsonable"]
+__all__ = ["atomic_open", "clean_stale_temps", "write_text_atomic", "write_json_atomic", "write_npz_atomic", "to_jsonable"]
 
 
 @contextmanager
@@ -27,6 +27,7 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs: Any) -> Iter
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale_temps(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, mode, **kwargs) as fh:
@@ -43,6 +44,32 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs: Any) -> Iter
         except FileNotFoundError:
             pass
         raise
+
+
+STALE_TEMP_S = 600.0
+"""Age in seconds after which a leftover temporary file of a killed writer is removed."""
+
+
+def clean_stale_temps(path: str | os.PathLike, older_than_s: float = STALE_TEMP_S) -> int:
+    """Remove temporary siblings ``.<name>.*.tmp`` of ``path`` left by a killed writer.
+
+    Only files older than ``older_than_s`` go, so a concurrent writer's temporary file is never
+    touched. Returns how many were removed.
+    """
+    import glob
+    import time
+
+    path = Path(path)
+    cutoff = time.time() - older_than_s
+    removed = 0
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        try:
+            if tmp.stat().st_mtime < cutoff:
+                tmp.unlink()
+                removed += 1
+        except FileNotFoundError:
+            pass
+    return removed
 
 
 def to_jsonable(obj: Any) -> Any:

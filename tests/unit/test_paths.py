@@ -62,3 +62,22 @@ def test_hostile_file_stem_and_label_through_control(tmp_path, run_cli, make_edf
     written = [p for p in tmp_path.rglob("*") if p.is_file() and p != rec]
     assert written and all(out.resolve() in p.resolve().parents for p in written), written
     assert (rec.read_bytes(), rec.stat().st_mtime_ns) == before
+
+
+def test_stale_temps_of_a_killed_writer_are_cleaned(tmp_path):
+    import os
+    import time
+
+    from eegctl.io.atomic import STALE_TEMP_S, write_text_atomic
+
+    old = tmp_path / ".result.json.abc123.tmp"
+    fresh = tmp_path / ".result.json.def456.tmp"  # a concurrent writer's: must survive
+    other = tmp_path / ".report.html.xyz.tmp"
+    for p in (old, fresh, other):
+        p.write_text("partial")
+    past = time.time() - STALE_TEMP_S - 60
+    os.utime(old, (past, past))
+    os.utime(other, (past, past))
+    write_text_atomic(tmp_path / "result.json", "{}")
+    assert not old.exists() and fresh.exists() and other.exists()
+    assert (tmp_path / "result.json").read_text() == "{}"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from importlib import resources
+import importlib.util
 from pathlib import Path
 
 from eegctl.errors import ConfigError, suggest
@@ -16,13 +16,17 @@ def pipeline_dir() -> Path:
     An installed eegctl ships them as ``eegctl.pipelines_data``; a source checkout reads the
     top-level ``pipelines/`` folder.
     """
-    try:
-        folder = Path(str(resources.files("eegctl.pipelines_data")))
-        if folder.is_dir():
-            return folder
-    except ModuleNotFoundError:
-        pass
-    return Path(__file__).resolve().parents[2] / "pipelines"
+    source_tree = Path(__file__).resolve().parents[2] / "pipelines"
+    if (source_tree / "eeg.toml").is_file():
+        return source_tree
+    spec = importlib.util.find_spec("eegctl.pipelines_data")  # a namespace package: no __init__
+    for location in (spec.submodule_search_locations or []) if spec else []:
+        if (Path(location) / "eeg.toml").is_file():
+            return Path(location)
+    raise ConfigError(
+        f"cannot find eegctl's pipeline files (eeg.toml) in {source_tree} or the installed package; "
+        "reinstall eegctl."
+    )
 
 
 def pipeline_path(name: str) -> Path:

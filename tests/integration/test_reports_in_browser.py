@@ -30,6 +30,9 @@ def reports(sample_edf, tmp_path_factory) -> dict:
     ident = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=out)
     ctrl = run_control(sample_edf, "FP1-F7", model=ident.result_path, out=out)
     found = {"identify": ident.report_path, "control": ctrl.report_path}
+    from eegctl.pipeline.batch import run_batch
+
+    found["batch"] = run_batch([sample_edf], channels=["FP1-F7"], out=out, n_workers=1).report_path
     try:
         from eegctl.pipeline.validate import run_validate
     except ImportError:
@@ -41,7 +44,7 @@ def reports(sample_edf, tmp_path_factory) -> dict:
     return found
 
 
-@pytest.mark.parametrize("kind", ["identify", "control", "validate"])
+@pytest.mark.parametrize("kind", ["identify", "control", "validate", "batch"])
 def test_report_in_browser(kind, reports, chromium, tmp_path):
     if kind not in reports:
         pytest.skip(f"the {kind} stage is not part of this build")

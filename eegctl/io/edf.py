@@ -394,6 +394,7 @@ def read_recording(
     tmin: float | None = None,
     tmax: float | None = None,
     include_non_eeg: bool = False,
+    units: str = "uV",
 ) -> Recording:
     """Read some channels over ``[tmin, tmax)`` seconds; only that part is read from disk.
 
@@ -404,11 +405,14 @@ def read_recording(
         Names as in :func:`resolve_channels`; default: the EEG channels.
     tmin, tmax : float, optional
         Span in seconds from the start of the file (default: the whole recording).
+    units : {"uV", "V"}
+        Microvolts (default, eegctl's unit above this module) or volts as stored by MNE
+        (saves a pass over the data for callers that only need scale-free products).
 
     Returns
     -------
     Recording
-        Samples-first data in microvolts.
+        Samples-first data in ``units``.
     """
     if isinstance(path, RecordingInfo):
         info, raw = path, _read_raw(path.path)
@@ -424,7 +428,7 @@ def read_recording(
             f"lasts {info.duration_s:.2f} s)."
         )
     try:
-        data = raw.get_data(picks=names, start=start, stop=stop, units="uV")
+        data = raw.get_data(picks=names, start=start, stop=stop, units=None if units == "V" else "uV")
     except Exception as exc:
         raise InputError(f"{info.path.name}: could not read samples ({exc}); the file may be corrupt.") from None
     return Recording(data=data.T, sfreq=info.sfreq, ch_names=tuple(names), first_s=start / info.sfreq, info=info)

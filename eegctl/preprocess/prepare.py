@@ -118,11 +118,15 @@ def prepare_recording(
         info.duration_s, dt, onset_s=onset_s, start_s=start, window_duration_s=duration,
         n_samples=n_samples, onset_sample=onset_sample,
     )
-    rec = read_recording(info, names, tmin=window.start_s, tmax=window.stop_s)
-    raw = rec.data  # (n_times, n_channels) microvolts, a view of the loader's array
-    # Non-finite samples: min/max propagate NaN and inf, so a cheap reduction finds them.
+    # Volts as stored: the min-max normalization is scale-free and the block average linear,
+    # so only the small overview is converted to microvolts (saves a pass over the window).
+    rec = read_recording(info, names, tmin=window.start_s, tmax=window.stop_s, units="V")
+    raw = rec.data  # (n_times, n_channels) volts, a view of the loader's array
+    # Non-finite samples: min/max propagate NaN and inf, so the reductions the min-max
+    # normalization needs anyway find them.
     with np.errstate(invalid="ignore"):
-        bad = ~(np.isfinite(raw.min(axis=0)) & np.isfinite(raw.max(axis=0)))
+        lo, hi = raw.min(axis=0), raw.max(axis=0)
+    bad = ~(np.isfinite(lo) & np.isfinite(hi))
     nonfinite_counts = np.zeros(raw.shape[1], dtype=int)
     if bad.any():
         raw = raw.copy()
@@ -130,12 +134,16 @@ def prepare_recording(
             col_bad = ~np.isfinite(raw[:, j])
             nonfinite_counts[j] = int(col_bad.sum())
             raw[col_bad, j] = 0.0
+            lo[j], hi[j] = raw[:, j].min(), raw[:, j].max()
     # Block averaging commutes with the per-channel affine normalization, so the window is
     # averaged first and normalized after, with statistics from the full-rate samples: the
     # same numbers as normalize-then-average, without a full-size copy.
-    center, scale, flat = normalization_params(raw, normalization)
+    center, scale, flat = normalization_params(raw, normalization, minmax=(lo, hi))
+    if normalization == "none":  # the only scale-dependent choice: report microvolts
+        scale = np.full_like(scale, 1e-6)
     overview = block_average(raw, downsample)
     data = apply_normalization(overview, center, scale, flat)
+    overview = overview * 1e6  # microvolts
     if bad.any():
         data[:, bad] = np.nan
     if data.shape[0] < 2:

@@ -32,17 +32,20 @@ def normalize(x: np.ndarray, method: str = "minmax") -> tuple[np.ndarray, np.nda
     return apply_normalization(x, center, scale, flat), flat
 
 
-def normalization_params(x: np.ndarray, method: str = "minmax") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def normalization_params(
+    x: np.ndarray, method: str = "minmax", *, minmax: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-channel affine normalization ``y = (x - center) / scale`` without copying ``x``.
 
     Returns ``(center, scale, flat)`` for each column; flat columns get scale 1 (and are set
     to 0 by :func:`apply_normalization`). Because the map is affine it commutes with block
-    averaging: normalizing then averaging equals averaging then normalizing.
+    averaging: normalizing then averaging equals averaging then normalizing. ``minmax`` passes
+    per-column minima and maxima already computed (saves a pass over ``x``).
     """
     check_option("normalize", method, NORMALIZATIONS)
     x = np.asarray(x, dtype=float)
     if method == "minmax":
-        lo, hi = x.min(axis=0), x.max(axis=0)
+        lo, hi = minmax if minmax is not None else (x.min(axis=0), x.max(axis=0))
         center, spread = (lo + hi) / 2, hi - lo
     elif method == "zscore":
         center, spread = x.mean(axis=0), x.std(axis=0)

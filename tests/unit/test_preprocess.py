@@ -78,3 +78,13 @@ def test_average_then_normalize_equals_normalize_then_average():
         c, s, flat = normalization_params(x, method)
         np.testing.assert_allclose(apply_normalization(block_average(x, 16), c, s, flat), direct, atol=1e-12)
     np.testing.assert_allclose(block_average(x, 16), block_average(np.ascontiguousarray(x), 16), atol=1e-12)
+
+
+def test_normalization_none_keeps_microvolts(chb01_excerpt):
+    from eegctl.io import read_recording
+
+    p = prepare_recording(chb01_excerpt, ["FP1-F7"], normalization="none")
+    raw = read_recording(chb01_excerpt, ["FP1-F7"], tmin=p.window.start_s, tmax=p.window.stop_s)
+    np.testing.assert_allclose(p.data[:, 0], block_average(raw.data, 16)[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(p.raw_overview, p.data, rtol=1e-12)
+    assert 10 < np.abs(p.data).max() < 800  # microvolts, not volts

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from eegctl.errors import ConfigError, InputError
 
@@ -180,6 +181,11 @@ class NGRC(BaseEstimator):
         -------
         self
         """
+        # small dense problems: one BLAS thread is much faster than several competing ones
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._fit(X, u, noise)
+
+    def _fit(self, X, u, noise) -> NGRC:
         X, u, noise = self._check_inputs(X, u, noise)
         alphas = DEFAULT_ALPHAS if self.alphas is None else np.asarray(self.alphas, dtype=float)
         alphas = np.atleast_1d(alphas)

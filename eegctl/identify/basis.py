@@ -27,7 +27,8 @@ def polyval(coef: np.ndarray, x: np.ndarray) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     out = np.zeros_like(x)
     for c in np.asarray(coef, dtype=float)[::-1]:
-        out = out * x + c
+        out *= x  # in place: the same operations as ``out = out * x + c``
+        out += c
     return out
 
 

@@ -47,10 +47,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .corrections import MIN_FIRST_STAGE_F, cragg_donald, log_rate, map_factor_problem, richardson3
-from .lasso_cv import LassoCVResult, lasso_cv, lasso_gram
+from .corrections import (
+    MIN_FIRST_STAGE_F,
+    cragg_donald_gram,
+    log_rate,
+    map_factor_problem,
+    richardson3,
+)
+from .lasso_cv import LassoCVResult, contiguous_folds, run_one
 
-__all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "CANDIDATES"]
+__all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "fit_corrected_drift_stats", "fold_gram", "fold_gram_blocks", "CANDIDATES"]
 
 N_LAGS = 3
 #: Standard error of the Richardson change ``2 a_1 - 3 a_2 + a_3`` (log-corrected rates) in
@@ -102,21 +108,51 @@ class DriftDesign:
 
     @classmethod
     def build(cls, reg_tr, phis_tr, rates_tr, instrumented, cv, n_alphas) -> DriftDesign:
-        n = reg_tr.shape[0]
+        """Design from the rows: regressors ``reg_tr``, basis ``phis_tr``, rates ``rates_tr``."""
+        p = phis_tr.shape[1]
+        a = np.column_stack([reg_tr, phis_tr, *rates_tr])
+        s_f, counts = fold_gram(a, cv)
+        return cls.from_stats(s_f, counts, slice(0, p), slice(p, 2 * p), 2 * p, len(rates_tr),
+                              instrumented, None, n_alphas)
+
+    @classmethod
+    def from_stats(cls, s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas) -> DriftDesign:
+        """Design from per-fold Gram statistics (no pass over the rows).
+
+        ``s_f`` (cv, c, c): per-fold ``A^T A`` of the columns ``A = [.., Z (slice z), X
+        (slice xs), r_1 .. r_L (columns r0 ..)]``; the second-stage regressors are ``Z proj``
+        (2SLS, ``proj`` the (p, p) first-stage coefficients) or ``Z`` itself (``proj=None``;
+        OLS passes ``z = xs``). ``counts``: rows per fold.
+        """
+        return run_one(cls._from_stats_gen(s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas))
+
+    @classmethod
+    def _from_stats_gen(cls, s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas):
+        """:meth:`from_stats` as a generator yielding its Lasso request (see ``drive``)."""
+        n = int(counts.sum())
+        tot = s_f.sum(0)
+        rk = [r0 + k for k in range(n_rates)]
+        if proj is None:
+            g_f = s_f[:, z, z]
+            gr_f = s_f[:, z, rk[0]]
+            bs_tot = [tot[z, c] for c in rk]
+        else:
+            g_f = np.einsum("ij,kil,lm->kjm", proj, s_f[:, z, z], proj)
+            gr_f = np.einsum("ij,ki->kj", proj, s_f[:, z, rk[0]])
+            bs_tot = [proj.T @ tot[z, c] for c in rk]
         d = cls(
             instrumented=instrumented,
-            gram=reg_tr.T @ reg_tr / n,
-            bs=[reg_tr.T @ r / n for r in rates_tr],
-            gpp=phis_tr.T @ phis_tr / n,
-            bp=[phis_tr.T @ r / n for r in rates_tr],
-            rr=[float(r @ r) / n for r in rates_tr],
+            gram=g_f.sum(0) / n,
+            bs=[v / n for v in bs_tot],
+            gpp=tot[xs, xs] / n,
+            bp=[tot[xs, c] / n for c in rk],
+            rr=[float(tot[c, c]) / n for c in rk],
             n=n,
         )
-        d.lasso = lasso_cv(reg_tr, rates_tr[0], cv=cv, n_alphas=n_alphas)
-        alpha = np.array([d.lasso.alpha])
-        d.per_lag = [d.lasso.coef] + [
-            lasso_gram(d.gram[None], b[None], alpha)[0, 0] for b in d.bs[1:]
-        ]
+        stats = (g_f, gr_f, s_f[:, rk[0], rk[0]], counts.astype(float))
+        extra_b = np.array(d.bs[1:]).reshape(-1, g_f.shape[1])
+        ((d.lasso, extra),) = yield [(stats, n_alphas, 1e-3, extra_b)]
+        d.per_lag = [d.lasso.coef] + list(extra)
         return d
 
     def lstsq(self, support: np.ndarray) -> list:
@@ -261,16 +297,94 @@ def fit_corrected_drift(
         Zeroes small coefficients (original basis).
     """
     tr = slice(0, n_train)
-    rates_tr = [r[tr] for r in rates]
+    cols = ([inst[tr]] if inst is not None else []) + [phis[tr]] + [r[tr] for r in rates]
+    s_f, counts = fold_gram(np.column_stack(cols), cv)
+    return fit_corrected_drift_stats(
+        s_f, counts, phis.shape[1], inst is not None, len(rates), scale, dt, design_tr,
+        threshold=threshold, refit=refit, n_alphas=n_alphas,
+    )
+
+
+def fold_gram(a: np.ndarray, cv: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-fold ``A_f^T A_f`` (shape (cv, c, c)) and row counts (cv,) of the contiguous
+    folds of ``a`` (shape (n, c)), as :class:`sklearn.model_selection.KFold`."""
+    edges = contiguous_folds(a.shape[0], cv)
+    s_f = np.stack([a[edges[k] : edges[k + 1]].T @ a[edges[k] : edges[k + 1]] for k in range(cv)])
+    return s_f, np.diff(edges)
+
+
+def fold_gram_blocks(blocks: list, cv: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fold_gram` of ``A = [B_1^T, B_2^T, ...]`` given as row-major blocks ``B_i``
+    (shape (c_i, n), e.g. views of one array at different offsets), without copying them
+    into one matrix: per fold, ``B_i B_j^T`` for every pair of blocks."""
+    n = blocks[0].shape[1]
+    edges = contiguous_folds(n, cv)
+    sizes = [b.shape[0] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    s_f = np.empty((cv, off[-1], off[-1]))
+    for k in range(cv):
+        seg = [b[:, edges[k] : edges[k + 1]] for b in blocks]
+        for i, bi in enumerate(seg):
+            for j in range(i, len(seg)):
+                g = bi @ seg[j].T
+                s_f[k, off[i] : off[i + 1], off[j] : off[j + 1]] = g
+                if j != i:
+                    s_f[k, off[j] : off[j + 1], off[i] : off[i + 1]] = g.T
+    return s_f, np.diff(edges)
+
+
+def fit_corrected_drift_stats(
+    s_f: np.ndarray,
+    counts: np.ndarray,
+    p: int,
+    has_inst: bool,
+    n_rates: int,
+    scale: np.ndarray,
+    dt: float,
+    design_tr: np.ndarray,
+    *,
+    threshold: Callable[[np.ndarray], np.ndarray],
+    refit: bool,
+    n_alphas: int,
+) -> DriftFit:
+    """:func:`fit_corrected_drift` from per-fold Gram statistics of the training rows.
+
+    Parameters
+    ----------
+    s_f : ndarray, shape (cv, c, c)
+        Per-fold ``A^T A`` of ``A = [Z, X, r_1 .. r_L]`` (``Z``, the scaled basis at the
+        instrument samples, only if ``has_inst``; ``X`` the scaled basis at the regressor
+        samples, ``p`` columns each; ``r_k`` the lag-k rates), see :func:`fold_gram`.
+    counts : ndarray, shape (cv,)
+        Rows per fold.
+    p, has_inst, n_rates
+        Basis size, whether ``Z`` is present, number of lags ``L``.
+    scale, dt, design_tr, threshold, refit, n_alphas
+        As in :func:`fit_corrected_drift`.
+    """
+    return run_one(_fit_corrected_drift_gen(
+        s_f, counts, p, has_inst, n_rates, scale, dt, design_tr, threshold=threshold,
+        refit=refit, n_alphas=n_alphas,
+    ))
+
+
+def _fit_corrected_drift_gen(
+    s_f, counts, p, has_inst, n_rates, scale, dt, design_tr, *, threshold, refit, n_alphas
+):
+    """:func:`fit_corrected_drift_stats` as a generator yielding its Lasso requests."""
+    n = int(counts.sum())
+    tot = s_f.sum(0)
+    zo = p if has_inst else 0
+    z, xs, r0 = slice(0, p), slice(zo, zo + p), zo + p
     record: dict = {"instrument": None, "first_stage_cd": None, "fallbacks": []}
     designs: dict = {}
-    if inst is not None:
-        cd = cragg_donald(inst[tr], phis[tr])
+    if has_inst:
+        cd = cragg_donald_gram(tot[z, z], tot[z, xs], tot[xs, xs], n)
         record["first_stage_cd"] = cd
         if cd >= MIN_FIRST_STAGE_F:
-            b_proj = np.linalg.lstsq(inst[tr], phis[tr], rcond=None)[0]
-            designs[True] = DriftDesign.build(
-                inst[tr] @ b_proj, phis[tr], rates_tr, True, cv, n_alphas
+            b_proj = _solve(tot[z, z], tot[z, xs])
+            designs[True] = yield from DriftDesign._from_stats_gen(
+                s_f, counts, z, xs, r0, n_rates, True, b_proj, n_alphas
             )
         else:
             record["fallbacks"].append(
@@ -282,7 +396,9 @@ def fit_corrected_drift(
         if instrumented and True not in designs:
             continue
         if not instrumented and False not in designs:
-            designs[False] = DriftDesign.build(phis[tr], phis[tr], rates_tr, False, cv, n_alphas)
+            designs[False] = yield from DriftDesign._from_stats_gen(
+                s_f, counts, xs, xs, r0, n_rates, False, None, n_alphas
+            )
         design = designs[instrumented]
         out, problem, factors = _try(design, method, scale, dt, design_tr, threshold, refit)
         label = f"{method}, {'2SLS' if instrumented else 'OLS'}"
@@ -293,7 +409,7 @@ def fit_corrected_drift(
                 instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
                 map_factors=[m for m, _ in factors],
                 map_factor_se=[se for _, se in factors],
-                summary=_summary(method, instrumented, inst is not None, record["fallbacks"]),
+                summary=_summary(method, instrumented, has_inst, record["fallbacks"]),
             )
             return DriftFit(drift, map_coef, float(design.lasso.alpha), record)
         record["fallbacks"].append(f"{label}: {problem}")

@@ -16,6 +16,7 @@ __all__ = [
     "log_rate",
     "richardson3",
     "cragg_donald",
+    "cragg_donald_gram",
     "map_factor_problem",
     "MIN_FIRST_STAGE_F",
     "MIN_MAP_T",
@@ -45,6 +46,16 @@ def _block_factor_exact(z: np.ndarray, block_size: int) -> np.ndarray:
     r = np.exp(-z)
     # Var(Y_{i+1} - e^{-z} Y_i) / (g^2 dt), with sigma^2 / (g^2 dt) = 1 / (2 z)
     return (v * (1.0 + r**2) - 2.0 * r * c1) / (2.0 * z)
+
+
+def _interp_uniform(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """``np.interp(x, xp, fp)`` for a (numerically) uniform grid ``xp`` with ``x`` inside it:
+    the segment index is computed, not searched (equal to ``np.interp`` up to rounding)."""
+    t = (x - xp[0]) * ((xp.size - 1) / (xp[-1] - xp[0]))
+    i = t.astype(np.intp)
+    np.clip(i, 0, xp.size - 2, out=i)
+    slope = np.diff(fp) / np.diff(xp)
+    return slope[i] * (x - xp[i]) + fp[i]
 
 
 def ou_variance_factor(z: np.ndarray | float, block_size: int = 1) -> np.ndarray:
@@ -85,7 +96,7 @@ def ou_variance_factor(z: np.ndarray | float, block_size: int = 1) -> np.ndarray
     zc = np.clip(z, _Z_MIN, None)
     if zc.size > 256:  # interpolate on a log grid (the factor is smooth in log z)
         grid = np.geomspace(zc.min(), max(zc.max(), zc.min() * (1 + 1e-9)), 256)
-        out = np.interp(np.log(zc), np.log(grid), _block_factor_exact(grid, block_size))
+        out = _interp_uniform(np.log(zc), np.log(grid), _block_factor_exact(grid, block_size))
     else:
         out = _block_factor_exact(zc, block_size)
     return out.reshape(shape)
@@ -119,22 +130,38 @@ def cragg_donald(instruments: np.ndarray, regressors: np.ndarray) -> float:
     is the first-stage F statistic. Returns 0 for a rank-deficient design, ``inf`` when the
     first stage is exact.
     """
-    xz = np.asarray(regressors, dtype=float)[:, 1:]
-    zz = np.asarray(instruments, dtype=float)[:, 1:]
-    n, L = zz.shape
+    xz = np.asarray(regressors, dtype=float)
+    zz = np.asarray(instruments, dtype=float)
+    return cragg_donald_gram(zz.T @ zz, zz.T @ xz, xz.T @ xz, zz.shape[0])
+
+
+def cragg_donald_gram(zz: np.ndarray, zx: np.ndarray, xx: np.ndarray, n: int) -> float:
+    """:func:`cragg_donald` from the Gram statistics of the design (no pass over the rows).
+
+    ``zz = Z^T Z``, ``zx = Z^T X``, ``xx = X^T X`` (each (p, p), sums over the ``n`` rows) of
+    the instruments ``Z`` and regressors ``X``, column 0 of both a nonzero constant. Centring
+    is done on the statistics (``C_ab = S_ab - S_0a S_0b / S_00``), the first-stage fit by the
+    normal equations; equal to :func:`cragg_donald` on the rows up to rounding.
+    """
+    zz, zx, xx = (np.asarray(a, dtype=float) for a in (zz, zx, xx))
+    L = zz.shape[0] - 1
     if L == 0 or n <= 2 * L + 1:
         return 0.0
-    xz = xz - xz.mean(axis=0)
-    zz = zz - zz.mean(axis=0)
-    coef, *_ = np.linalg.lstsq(zz, xz, rcond=None)
-    fitted = zz @ coef
-    resid = xz - fitted
-    s = resid.T @ resid / (n - L - 1)
+    czz = zz[1:, 1:] - np.outer(zz[0, 1:], zz[0, 1:]) / zz[0, 0]
+    czx = zx[1:, 1:] - np.outer(zz[0, 1:], zx[0, 1:]) / zz[0, 0]
+    cxx = xx[1:, 1:] - np.outer(xx[0, 1:], xx[0, 1:]) / xx[0, 0]
+    try:
+        coef = np.linalg.solve(czz, czx)
+    except np.linalg.LinAlgError:
+        coef = np.linalg.lstsq(czz, czx, rcond=None)[0]
+    fitted = czx.T @ coef  # (Z coef)^T (Z coef)
+    fitted = 0.5 * (fitted + fitted.T)
+    s = (cxx - fitted) / (n - L - 1)
     evals, evecs = np.linalg.eigh(s)
     if evals.min() <= 1e-14 * max(evals.max(), 1e-300):
         return float("inf") if evals.max() <= 0 else 0.0
     s_half_inv = evecs @ np.diag(evals**-0.5) @ evecs.T
-    m = s_half_inv @ (fitted.T @ fitted) @ s_half_inv / L
+    m = s_half_inv @ fitted @ s_half_inv / L
     return float(max(np.linalg.eigvalsh(m).min(), 0.0))
 
 

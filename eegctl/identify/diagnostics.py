@@ -5,6 +5,9 @@ data range (clipped to 0 in simulation); simulation of the identified SDE from t
 sample (Euler-Maruyama, several paths) classified as collapsing to a point, blowing up or
 stationary; Wasserstein-1 distance and KDE overlap between simulated and data distributions;
 lag-1 autocorrelation of data and model; normality of the standardised drift residuals.
+All statistics use every sample (no subsampling); the residual skewness, kurtosis and
+D'Agostino-Pearson test are computed from one set of central moments (:func:`_normality`,
+equal to scipy's up to rounding).
 The paper (Cheng, Gao, Duan 2025, arXiv 2505.09327) reports f = -5.8878 x,
 g^2 = -0.115 x + 4.0277 x^2 + 0.0375 x^3, which these checks flag as collapsing.
 """
@@ -169,29 +172,36 @@ def _bin(s: np.ndarray, grid: np.ndarray) -> np.ndarray:
     return np.bincount(i, 1.0 - frac, grid.size) + np.bincount(i + 1, frac, grid.size)
 
 
-def _binned_kde(s: np.ndarray, grid: np.ndarray, counts: np.ndarray | None = None) -> np.ndarray:
+def _binned_kde(
+    s: np.ndarray, grid: np.ndarray, counts: np.ndarray | None = None, sd: float | None = None
+) -> np.ndarray:
     """Gaussian KDE of ``s`` on the uniform ``grid``, Scott's bandwidth (as
     :class:`scipy.stats.gaussian_kde`): linear binning of all samples onto the grid, then
     convolution with the sampled Gaussian kernel (FFT). Cost O(n + G log G) instead of
     O(n G); the binning error is O((grid step / bandwidth)^2)."""
     step = grid[1] - grid[0]
     counts = _bin(s, grid) if counts is None else counts
-    bw = float(np.std(s, ddof=1)) * s.size ** (-1.0 / 5.0)
+    bw = (float(np.std(s, ddof=1)) if sd is None else sd) * s.size ** (-1.0 / 5.0)
     half = int(min(grid.size - 1, np.ceil(5.0 * bw / step)))
     k = np.exp(-0.5 * (np.arange(-half, half + 1) * step / bw) ** 2)
     dens = signal.fftconvolve(counts, k / (k.sum() * step), mode="same")
     return np.clip(dens, 0.0, None) / s.size
 
 
-def _kde_grid(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+def _kde_grid(a: np.ndarray, b: np.ndarray, sds=None) -> np.ndarray | None:
     """Common grid: >= KDE_GRID points, step <= half the smaller bandwidth, <= 2^16 points;
-    None when one sample is (numerically) a point mass."""
+    None when one sample is (numerically) a point mass. ``sds``: the samples' standard
+    deviations (ddof=1) if known."""
     lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
     span = hi - lo
-    for s in (a, b):
-        if s.size < 2 or np.std(s) < 1e-12 * max(1.0, span):
+    if a.size < 2 or b.size < 2:
+        return None
+    if sds is None:
+        sds = (float(np.std(a, ddof=1)), float(np.std(b, ddof=1)))
+    for s, sd in zip((a, b), sds, strict=True):
+        if sd * np.sqrt((s.size - 1) / s.size) < 1e-12 * max(1.0, span):  # population std
             return None
-    bw = min(float(np.std(s, ddof=1)) * s.size ** (-0.2) for s in (a, b))
+    bw = min(sd * s.size ** (-0.2) for s, sd in zip((a, b), sds, strict=True))
     n_grid = int(min(2**16, max(KDE_GRID, np.ceil(1.2 * span / (0.5 * bw)) + 1)))
     return np.linspace(lo - 0.1 * span, hi + 0.1 * span, n_grid)
 
@@ -208,13 +218,14 @@ def _compare(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     one grid step, i.e. a quarter of the smaller KDE bandwidth); a point mass gives the exact
     :func:`scipy.stats.wasserstein_distance` and overlap 0.
     """
-    grid = _kde_grid(a, b)
+    sds = (float(np.std(a, ddof=1)), float(np.std(b, ddof=1))) if min(a.size, b.size) > 1 else None
+    grid = _kde_grid(a, b, sds)
     if grid is None:
         return float(stats.wasserstein_distance(a, b)), 0.0
     step = grid[1] - grid[0]
     ca, cb = _bin(a, grid), _bin(b, grid)
     w1 = float(np.sum(np.abs(np.cumsum(ca) / a.size - np.cumsum(cb) / b.size)) * step)
-    pa, pb = _binned_kde(a, grid, ca), _binned_kde(b, grid, cb)
+    pa, pb = _binned_kde(a, grid, ca, sds[0]), _binned_kde(b, grid, cb, sds[1])
     return w1, float(np.clip(np.trapezoid(np.minimum(pa, pb), grid), 0.0, 1.0))
 
 
@@ -400,37 +411,65 @@ def _local_linear(fc, gc, x0, dt, xi, bound) -> _Paths:
     :func:`eegctl.simulate.euler_maruyama`.
     """
     n_steps, n_paths = xi.shape
-    dc = fc[:, 1:] * np.arange(1, fc.shape[1])
+    if fc.shape[1] < 2:  # a zero top coefficient leaves Horner's values unchanged
+        fc, gc = (np.pad(np.asarray(c, dtype=float), ((0, 0), (0, 2 - c.shape[1]))) for c in (fc, gc))
+    n_coef = fc.shape[1]
+    dc = fc[:, 1:] * np.arange(1, n_coef)
+    # f', f and g^2 evaluated together by Horner: coef (3, n_coef, n_paths); f' padded with a
+    # leading 0 coefficient (0 * x + c = c exactly, so the values equal separate Horner sums)
+    coef = np.zeros((3, n_coef, n_paths))
+    coef[0, : n_coef - 1] = dc.T
+    coef[1] = fc.T
+    coef[2] = np.asarray(gc, dtype=float).T
     out = np.full((n_steps + 1, n_paths), np.nan)
     x = np.asarray(x0, dtype=float).copy()
     out[0] = x
     alive = np.isfinite(x) & (np.abs(x) <= bound)
     diverged_at = np.where(alive, -1, 0)
     x[~alive] = 0.0
-
-    def poly(c, v):
-        r = np.zeros_like(v)
-        for k in range(c.shape[1] - 1, -1, -1):
-            r = r * v + c[:, k]
-        return r
-
-    for i in range(n_steps):
-        # a path about to diverge can overflow here; it is then non-finite and stopped below
-        with np.errstate(over="ignore", invalid="ignore"):
-            f = poly(fc, x)
-            jz = poly(dc, x) * dt
-            small = np.abs(jz) < 1e-8
-            jz_safe = np.where(small, 1.0, jz)
-            phi1 = np.where(small, 1.0 + 0.5 * jz, np.expm1(jz) / jz_safe)
-            phi2 = np.where(small, 1.0 + jz, np.expm1(2.0 * jz) / (2.0 * jz_safe))
-            g = np.sqrt(np.maximum(poly(gc, x), 0.0) * dt * np.maximum(phi2, 0.0))
+    all_alive = bool(alive.all())
+    bound_finite = bool(np.all(np.isfinite(bound)))
+    # one buffer, rows [f', f, g^2, phi2, phi1], so that max(g^2, 0) and max(phi2, 0) are one
+    # call; J = [2 f' dt, f' dt] (2 (f' dt) == f' (2 dt) exactly)
+    w = np.empty((5, n_paths))
+    r, m2, e = w[0:3], w[2:4], w[3:5]
+    fp, f, phi1 = w[0], w[1], w[4]
+    dts = np.array([[2.0 * dt], [dt]])
+    j = np.empty((2, n_paths))
+    # a path about to diverge can overflow; it is then non-finite and stopped below
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for i in range(n_steps):
+            np.multiply(coef[:, n_coef - 1], x, out=r)
+            r += coef[:, n_coef - 2]
+            for k in range(n_coef - 3, -1, -1):
+                r *= x
+                r += coef[:, k]
+            np.multiply(fp, dts, out=j)
+            jz = j[1]
+            if np.abs(jz).min() < 1e-8:
+                small = np.abs(jz) < 1e-8
+                jz_safe = np.where(small, 1.0, jz)
+                e[1] = np.where(small, 1.0 + 0.5 * jz, np.expm1(jz) / jz_safe)
+                e[0] = np.where(small, 1.0 + jz, np.expm1(2.0 * jz) / (2.0 * jz_safe))
+            else:
+                np.expm1(j, out=e)
+                e /= j
+            mm = np.maximum(m2, 0.0)  # [max(g^2, 0), max(phi2, 0)]
+            g = np.sqrt(mm[0] * dt * mm[1])
             x = x + f * dt * phi1 + g * xi[i]
-        ok = alive & np.isfinite(x) & (np.abs(x) <= bound)
-        newly = alive & ~ok
-        diverged_at[newly] = i + 1
-        alive = ok
-        x[~alive] = 0.0
-        out[i + 1] = np.where(alive, x, np.nan)
+            ok = np.abs(x) <= bound
+            if not bound_finite:
+                ok &= np.isfinite(x)
+            if all_alive and ok.all():
+                out[i + 1] = x
+                continue
+            ok &= alive
+            newly = alive & ~ok
+            diverged_at[newly] = i + 1
+            alive = ok
+            all_alive = bool(alive.all())
+            x[~alive] = 0.0
+            out[i + 1] = np.where(alive, x, np.nan)
     return _Paths(x=out[:, :, None], diverged_at=diverged_at)
 
 
@@ -457,6 +496,51 @@ def stable_substeps(drift_coef, x, dt: float) -> int:
     return int(min(MAX_SUBSTEPS, max(1, np.ceil(stiff * dt / MAX_STEP_STIFFNESS))))
 
 
+def _normality(z: np.ndarray) -> tuple[float, float, float]:
+    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
+
+    The same statistics as :func:`scipy.stats.skew`, :func:`scipy.stats.kurtosis` (biased
+    moments) and :func:`scipy.stats.normaltest` (skewtest and kurtosistest combined,
+    chi^2 with 2 degrees of freedom), from one set of central moments instead of three
+    passes through scipy's array-API wrappers (equal up to rounding).
+    """
+    n = float(z.size)
+    mean = float(np.mean(z))
+    d = z - mean
+    d2 = d * d
+    m2 = float(np.mean(d2))
+    m3 = float(np.mean(d2 * d))
+    m4 = float(np.mean(d2 * d2))
+    with np.errstate(all="ignore"):
+        if m2 <= (np.finfo(float).eps * mean) ** 2:
+            return float("nan"), float("nan"), float("nan")
+        b1 = m3 / m2**1.5
+        b2 = m4 / m2**2.0
+        # skewtest
+        y = b1 * np.sqrt(((n + 1) * (n + 3)) / (6.0 * (n - 2)))
+        beta2 = 3.0 * (n**2 + 27 * n - 70) * (n + 1) * (n + 3) / ((n - 2.0) * (n + 5) * (n + 7) * (n + 9))
+        w2 = -1 + np.sqrt(2 * (beta2 - 1))
+        delta = 1 / np.sqrt(0.5 * np.log(w2))
+        alpha = np.sqrt(2.0 / (w2 - 1))
+        y = 1.0 if y == 0 else y
+        zs = delta * np.log(y / alpha + np.sqrt((y / alpha) ** 2 + 1))
+        # kurtosistest
+        e = 3.0 * (n - 1) / (n + 1)
+        varb2 = 24.0 * n * (n - 2) * (n - 3) / ((n + 1) * (n + 1.0) * (n + 3) * (n + 5))
+        xk = (b2 - e) / varb2**0.5
+        sb1 = 6.0 * (n * n - 5 * n + 2) / ((n + 7) * (n + 9)) * (
+            (6.0 * (n + 3) * (n + 5)) / (n * (n - 2) * (n - 3))
+        ) ** 0.5
+        a = 6.0 + 8.0 / sb1 * (2.0 / sb1 + (1 + 4.0 / (sb1**2)) ** 0.5)
+        term1 = 1 - 2 / (9.0 * a)
+        denom = 1 + xk * (2 / (a - 4.0)) ** 0.5
+        term2 = np.nan if denom == 0 else np.sign(denom) * ((1 - 2.0 / a) / abs(denom)) ** (1 / 3)
+        zk = (term1 - term2) / (2 / (9.0 * a)) ** 0.5
+        k2 = zs * zs + zk * zk
+        pval = float(np.exp(-0.5 * k2))  # chi^2(2) survival function
+    return float(b1), float(b2 - 3.0), pval
+
+
 def _per_model_rngs(random_state, n: int) -> list[np.random.Generator]:
     if isinstance(random_state, list | tuple):
         if len(random_state) != n:
@@ -477,7 +561,8 @@ def _summarize(
 
     lo, hi = float(x.min()), float(x.max())
     neg = negative_intervals(diffusion_coef, lo, hi)
-    neg_frac = float(np.mean(polyval(diffusion_coef, x) < 0))
+    g2_all = polyval(diffusion_coef, x)
+    neg_frac = float(np.mean(g2_all < 0))
     if neg:
         txt = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in neg)
         msgs.append(
@@ -552,12 +637,11 @@ def _summarize(
 
     skew = kurt = pval = None
     res_verdict = "unavailable"
-    g2 = polyval(diffusion_coef, x[:-1])
+    g2 = g2_all[:-1]
     ok = g2 > 0
     if ok.sum() >= 20:
         z = (np.diff(x) - polyval(drift_coef, x[:-1]) * dt)[ok] / np.sqrt(g2[ok] * dt)
-        skew, kurt = float(stats.skew(z)), float(stats.kurtosis(z))
-        pval = float(stats.normaltest(z).pvalue)
+        skew, kurt, pval = _normality(z)
         res_verdict = "close to normal" if abs(skew) < 0.5 and abs(kurt) < 1.0 else "not normal"
         msgs.append(
             f"Drift residuals are {res_verdict} (skew {skew:.2f}, excess kurtosis {kurt:.2f}, "

@@ -41,6 +41,12 @@ Two estimators
        Brownian limit). Each squared residual is divided by ``dt R`` evaluated at the local
        stiffness ``theta = -f'(X_i)`` of the corrected drift, then regressed on the basis.
 
+Computation: the monomials of the series are computed once and shared by both estimators
+(:func:`eegctl.identify.identify_series`); every regression is solved from per-fold Gram
+statistics (``A_f^T A_f`` of the instrument basis, regressor basis and lag rates, one pass
+over the training rows), including the 2SLS projection and the Cragg-Donald statistic; the
+targets for plotting are kept from the fit instead of being recomputed.
+
 Limits of ``corrected``: exact (up to sampling noise) for linear drift with constant
 diffusion; for nonlinear drift the lag extrapolation leaves ``O(dt^3)`` bias and the diffusion
 factor is a local linearisation; state-dependent ``g^2`` under block averaging is corrected
@@ -59,10 +65,10 @@ from sklearn.utils.validation import check_is_fitted
 
 from eegctl.errors import ConfigError, InputError, check_option
 
-from .basis import basis_names, format_polynomial, monomials, polyder, polyval
-from .corrected_drift import fit_corrected_drift
+from .basis import basis_names, format_polynomial, polyder, polyval
+from .corrected_drift import _fit_corrected_drift_gen, fold_gram_blocks
 from .corrections import MIN_MAP_T, ou_variance_factor
-from .lasso_cv import MAX_EXACT_FEATURES, lasso_cv
+from .lasso_cv import MAX_EXACT_FEATURES, contiguous_folds, run_one
 
 __all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
 
@@ -115,6 +121,32 @@ def _lstsq_gram(gram: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.solve(gram, b)
     except np.linalg.LinAlgError:
         return np.linalg.lstsq(gram, b, rcond=None)[0]
+
+
+def _pairs(n: int, cv: int):
+    e = contiguous_folds(n, cv)
+    return list(zip(e[:-1], e[1:], strict=True))
+
+
+class _Series:
+    """A validated series and its monomials (shared by the two estimators of one series)."""
+
+    def __init__(self, x: np.ndarray, degree: int) -> None:
+        self.x = x
+        self.degree = degree
+        self._powers = None
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Monomials of every sample, shape (degree + 1, n_samples): row k = x**k (as
+        :func:`eegctl.identify.basis.monomials`, transposed)."""
+        if self._powers is None:
+            rows = np.empty((self.degree + 1, self.x.size))
+            rows[0] = 1.0
+            for k in range(1, self.degree + 1):
+                np.multiply(rows[k - 1], self.x, out=rows[k])
+            self._powers = rows
+        return self._powers
 
 
 def _rmse(a: np.ndarray) -> float:
@@ -286,46 +318,84 @@ class KramersMoyal(BaseEstimator):
         """Fit f and g^2 to the series ``x`` (shape (n_samples,)) sampled every ``dt`` s."""
         self._check_params()
         x, dt = self._check_series(x, dt)
+        return self._fit(_Series(x, int(self.degree)), dt)
+
+    def _fit(self, s: _Series, dt: float, keep_targets: bool = False) -> KramersMoyal:
+        """Fit on a validated series with its shared monomials (both estimators reuse them).
+
+        Everything the regressions need is computed as per-fold Gram statistics in one pass
+        over the training rows; with ``keep_targets`` the full-length targets and fitted values
+        are kept for :meth:`_fit_targets` (what :func:`eegctl.identify.identify_series` plots).
+        """
+        return run_one(self._fit_gen(s, dt, keep_targets))
+
+    def _fit_gen(self, s: _Series, dt: float, keep_targets: bool = False):
+        """:meth:`_fit` as a generator that yields its Lasso requests, so that
+        :func:`eegctl.identify.lasso_cv.drive` can solve those of many fits (channels,
+        estimators) in one batched call; returns ``self``."""
+        x = s.x
         corrected = self.estimator == "corrected"
         block = corrected and self.block_size > 1
         deg = int(self.degree)
-        j, inst = self._rows(x, corrected, block)
-        n_rows = j.size
+        p = deg + 1
+        n_lags = _N_LAGS if corrected else 1
+        start = 1 if block else 0
+        n_rows = x.size - n_lags - start
         n_train = int(np.floor((1.0 - float(self.test_size)) * n_rows))
         if n_train < 2 * self.cv:
             raise InputError(
                 f"the training part has {n_train} rows, fewer than 2 per fold for cv={self.cv}; "
                 "use a longer series or fewer folds."
             )
-        tr = slice(0, n_train)
-        phi = monomials(x[j], deg)
-        scale = np.sqrt(np.mean(phi[tr] ** 2, axis=0)) if corrected else np.ones(deg + 1)
-        scale[scale == 0] = 1.0
-        phis = phi / scale
-        col_rms = np.sqrt(np.mean(phi[tr] ** 2, axis=0))  # threshold statistics, once
-        lags = range(1, (_N_LAGS if corrected else 1) + 1)
-        s0 = int(j[0])
-        xj = x[s0 : s0 + n_rows]
-        rates = [(x[s0 + k : s0 + k + n_rows] - xj) / (k * dt) for k in lags]
+        cv = int(self.cv)
+        rows = s.rows  # (p, n_samples): monomials of every sample, row-major
+        xj = x[start : start + n_rows]
+        rate = np.empty((n_lags if corrected else 2, n_rows))
+        for k in range(1, n_lags + 1):  # (x_{j+k} - x_j) / (k dt)
+            np.subtract(x[start + k : start + k + n_rows], xj, out=rate[k - 1])
+            rate[k - 1] /= k * dt
+        rates = list(rate[:n_lags])
+        y1 = rates[0]
+        phi_rows = rows[:, start : start + n_train]
         if corrected:
-            dfit = fit_corrected_drift(
-                phis,
-                monomials(x[inst], deg) / scale if block else None,
-                rates,
-                n_train,
-                scale,
-                dt,
-                phi[tr].T @ phi[tr] / n_train,
-                threshold=lambda c: self._threshold(c, col_rms),
-                refit=bool(self.refit),
-                cv=int(self.cv),
-                n_alphas=int(self.n_alphas),
+            blocks = ([rows[:, start - 1 : start - 1 + n_train]] if block else []) + [phi_rows]
+        else:
+            np.multiply(y1, y1, out=rate[1])  # y2 = y1^2 dt
+            rate[1] *= dt
+            y2 = rate[1]
+            blocks = [phi_rows]
+        s_f, counts = fold_gram_blocks(blocks + [rate[:, :n_train]], cv)
+        xo = p if block else 0
+        xs = slice(xo, xo + p)
+        gxx = s_f[:, xs, xs].sum(0)
+        col_rms = np.sqrt(np.diag(gxx) / n_train)  # threshold statistics, once
+        scale = col_rms.copy() if corrected else np.ones(p)
+        scale[scale == 0] = 1.0
+        # statistics of the scaled basis phi / scale
+        d = np.ones(s_f.shape[1])
+        d[:xo + p] = np.tile(1.0 / scale, 2 if block else 1)
+        s_f = s_f * d[None, :, None] * d[None, None, :]
+        th = lambda c: self._threshold(c, col_rms)  # noqa: E731
+        if corrected:
+            dfit = yield from _fit_corrected_drift_gen(
+                s_f, counts, p, block, n_lags, scale, dt, gxx / n_train, threshold=th,
+                refit=bool(self.refit), n_alphas=int(self.n_alphas),
             )
             drift, map_coef, alpha1 = dfit.drift, dfit.map_coef, dfit.alpha
             corrections = dfit.corrections
             self.diffusion_z_max_, corrections["diffusion"] = self._diffusion_record(corrections)
+            map_v = polyval(map_coef, xj)
+            y2 = self._diffusion_target_from(xj, dt, y1, map_v, drift)
+            y2_tr = y2[:n_train]
+            folds = _pairs(n_train, cv)
+            xy2 = np.stack([phi_rows[:, a:b] @ y2_tr[a:b] for a, b in folds]) / scale
+            yy2 = np.array([y2_tr[a:b] @ y2_tr[a:b] for a, b in folds])
+            stats2 = (s_f[:, xs, xs], xy2, yy2, counts.astype(float))
         else:
-            res1 = lasso_cv(phis[tr], rates[0][tr], cv=self.cv, n_alphas=self.n_alphas)
+            stats1 = (s_f[:, xs, xs], s_f[:, xs, p], s_f[:, p, p], counts.astype(float))
+            stats2 = (s_f[:, xs, xs], s_f[:, xs, p + 1], s_f[:, p + 1, p + 1], counts.astype(float))
+            nal = int(self.n_alphas)
+            (res1, _), (res2, _) = yield [(stats1, nal, 1e-3, None), (stats2, nal, 1e-3, None)]
             drift = self._threshold(res1.coef / scale, col_rms)
             map_coef, alpha1 = drift, res1.alpha
             corrections = {
@@ -335,13 +405,14 @@ class KramersMoyal(BaseEstimator):
                 "summary": "none: the paper's naive estimator",
                 "diffusion": {"method": "raw second moment (dX)^2 / dt"},
             }
-
-        y1 = rates[0]
-        y2 = self._diffusion_target(x, j, dt, y1, map_coef, drift)
-        res2 = lasso_cv(phis[tr], y2[tr], cv=self.cv, n_alphas=self.n_alphas)
+            map_v = polyval(map_coef, xj)
+        if corrected:
+            ((res2, _),) = yield [(stats2, int(self.n_alphas), 1e-3, None)]
         diffusion = self._threshold(res2.coef / scale, col_rms)
         if corrected and self.refit:
-            diffusion = self._refit_diffusion(diffusion, phis[tr], y2[tr], scale, col_rms)
+            diffusion = self._refit_diffusion(
+                diffusion, stats2[0].sum(0) / n_train, stats2[1].sum(0) / n_train, scale, col_rms
+            )
 
         self.dt_ = dt
         self.threshold_ = self._resolved_threshold()
@@ -354,19 +425,35 @@ class KramersMoyal(BaseEstimator):
         self.diffusion_alpha_ = res2.alpha
         self.n_train_ = n_train
         self.n_test_ = n_rows - n_train
-        fit1 = phi @ map_coef
-        fit2 = phi @ diffusion
-        self.drift_rmse_ = {"train": _rmse((y1 - fit1)[tr]), "test": _rmse((y1 - fit1)[n_train:])}
-        self.diffusion_rmse_ = {
-            "train": _rmse((y2 - fit2)[tr]),
-            "test": _rmse((y2 - fit2)[n_train:]),
-        }
+        fit2 = polyval(diffusion, xj)
+        e1, e2 = y1 - map_v, y2 - fit2
+        self.drift_rmse_ = {"train": _rmse(e1[:n_train]), "test": _rmse(e1[n_train:])}
+        self.diffusion_rmse_ = {"train": _rmse(e2[:n_train]), "test": _rmse(e2[n_train:])}
+        if keep_targets:
+            self._kept = (start, x, y1, map_v, y2, fit2)
         return self
 
-    def _refit_diffusion(self, coef, phis_tr, y_tr, scale, design):
-        """Least-squares refit of g^2 on its thresholded support (as for the drift)."""
-        gram = phis_tr.T @ phis_tr / phis_tr.shape[0]
-        b = phis_tr.T @ y_tr / phis_tr.shape[0]
+    def _fit_targets(self) -> KMTargets:
+        """:meth:`targets` of the fitted series from the arrays kept by ``_fit(keep_targets=True)``
+        (the same values without recomputing them); the kept arrays are released."""
+        start, x, y1, map_v, y2, fit2 = self.__dict__.pop("_kept")
+        n_rows = y1.size
+        xj = x[start : start + n_rows].copy()
+        f = map_v if self.estimator == "paper" else polyval(self.drift_coef_, xj)
+        return KMTargets(
+            index=np.arange(start, start + n_rows),
+            x=xj,
+            y1=y1,
+            y1_fit=map_v,
+            f=f,
+            y2=y2,
+            y2_fit=fit2,
+            n_train=int(np.floor((1.0 - float(self.test_size)) * n_rows)),
+        )
+
+    def _refit_diffusion(self, coef, gram, b, scale, design):
+        """Least-squares refit of g^2 on its thresholded support (as for the drift), from the
+        Gram statistics ``gram = Phi_s^T Phi_s / n`` and ``b = Phi_s^T y / n`` (scaled basis)."""
         for _ in range(coef.size):
             support = np.flatnonzero(coef != 0.0)
             if support.size == 0:
@@ -378,6 +465,13 @@ class KramersMoyal(BaseEstimator):
                 return new
             coef = new
         return coef
+
+    def _diffusion_target_from(self, xj, dt, y1, map_v, drift) -> np.ndarray:
+        """:meth:`_diffusion_target` given the fitted lag-1 rate ``map_v`` at ``xj``."""
+        if self.estimator == "paper":
+            return y1**2 * dt
+        resid = (y1 - map_v) * dt
+        return resid**2 / (dt * self._variance_factor(xj, dt, drift))
 
     def _diffusion_target(self, x, j, dt, y1, map_coef, drift) -> np.ndarray:
         if self.estimator == "paper":

@@ -18,6 +18,13 @@ solution (the true solution is one of them, and every sign-consistent candidate'
 is the true Lasso objective at that point). This is evaluated for all folds and all alphas at
 once with numpy, so there is no convergence tolerance and no warm-start path.
 
+All ``2^p - 1`` active sets are solved in one batched linear solve, and only the patterns
+that are sign-consistent somewhere on the alpha grid are evaluated. Many independent problems
+(the folds, the refit, further right-hand sides, other channels and estimators) are solved in
+ONE call: :func:`lasso_cv_batch`, driven by :func:`drive`, which runs the fits of
+:mod:`eegctl.identify.kramers_moyal` as generators that yield their Lasso requests, so that
+identifying 23 channels costs a few numpy calls for all Lasso problems instead of ~100.
+
 Cross-validation follows :class:`sklearn.linear_model.LassoCV` semantics: contiguous folds
 (``KFold(n_splits=cv, shuffle=False)``), alpha grid ``geomspace(alpha_max, eps * alpha_max,
 n_alphas)`` with ``alpha_max = max|X^T y| / n`` on the whole training set, the alpha that
@@ -32,7 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LassoCVResult", "alpha_grid", "contiguous_folds", "lasso_cv", "lasso_gram"]
+__all__ = [
+    "LassoCVResult", "alpha_grid", "contiguous_folds", "drive", "run_one", "fold_stats", "lasso_cv", "lasso_cv_batch",
+    "lasso_cv_stats",
+    "lasso_gram",
+]
 
 MAX_EXACT_FEATURES = 6
 
@@ -75,18 +86,17 @@ def alpha_grid(xty: np.ndarray, n: int, *, n_alphas: int = 100, eps: float = 1e-
 
 
 @functools.cache
-def _patterns(p: int) -> tuple[np.ndarray, np.ndarray, tuple[tuple[np.ndarray, np.ndarray], ...]]:
-    """All (active mask, sign) patterns: ``mask`` bool (m, p), ``sign`` float (m, p), and the
-    groups ``(active indices, pattern rows)`` of patterns sharing an active set."""
+def _patterns(p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """All (active mask, sign) patterns: ``mask`` bool (m, p), ``sign`` float (m, p); the
+    distinct non-empty active sets ``sets`` bool (g, p); and ``group`` (m,), the row of
+    ``sets`` of each pattern (-1 for the empty pattern)."""
     signs = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=p)))
     mask = signs != 0
-    groups = []
-    for active in sorted({tuple(r) for r in mask}):
-        idx = np.flatnonzero(active)
-        if idx.size:
-            rows = np.flatnonzero((mask == np.array(active)).all(axis=1))
-            groups.append((idx, rows))
-    return mask, signs, tuple(groups)
+    sets = np.array(sorted({tuple(r) for r in mask if r.any()}), dtype=bool).reshape(-1, p)
+    group = np.full(mask.shape[0], -1)
+    for g, active in enumerate(sets):
+        group[(mask == active).all(axis=1)] = g
+    return mask, signs, sets, group
 
 
 def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -105,39 +115,50 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
         ``X^T X / n`` of each of ``k`` problems (e.g. the cross-validation folds).
     b : ndarray, shape (k, p)
         ``X^T y / n`` of each problem.
-    alphas : ndarray, shape (n_alphas,)
-        Penalties.
+    alphas : ndarray, shape (n_alphas,) or (k, n_alphas)
+        Penalties (one grid for all problems, or one per problem).
 
     Returns
     -------
     ndarray, shape (k, n_alphas, p)
+
+    Notes
+    -----
+    All ``2^p - 1`` active sets are solved in ONE batched call: the system of active set
+    ``A`` is ``G`` with the rows and columns outside ``A`` replaced by the identity, and the
+    right-hand sides ``[b, e_1 .. e_p]`` restricted to ``A``, so the solution is
+    ``G_AA^{-1} b_A`` and the columns ``G_AA^{-1} e_i`` (0 outside ``A``); the sign term of
+    a pattern is then ``sum_i s_i G_AA^{-1} e_i``.
     """
+    gram = np.asarray(gram, dtype=float)
+    b = np.asarray(b, dtype=float)
+    alphas = np.asarray(alphas, dtype=float)
     k, p, _ = gram.shape
     if p > MAX_EXACT_FEATURES:
         raise ValueError(f"exact Lasso supports at most {MAX_EXACT_FEATURES} features, got {p}")
-    mask, sign, groups = _patterns(p)  # (m, p)
-    m = mask.shape[0]
-    u = np.zeros((k, m, p))
-    v = np.zeros((k, m, p))
-    for idx, rows in groups:
-        gaa = gram[:, idx[:, None], idx[None, :]]  # (k, a, a)
-        rhs = np.concatenate(
-            [b[:, idx, None], np.broadcast_to(sign[rows][:, idx].T, (k, idx.size, rows.size))],
-            axis=2,
-        )
-        sol = _solve(gaa, rhs)  # (k, a, 1 + r)
-        u[:, rows[:, None], idx[None, :]] = sol[:, None, :, 0]
-        v[:, rows[:, None], idx[None, :]] = np.transpose(sol[:, :, 1:], (0, 2, 1))
-    # w(alpha) = u - alpha v ; objective a0 + a1 alpha + a2 alpha^2 on the sign-consistent set
-    gu = np.einsum("kij,kmj->kmi", gram, u)
-    gv = np.einsum("kij,kmj->kmi", gram, v)
-    a0 = 0.5 * np.einsum("kmi,kmi->km", u, gu) - np.einsum("ki,kmi->km", b, u)
-    a1 = (
-        -np.einsum("kmi,kmi->km", u, gv)
-        + np.einsum("ki,kmi->km", b, v)
-        + np.einsum("mi,kmi->km", sign, u)
-    )
-    a2 = 0.5 * np.einsum("kmi,kmi->km", v, gv) - np.einsum("mi,kmi->km", sign, v)
+    mask, sign, sets, group = _patterns(p)  # (m, p), (m, p), (g, p), (m,)
+    pair = sets[:, :, None] & sets[:, None, :]  # (g, p, p)
+    eye = np.eye(p)
+    sys_ = np.where(pair[None], gram[:, None], eye)  # (k, g, p, p)
+    rhs = np.concatenate(
+        [
+            np.where(sets[None], b[:, None, :], 0.0)[..., None],
+            np.broadcast_to(eye * sets[:, :, None], (k, *sets.shape, p)),
+        ],
+        axis=-1,
+    )  # (k, g, p, 1 + p)
+    sol = _solve(sys_, rhs)
+    ext = np.concatenate([np.zeros((k, 1, p, 1 + p)), sol], axis=1)  # row 0: empty set
+    gi = group + 1
+    pat = ext[:, gi]  # (k, m, p, 1 + p)
+    u = pat[..., 0]  # (k, m, p)
+    v = np.einsum("kmij,mj->kmi", pat[..., 1:], sign)
+    # w(alpha) = u - alpha v ; objective a0 + a1 alpha + a2 alpha^2 on the sign-consistent set.
+    # With u = G_AA^{-1} b_A, v = G_AA^{-1} s_A (also for the pseudo-inverse): u'Gu = b'u,
+    # u'Gv = b'v = s'u, v'Gv = s'v, so 1/2 w'Gw - b'w + alpha s'w has
+    a0 = -0.5 * np.einsum("ki,kmi->km", b, u)
+    a1 = np.einsum("mi,kmi->km", sign, u)
+    a2 = -0.5 * np.einsum("mi,kmi->km", sign, v)
     # sign consistency s_i (u_i - alpha v_i) > 0 on the active set is an interval lo < alpha < hi
     a = sign[None] * u  # (k, m, p); 0 off the active set
     bq = sign[None] * v
@@ -147,14 +168,28 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
     hi = np.min(np.where(act & (bq > 0), ratio, np.inf), axis=-1)  # (k, m)
     lo = np.max(np.where(act & (bq < 0), ratio, -np.inf), axis=-1)
     ok0 = np.all(~act | (bq != 0) | (a > 0), axis=-1)
-    al = alphas[None, None, :]
-    consistent = ok0[..., None] & (al > lo[..., None]) & (al < hi[..., None])
-    obj = a0[..., None] + a1[..., None] * al + a2[..., None] * al**2  # (k, m, n_alphas)
-    obj = np.where(consistent, obj, np.inf)
-    best = np.argmin(obj, axis=1)  # (k, n_alphas)
+    # only patterns consistent somewhere on the grid can win: evaluate those (in pattern
+    # order, padded with the always-consistent empty pattern, so argmin ties break as over
+    # all patterns)
+    a2d = np.broadcast_to(alphas, (k, alphas.shape[-1]))  # (k, n_alphas)
+    valid = ok0 & (lo < hi) & (hi > a2d.min(axis=1)[:, None]) & (lo < a2d.max(axis=1)[:, None])
+    empty = int(np.flatnonzero(group < 0)[0])
+    m = mask.shape[0]
+    key = np.where(valid, 0, 1) * m + np.arange(m)
+    idx = np.sort(key, axis=1)[:, : max(1, int(valid.sum(axis=1).max()))]
+    idx = np.where(idx < m, idx, empty)  # (k, c)
+    take = lambda arr: np.take_along_axis(arr, idx, axis=1)[..., None]  # noqa: E731
+    al = a2d[:, None, :]
+    consistent = take(ok0) & (al > take(lo)) & (al < take(hi))
+    obj = take(a2) * al  # objective (a2 alpha + a1) alpha + a0, shape (k, c, n_alphas)
+    obj += take(a1)
+    obj *= al
+    obj += take(a0)
+    np.putmask(obj, ~consistent, np.inf)
+    best = np.take_along_axis(idx, np.argmin(obj, axis=1), axis=1)  # (k, n_alphas)
     ub = np.take_along_axis(u, best[..., None], axis=1)  # (k, n_alphas, p)
     vb = np.take_along_axis(v, best[..., None], axis=1)
-    return ub - alphas[None, :, None] * vb
+    return ub - a2d[:, :, None] * vb
 
 
 def lasso_cv(
@@ -190,24 +225,128 @@ def lasso_cv(
     """
     if stats is None:
         stats = fold_stats(x, y, cv)
-    xtx, xty, yty, cnt = stats
-    n = cnt.sum()
-    tot_xtx, tot_xty = xtx.sum(0), xty.sum(0)
-    alphas = alpha_grid(tot_xty, n, n_alphas=n_alphas, eps=eps)
-    tr_n = (n - cnt)[:, None]
-    gram = (tot_xtx[None] - xtx) / tr_n[..., None]
-    bb = (tot_xty[None] - xty) / tr_n
-    w = lasso_gram(gram, bb, alphas)  # (cv, n_alphas, p)
-    sse = (
-        yty[:, None]
-        - 2.0 * np.einsum("kap,kp->ka", w, xty)
-        + np.einsum("kap,kpq,kaq->ka", w, xtx, w)
-    )
-    mse = (sse / cnt[:, None]).T  # (n_alphas, cv)
-    i_best = int(np.argmin(mse.mean(axis=1)))
-    alpha = float(alphas[i_best])
-    coef = lasso_gram((tot_xtx / n)[None], (tot_xty / n)[None], np.array([alpha]))[0, 0]
-    return LassoCVResult(coef=coef, alpha=alpha, alphas=alphas, mse_path=mse)
+    return lasso_cv_stats(stats, n_alphas=n_alphas, eps=eps)[0]
+
+
+def lasso_cv_stats(
+    stats: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    *,
+    n_alphas: int = 100,
+    eps: float = 1e-3,
+    extra_b: np.ndarray | None = None,
+) -> tuple[LassoCVResult, np.ndarray]:
+    """:func:`lasso_cv` from per-fold statistics, in ONE batched exact-Lasso call.
+
+    The ``cv`` fold problems, the refit on all rows and ``extra_b`` (further right-hand sides
+    ``X^T y' / n`` with the same ``X``, e.g. the lag-2, 3 rates) are solved together on the
+    whole alpha grid; the refit and the extra problems are then read at the chosen alpha
+    (the same values as separate :func:`lasso_gram` calls at that alpha).
+
+    Parameters
+    ----------
+    stats : tuple
+        ``(XtX (cv, p, p), Xty (cv, p), yty (cv,), counts (cv,))`` of contiguous folds.
+    n_alphas, eps
+        As in :func:`lasso_cv`.
+    extra_b : ndarray, shape (q, p), optional
+        Further ``X^T y' / n`` vectors on all rows.
+
+    Returns
+    -------
+    (LassoCVResult, ndarray of shape (q, p)): the CV result and the extra problems' Lasso
+    coefficients at the chosen alpha (shape (0, p) without ``extra_b``).
+    """
+    return lasso_cv_batch([(stats, n_alphas, eps, extra_b)])[0]
+
+
+def lasso_cv_batch(requests: list) -> list:
+    """Many :func:`lasso_cv_stats` problems in as few exact-Lasso calls as possible.
+
+    ``requests``: list of ``(stats, n_alphas, eps, extra_b)``; requests with the same number
+    of features and alphas are solved in ONE :func:`lasso_gram` call (each problem with its
+    own alpha grid). Returns the ``(LassoCVResult, extra coefficients)`` of each request, the
+    same values as separate calls.
+    """
+    out: list = [None] * len(requests)
+    groups: dict = {}
+    for i, (stats, n_alphas, _, _) in enumerate(requests):
+        groups.setdefault((stats[0].shape[1], int(n_alphas)), []).append(i)
+    for (p, n_alphas), idx in groups.items():
+        grams, bs, grids, spans = [], [], [], []
+        for i in idx:
+            (xtx, xty, _, cnt), _, eps, extra_b = requests[i]
+            n = cnt.sum()
+            tot_xtx, tot_xty = xtx.sum(0), xty.sum(0)
+            alphas = alpha_grid(tot_xty, n, n_alphas=n_alphas, eps=eps)
+            tr_n = (n - cnt)[:, None]
+            extra = np.zeros((0, p)) if extra_b is None else np.asarray(extra_b, dtype=float).reshape(-1, p)
+            g = [(tot_xtx[None] - xtx) / tr_n[..., None], np.broadcast_to(tot_xtx / n, (1 + len(extra), p, p))]
+            grams += g
+            bs += [(tot_xty[None] - xty) / tr_n, (tot_xty / n)[None], extra]
+            k = cnt.size + 1 + len(extra)
+            grids.append(np.broadcast_to(alphas, (k, n_alphas)))
+            spans.append((k, alphas))
+        w_all = lasso_gram(np.concatenate(grams), np.concatenate(bs), np.concatenate(grids))
+        pos = 0
+        for i, (k, alphas) in zip(idx, spans, strict=True):
+            (xtx, xty, yty, cnt) = requests[i][0]
+            cv = cnt.size
+            w_req = w_all[pos : pos + k]
+            pos += k
+            w = w_req[:cv]
+            sse = (
+                yty[:, None]
+                - 2.0 * np.einsum("kap,kp->ka", w, xty)
+                + np.einsum("kap,kpq,kaq->ka", w, xtx, w)
+            )
+            mse = (sse / cnt[:, None]).T  # (n_alphas, cv)
+            i_best = int(np.argmin(mse.mean(axis=1)))
+            res = LassoCVResult(
+                coef=w_req[cv, i_best].copy(), alpha=float(alphas[i_best]), alphas=alphas, mse_path=mse
+            )
+            out[i] = (res, w_req[cv + 1 :, i_best].copy())
+    return out
+
+
+def run_one(gen):
+    """Run one fitting generator (see :func:`drive`) and return its result (or raise)."""
+    (res,) = drive([gen])
+    if isinstance(res, BaseException):
+        raise res
+    return res
+
+
+def drive(gens: list) -> list:
+    """Run fitting generators in lockstep, batching their Lasso requests.
+
+    Each generator yields a list of :func:`lasso_cv_batch` requests and is sent the list of
+    their results; its return value is its result. All generators' pending requests are
+    solved together (one :func:`lasso_gram` call per round). Returns, per generator, its
+    return value or the exception it raised (the others continue).
+    """
+    out: list = [None] * len(gens)
+    pending: dict = {}
+
+    def step(i, value):
+        try:
+            pending[i] = gens[i].send(value)
+        except StopIteration as stop:
+            out[i] = stop.value
+        except Exception as exc:  # noqa: BLE001 - handed back to the caller per generator
+            out[i] = exc
+
+    for i in range(len(gens)):
+        step(i, None)
+    while pending:
+        batch = list(pending.items())
+        pending.clear()
+        flat = [r for _, reqs in batch for r in reqs]
+        res = lasso_cv_batch(flat)
+        pos = 0
+        for i, reqs in batch:
+            step(i, res[pos : pos + len(reqs)])
+            pos += len(reqs)
+    return out
 
 
 def fold_stats(

@@ -11,7 +11,8 @@ from threadpoolctl import threadpool_limits
 from eegctl.errors import ConfigError, EegctlError, check_option
 
 from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
-from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal
+from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal, _Series
+from .lasso_cv import drive
 
 __all__ = ["ChannelIdentification", "identify_series", "identify_many"]
 
@@ -119,12 +120,42 @@ def _identify_series(x, dt, estimator, degree, block_size, random_state, n_paths
 
 
 def _fit_pair(x, dt, estimator, degree, block_size, km_kwargs):
+    (res,) = _fit_pairs([x], dt, estimator, degree, block_size, km_kwargs)
+    if isinstance(res, BaseException):
+        raise res
+    return res
+
+
+def _fit_pairs(xs, dt, estimator, degree, block_size, km_kwargs) -> list:
+    """Fit both estimators to each series; all Lasso problems of all fits are solved in a few
+    batched calls (:func:`eegctl.identify.lasso_cv.drive`). Returns per series ``(model,
+    other)`` or the exception that made it unusable; invalid options raise immediately."""
     check_option("estimator", estimator, ESTIMATORS)
     other_name = next(e for e in ESTIMATORS if e != estimator)
     kw = dict(degree=degree, block_size=block_size, **km_kwargs)
-    model = KramersMoyal(estimator=estimator, **kw).fit(x, dt)
-    other = KramersMoyal(estimator=other_name, **kw).fit(x, dt)
-    return model, other
+    pairs, gens, slots = [], [], []
+    for i, x in enumerate(xs):
+        model = KramersMoyal(estimator=estimator, **kw)
+        other = KramersMoyal(estimator=other_name, **kw)
+        # validate once; both estimators share the series' monomials and keep their targets
+        model._check_params()
+        other._check_params()
+        try:
+            xv, dtv = model._check_series(x, dt)
+        except EegctlError as exc:
+            pairs.append(exc)
+            continue
+        pairs.append((model, other))
+        s = _Series(xv, int(degree))
+        gens += [model._fit_gen(s, dtv, keep_targets=True), other._fit_gen(s, dtv, keep_targets=True)]
+        slots += [i, i]
+    for i, res in zip(slots, drive(gens), strict=True):
+        if isinstance(res, BaseException):
+            if isinstance(res, ConfigError) or not isinstance(res, EegctlError):
+                raise res
+            if not isinstance(pairs[i], BaseException):
+                pairs[i] = res
+    return pairs
 
 
 def _assemble(x, dt, model, other, diag) -> ChannelIdentification:
@@ -133,8 +164,8 @@ def _assemble(x, dt, model, other, diag) -> ChannelIdentification:
         model=model,
         other=other,
         diagnostics=diag,
-        targets=model.targets(x),
-        other_targets=other.targets(x),
+        targets=model._fit_targets(),
+        other_targets=other._fit_targets(),
     )
 
 
@@ -205,14 +236,12 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
         rngs = {n: np.random.default_rng(s) for n, s in zip(names, seq, strict=True)}
     out: dict = {}
     fitted: dict = {}
-    for name in names:
-        x = series[name]
-        try:
-            fitted[name] = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
-        except ConfigError:
-            raise
-        except EegctlError as exc:
-            out[name] = exc
+    fits = _fit_pairs([series[n] for n in names], dt, estimator, degree, block_size, km_kwargs)
+    for name, res in zip(names, fits, strict=True):
+        if isinstance(res, BaseException):
+            out[name] = res
+        else:
+            fitted[name] = res
     groups: dict[int, list[str]] = {}
     for name in fitted:
         n = np.asarray(series[name]).size

@@ -74,3 +74,11 @@ def text_table(title: str, columns) -> Table:
 def add_text_row(table: Table, *cells) -> None:
     """Add a row of plain-text cells: a label like ``[/bold]`` shows as typed."""
     table.add_row(*(Text(str(c)) for c in cells))
+
+
+def print_outputs(console, table: Table, result_path, report_path) -> None:
+    """Print a command's table, then where its result and report were written."""
+    console.print(table)
+    console.print(f"result: {result_path}", highlight=False, markup=False)
+    if report_path:
+        console.print(f"report: {report_path}", highlight=False, markup=False)

@@ -12,6 +12,7 @@ from eegctl.cli.common import (
     add_text_row,
     command_line,
     drop_none,
+    print_outputs,
     progress_bar,
     text_table,
 )
@@ -94,10 +95,7 @@ def control(
     ]
     for r in rows:
         add_text_row(table, *r)
-    console.print(table)
-    console.print(f"result: {run.result_path}", highlight=False, markup=False)
-    if run.report_path:
-        console.print(f"report: {run.report_path}", highlight=False, markup=False)
+    print_outputs(console, table, run.result_path, run.report_path)
 
 
 def register(app: typer.Typer) -> None:

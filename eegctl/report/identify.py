@@ -95,10 +95,10 @@ def _overview(rep: Report, result: dict, arrays: dict) -> None:
     if rec["window"]["onset_s"] is not None:
         ax.axvline(rec["window"]["onset_s"], color=PALETTE[3], lw=1)
     ax.set_xlabel("time from start of recording (s)")
-    ax.set_title(f"All channels, block-averaged (dt = {rec['dt']:g} s), scaled to a common height; "
-                 "analysed channels in colour, skipped in grey, seizure shaded")
+    ax.set_title(f"All channels over the analysis window (block averages, dt = {rec['dt']:g} s)")
     sec.figure(fig, alt=f"Stacked traces of {n} channels over the analysis window with the seizure shaded.",
-               caption=f"Amplitude: microvolts, each trace divided by {2.2 * spread:.0f} uV for display.")
+               caption=f"Analysed channels in colour, skipped ones in grey, the seizure shaded. Amplitude in "
+                       f"microvolts, each trace divided by {2.2 * spread:.0f} uV to share a common height.")
 
 
 def _coef_rows(d: dict, basis: list[str]) -> list[dict]:

@@ -60,15 +60,9 @@ def fail(message: str) -> typer.Exit:
 
 
 def _register_commands() -> None:
-    import importlib
+    from eegctl.cli import batch, control, demo, identify, info, report, sample, validate
 
-    for name in ("info", "sample", "identify", "validate", "control", "report", "batch", "demo"):
-        try:
-            module = importlib.import_module(f"eegctl.cli.{name}")
-        except ModuleNotFoundError as exc:  # a command group not built yet
-            if exc.name == f"eegctl.cli.{name}":
-                continue
-            raise
+    for module in (info, sample, identify, validate, control, report, batch, demo):
         module.register(app)
 
 

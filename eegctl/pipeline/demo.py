@@ -11,6 +11,7 @@ from pathlib import Path
 from eegctl.io import describe_recording
 from eegctl.io.sample import SAMPLE_EDF_NAME, write_sample_recording
 
+from .control import run_control
 from .identify import RunOutput, load_eeg_config, run_identify
 
 __all__ = ["DemoOutput", "find_sample", "run_demo", "DEMO_CHANNEL"]
@@ -59,14 +60,9 @@ def run_demo(
     say("identifying every EEG channel")
     ident = run_identify(sample, config=cfg, out=out, command_line=command_line)
     control: dict = {}
-    try:
-        from .control import run_control
-    except ImportError:  # the control stage is not built yet
-        run_control = None
-    if run_control is not None:
-        model = ident.result_path
-        for mode in ("causal", "oracle"):
-            say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
-            mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
-            control[mode] = run_control(sample, DEMO_CHANNEL, config=mcfg, model=model, out=out, command_line=command_line)
+    for mode in ("causal", "oracle"):
+        say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
+        mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
+        control[mode] = run_control(sample, DEMO_CHANNEL, config=mcfg, model=ident.result_path, out=out,
+                                    command_line=command_line)
     return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control)

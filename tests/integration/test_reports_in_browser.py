@@ -23,31 +23,25 @@ def chromium() -> str:
 
 @pytest.fixture(scope="module")
 def reports(sample_edf, tmp_path_factory) -> dict:
+    from eegctl.pipeline.batch import run_batch
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import run_identify
+    from eegctl.pipeline.validate import run_validate
 
     out = tmp_path_factory.mktemp("reports")
     ident = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=out)
     ctrl = run_control(sample_edf, "FP1-F7", model=ident.result_path, out=out)
-    found = {"identify": ident.report_path, "control": ctrl.report_path}
-    from eegctl.pipeline.batch import run_batch
-
-    found["batch"] = run_batch([sample_edf], channels=["FP1-F7"], out=out, n_workers=1).report_path
-    try:
-        from eegctl.pipeline.validate import run_validate
-    except ImportError:
-        pass
-    else:
-        found["validate"] = run_validate(["low-noise"], seeds=1, out_dir=out)
-        if found["validate"].suffix != ".html":
-            found["validate"] = found["validate"].parent / "report.html" if found["validate"].is_file() else found["validate"] / "report.html"
-    return found
+    validate_result = run_validate(["low-noise"], seeds=1, out_dir=out)  # path of result.json
+    return {
+        "identify": ident.report_path,
+        "control": ctrl.report_path,
+        "validate": validate_result.parent / "report.html",
+        "batch": run_batch([sample_edf], channels=["FP1-F7"], out=out, n_workers=1).report_path,
+    }
 
 
 @pytest.mark.parametrize("kind", ["identify", "control", "validate", "batch"])
 def test_report_in_browser(kind, reports, chromium, tmp_path):
-    if kind not in reports:
-        pytest.skip(f"the {kind} stage is not part of this build")
     html = reports[kind]
     info = check_in_browser(html, tmp_path / f"{kind}.png", full_page_path=tmp_path / f"{kind}-full.png", chromium=chromium)
     assert browser_problems(info, min_images=1) == []

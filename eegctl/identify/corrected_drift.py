@@ -31,10 +31,13 @@ Checks:
   (b); for a linear drift it is 0 (the log correction is exact). A larger move means the lag
   dependence is not the smooth finite-dt bias the extrapolation assumes (oscillations,
   noise), and extrapolating would amplify it. The move must also exceed
-  :data:`MIN_EXTRAPOLATION_Z` times its own sampling noise (``EXTRAPOLATION_NOISE sigma
-  sqrt(p / n)``, sigma the lag-1 residual standard deviation, p the terms kept): where the
-  finite-dt bias is below what the data resolve (small ``dt``), the lag-1 estimate has the
-  same accuracy with a third of the variance.
+  :data:`MIN_EXTRAPOLATION_Z` times its own sampling noise, estimated by the block jackknife
+  over the contiguous CV folds (the move recomputed with each fold left out). The lag-1..3
+  estimates share nearly all of their noise (they regress overlapping increments of one path
+  on the same samples), so the move is far less noisy than each estimate; an i.i.d. formula
+  would overstate its noise and reject a real finite-dt bias (e.g. 3.5 % on both terms of
+  the double well at dt = 0.01). Where the move is within its noise (e.g. a linear drift,
+  whose log correction is already exact), the lag-1 estimate is kept.
 
 Every check runs again after the least-squares refit of the thresholded support (the
 coefficients then change); a candidate failing it there is rejected too.
@@ -59,12 +62,11 @@ from .lasso_cv import LassoCVResult, contiguous_folds, run_one
 __all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "fit_corrected_drift_stats", "fold_gram", "fold_gram_blocks", "CANDIDATES"]
 
 N_LAGS = 3
-#: Standard error of the Richardson change ``2 a_1 - 3 a_2 + a_3`` (log-corrected rates) in
-#: units of the lag-1 rate's: with a_k the mean of k successive one-step rates whose errors
-#: e_j are independent, the change's error is 5/6 e_1 - 7/6 e_2 + 1/3 e_3, variance 2.17.
-EXTRAPOLATION_NOISE = float(np.sqrt((5 / 6) ** 2 + (7 / 6) ** 2 + (1 / 3) ** 2))
-#: The extrapolation is used only when its change exceeds this many standard errors.
-MIN_EXTRAPOLATION_Z = 2.0
+#: The extrapolation is used only when its change exceeds this many jackknife standard errors:
+#: 1 is the mean-squared-error break-even of removing an estimated bias b at the cost of its
+#: noise variance s^2 (worth it when b^2 > s^2). Measured on 64 double-well paths (dt = 0.01):
+#: the jackknife error (median 0.0096) matches the spread of the change across paths (0.0094).
+MIN_EXTRAPOLATION_Z = 1.0
 #: (instrumented, method) in the order tried.
 CANDIDATES = (
     (True, "multi-lag"),
@@ -93,7 +95,8 @@ class DriftDesign:
 
     ``gram = R^T R / n`` and ``bs[k] = R^T r_k / n`` with ``R`` the second-stage regressors
     (projected for 2SLS) and ``r_k`` the lag-``k`` rate; ``gpp``, ``bp``, ``rr`` the same with
-    the actual regressors, for residual variances.
+    the actual regressors, for residual variances; ``g_f`` (cv, p, p) and ``b_f`` (cv, L, p)
+    the per-fold ``R^T R`` and ``R^T r_k`` (block jackknife).
     """
 
     instrumented: bool
@@ -103,6 +106,8 @@ class DriftDesign:
     bp: list
     rr: list
     n: int
+    g_f: np.ndarray
+    b_f: np.ndarray
     lasso: LassoCVResult | None = None
     per_lag: list = field(default_factory=list)
 
@@ -134,12 +139,12 @@ class DriftDesign:
         rk = [r0 + k for k in range(n_rates)]
         if proj is None:
             g_f = s_f[:, z, z]
-            gr_f = s_f[:, z, rk[0]]
-            bs_tot = [tot[z, c] for c in rk]
+            b_f = np.moveaxis(s_f[:, z, rk], 2, 1)
         else:
             g_f = np.einsum("ij,kil,lm->kjm", proj, s_f[:, z, z], proj)
-            gr_f = np.einsum("ij,ki->kj", proj, s_f[:, z, rk[0]])
-            bs_tot = [proj.T @ tot[z, c] for c in rk]
+            b_f = np.einsum("ij,kil->klj", proj, s_f[:, z, rk])
+        gr_f = b_f[:, 0]
+        bs_tot = list(b_f.sum(0))
         d = cls(
             instrumented=instrumented,
             gram=g_f.sum(0) / n,
@@ -148,6 +153,8 @@ class DriftDesign:
             bp=[tot[xs, c] / n for c in rk],
             rr=[float(tot[c, c]) / n for c in rk],
             n=n,
+            g_f=g_f,
+            b_f=b_f,
         )
         stats = (g_f, gr_f, s_f[:, rk[0], rk[0]], counts.astype(float))
         extra_b = np.array(d.bs[1:]).reshape(-1, g_f.shape[1])
@@ -165,9 +172,30 @@ class DriftDesign:
             out.append(c)
         return out
 
-    def resid_var(self, c: np.ndarray, k: int = 0) -> float:
-        """Residual variance of the lag-``k + 1`` rate regression at coefficients ``c`` (scaled)."""
-        return max(self.rr[k] - 2.0 * c @ self.bp[k] + c @ self.gpp @ c, 0.0)
+    def extrapolation_noise(self, support: np.ndarray, scale: np.ndarray, dt: float,
+                            design_tr: np.ndarray) -> float:
+        """Block-jackknife standard error of the lag-0 extrapolation's change of ``f`` (RMS
+        over the training data, Gram ``design_tr``): the least-squares fit on ``support`` is
+        repeated with each CV fold left out. The 2SLS first stage is held fixed. ``inf`` when
+        a leave-one-out fit is singular."""
+        k_f = self.g_f.shape[0]
+        g = (self.g_f.sum(0) - self.g_f)[:, support][:, :, support]
+        b = (self.b_f.sum(0) - self.b_f)[:, :N_LAGS, support]
+        try:
+            sol = np.linalg.solve(g, np.swapaxes(b, 1, 2))  # (cv, s, L)
+        except np.linalg.LinAlgError:
+            return float("inf")
+        c = np.zeros((k_f, N_LAGS, scale.size))
+        c[:, :, support] = np.swapaxes(sol, 1, 2)
+        c /= scale
+        for k in range(1, N_LAGS + 1):
+            arg = 1.0 + c[:, k - 1, 1] * k * dt
+            ok = arg > 0.0
+            c[ok, k - 1, 1] = np.log(arg[ok]) / (k * dt)  # log_rate, vectorized
+        dev = richardson3(c[:, 0], c[:, 1], c[:, 2]) - c[:, 0]
+        dev -= dev.mean(0)
+        var = (k_f - 1) / k_f * np.einsum("ki,ij,kj->", dev, design_tr, dev)
+        return float(np.sqrt(max(var, 0.0)))
 
     def se_linear(self, per_lag: list, support: np.ndarray) -> list:
         """Standard error of each lag's linear coefficient (scaled basis), i.i.d. errors."""
@@ -222,12 +250,12 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
             f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), more than both the "
             f"lag-1 OU correction and the lag-1 to lag-3 spread (largest {d_ref:.3g})"
         ), factors
-    noise = EXTRAPOLATION_NOISE * np.sqrt(design.resid_var(per_lag[0]) * support.size / design.n)
-    if d_ex <= MIN_EXTRAPOLATION_Z * noise:
+    noise = design.extrapolation_noise(support, scale, dt, design_tr)
+    if not d_ex > MIN_EXTRAPOLATION_Z * noise:
         return None, None, (
-            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), within its own sampling noise "
-            f"({MIN_EXTRAPOLATION_Z:g} x {noise:.3g}): the finite-dt bias it would remove is not resolved by "
-            "these data, and extrapolating would only add variance"
+            f"the lag-0 extrapolation changes f by {d_ex:.3g} (RMS), within {MIN_EXTRAPOLATION_Z:g} "
+            f"jackknife standard errors ({noise:.3g}) of its own sampling noise: the finite-dt bias it "
+            "would remove is not resolved by these data"
         ), factors
     return drift, map_coef, None, factors
 

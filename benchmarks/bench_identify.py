@@ -1,6 +1,9 @@
 """Benchmark: one channel (57,600 samples, OU-like at dt = 0.0625 s) identified by
 eegctl's KramersMoyal vs scikit-learn LassoCV (defaults) on the same targets, and optionally
 PyDaddy (GPL, benchmark only; run in a subprocess because its import silences warnings).
+Second table: the double well f = x - x^3, g^2 = 0.5 + 0.2 x^2 (dt = 0.01, 1e5 samples per
+path, independent paths): time per path and relative L2 error of f on the 5-95 % data range,
+eegctl ``corrected`` vs PyDaddy on the same paths.
 
 Run by hand: ``/work/venv/bin/python benchmarks/bench_identify.py``.
 """
@@ -49,6 +52,69 @@ print(json.dumps({"time": float(np.median(ts)), "drift": str(F)}))
 """
 
 
+PYDADDY_DW = r"""
+import json, sys, time, numpy as np, pydaddy
+xs = np.load(sys.argv[1]); dt = float(sys.argv[2])
+out = []
+for j in range(xs.shape[1]):
+    t = time.perf_counter()
+    ddsde = pydaddy.Characterize([xs[:, j]], t=dt, bins=50, show_summary=False)
+    F = ddsde.fit("F", order=3, tune=True)
+    out.append({"time": time.perf_counter() - t, "coef": np.asarray(F.coeffs, float).ravel().tolist()})
+print(json.dumps(out))
+"""
+DW_DT, DW_N, DW_PATHS, DW_SEED = 0.01, 100_000, 8, 77
+
+
+def double_well_paths() -> np.ndarray:
+    """Independent paths (fine Euler step dt / 10, 1000 samples burn-in), shape (n, paths)."""
+    system = PolynomialSDE((0.0, 1.0, 0.0, -1.0), (0.5, 0.0, 0.2))
+    rng = np.random.default_rng(DW_SEED)
+    x0 = rng.choice([-1.0, 1.0], (DW_PATHS, 1))
+    p = euler_maruyama(system, x0, DW_DT, DW_N + 999, rng=rng, substeps=10)
+    return p.x[1000:, :, 0]
+
+
+def dw_error(x: np.ndarray, coef) -> float:
+    lo, hi = np.quantile(x, [0.05, 0.95])
+    grid = np.linspace(lo, hi, 400)
+    f_true = grid - grid**3
+    f = sum(c * grid**k for k, c in enumerate(coef))
+    return float(np.linalg.norm(f - f_true) / np.linalg.norm(f_true))
+
+
+def double_well_table() -> None:
+    import tempfile
+
+    xs = double_well_paths()
+    ts, errs = [], []
+    for j in range(xs.shape[1]):
+        t, m = median_time(lambda j=j: KramersMoyal().fit(xs[:, j], DW_DT))
+        ts.append(t)
+        errs.append(dw_error(xs[:, j], m.drift_coef_))
+    print(f"\ndouble well, {DW_PATHS} paths of {DW_N} samples (dt = {DW_DT} s, seed {DW_SEED})")
+    print(f"{'method':40s} {'ms/path':>9s} {'median err':>11s} {'errors per path':s}")
+    print(f"{'eegctl KramersMoyal corrected':40s} {np.median(ts) * 1e3:9.2f} {np.median(errs):11.3f} "
+          f"{np.round(errs, 3).tolist()}")
+    try:
+        with tempfile.NamedTemporaryFile(suffix=".npy", delete=False) as fh:
+            np.save(fh, xs)
+        res = subprocess.run([sys.executable, "-c", PYDADDY_DW, fh.name, str(DW_DT)],
+                             capture_output=True, text=True, timeout=1800)
+        if res.returncode != 0:
+            print("PyDaddy: not available or failed:", res.stderr.strip().splitlines()[-1:])
+            return
+        d = json.loads(res.stdout.strip().splitlines()[-1])
+        pt = [r["time"] for r in d]
+        pe = [dw_error(xs[:, j], r["coef"][:4]) for j, r in enumerate(d)]
+        print(f"{'PyDaddy Characterize + fit F (order 3)':40s} {np.median(pt) * 1e3:9.2f} "
+              f"{np.median(pe):11.3f} {np.round(pe, 3).tolist()}")
+        print(f"eegctl is {np.median(pt) / np.median(ts):.0f}x faster; lower error on "
+              f"{sum(a <= b for a, b in zip(errs, pe, strict=True))}/{DW_PATHS} paths")
+    except Exception as exc:  # noqa: BLE001 - optional peer
+        print(f"PyDaddy: not run ({exc})")
+
+
 def main() -> None:
     x = series()
     rows = []
@@ -91,6 +157,7 @@ def main() -> None:
                   f"{d['time'] / t_sk:10.3f}   drift: {d['drift']}")
     except Exception as exc:  # noqa: BLE001 - optional peer
         print(f"PyDaddy: not run ({exc})")
+    double_well_table()
 
 
 if __name__ == "__main__":

@@ -117,11 +117,15 @@ def _coef_rows(d: dict, basis: list[str]) -> list[dict]:
     return rows
 
 
+#: Fixed margins of the per-channel figure (drawn once per channel: no constrained layout).
+_CHANNEL_MARGINS = {"left": 0.075, "right": 0.985, "bottom": 0.075, "top": 0.955, "wspace": 0.22, "hspace": 0.5}
+
+
 def _channel_figure(ch: str, d: dict, arrays: dict, i: int, dt: float):
     a = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith(f"ch{i}/")}
     idx, n_train = a["index"], int(a["n_train"])
     t = idx * dt
-    fig, axes = figure(2, 2, figsize=(9.0, 6.2))
+    fig, axes = figure(2, 2, figsize=(9.0, 6.2), margins=_CHANNEL_MARGINS)
     ax = axes[0, 0]
     ax.plot(t, a["f_true"], lw=0.5, color="0.55", label="f_true = dX/dt")
     ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({d['estimator']})")

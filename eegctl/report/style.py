@@ -92,6 +92,7 @@ def figure(
     ncols: int = 1,
     *,
     figsize: tuple[float, float] | None = None,
+    margins: Mapping[str, float] | None = None,
     **kw: Any,
 ) -> tuple[Figure, Any]:
     """Create a styled figure and its axes, rendered with the Agg backend.
@@ -103,6 +104,11 @@ def figure(
     figsize : (float, float), optional
         Size in inches. Default: 9 in wide (about 990 px at 110 dpi, the report's column) and
         2.9 in per row.
+    margins : mapping, optional
+        Fixed subplot parameters (``left``, ``right``, ``bottom``, ``top``, ``wspace``,
+        ``hspace``, as fractions) instead of matplotlib's constrained layout, which measures
+        every label in an extra drawing pass (measured: 0.9 s -> 0.5 s for a 2 x 2 channel
+        figure). For figures drawn many times with the same structure.
     **kw
         Passed to :meth:`~matplotlib.figure.Figure.subplots` (``sharex``, ``sharey``,
         ``squeeze``, ``gridspec_kw``, ``subplot_kw``, ...).
@@ -118,8 +124,10 @@ def figure(
     apply_style()
     if figsize is None:
         figsize = (9.0, max(2.9, 2.9 * nrows))
-    fig = Figure(figsize=figsize, dpi=STYLE_RC["figure.dpi"], layout="constrained")
+    fig = Figure(figsize=figsize, dpi=STYLE_RC["figure.dpi"], layout=None if margins else "constrained")
     FigureCanvasAgg(fig)
+    if margins:
+        fig.subplots_adjust(**margins)
     axes = fig.subplots(nrows, ncols, **kw)
     return fig, axes
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["basis_names", "monomials", "polyval", "polyder", "format_polynomial"]
+__all__ = ["basis_names", "monomials", "polyval", "polyval_finite", "polyder", "format_polynomial"]
 
 
 def basis_names(degree: int) -> list[str]:
@@ -28,7 +28,26 @@ def polyval(coef: np.ndarray, x: np.ndarray) -> np.ndarray:
     out = np.zeros_like(x)
     for c in np.asarray(coef, dtype=float)[::-1]:
         out *= x  # in place: the same operations as ``out = out * x + c``
-        out += c
+        if c != 0.0:  # adding 0 changes at most the sign of a zero
+            out += c
+    return out
+
+
+def polyval_finite(coef: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """:func:`polyval` for an ``x`` known to be finite: Horner from the highest nonzero
+    coefficient (the skipped steps give ``0 * x + 0 = 0`` exactly for finite ``x``), so a
+    sparse polynomial costs fewer passes; the same values, up to the sign of zeros."""
+    coef = np.asarray(coef, dtype=float)
+    x = np.asarray(x, dtype=float)
+    nonzero = np.flatnonzero(coef)
+    if nonzero.size == 0:
+        return np.zeros_like(x)
+    top = int(nonzero[-1])
+    out = np.full_like(x, coef[top])
+    for c in coef[:top][::-1]:
+        out *= x
+        if c != 0.0:
+            out += c
     return out
 
 

@@ -51,11 +51,18 @@ def _block_factor_exact(z: np.ndarray, block_size: int) -> np.ndarray:
 def _interp_uniform(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     """``np.interp(x, xp, fp)`` for a (numerically) uniform grid ``xp`` with ``x`` inside it:
     the segment index is computed, not searched (equal to ``np.interp`` up to rounding)."""
-    t = (x - xp[0]) * ((xp.size - 1) / (xp[-1] - xp[0]))
+    t = x - xp[0]
+    t *= (xp.size - 1) / (xp[-1] - xp[0])
     i = t.astype(np.intp)
     np.clip(i, 0, xp.size - 2, out=i)
     slope = np.diff(fp) / np.diff(xp)
-    return slope[i] * (x - xp[i]) + fp[i]
+    # slope[i] (x - xp[i]) + fp[i], in two buffers
+    out = np.take(xp, i, out=t)
+    np.subtract(x, out, out=out)
+    table = np.take(slope, i)
+    out *= table
+    out += np.take(fp, i, out=table)
+    return out
 
 
 def ou_variance_factor(z: np.ndarray | float, block_size: int = 1) -> np.ndarray:
@@ -95,8 +102,9 @@ def ou_variance_factor(z: np.ndarray | float, block_size: int = 1) -> np.ndarray
         return out.reshape(shape)
     zc = np.clip(z, _Z_MIN, None)
     if zc.size > 256:  # interpolate on a log grid (the factor is smooth in log z)
-        grid = np.geomspace(zc.min(), max(zc.max(), zc.min() * (1 + 1e-9)), 256)
-        out = _interp_uniform(np.log(zc), np.log(grid), _block_factor_exact(grid, block_size))
+        lo, hi = zc.min(), zc.max()
+        grid = np.geomspace(lo, max(hi, lo * (1 + 1e-9)), 256)
+        out = _interp_uniform(np.log(zc, out=zc), np.log(grid), _block_factor_exact(grid, block_size))
     else:
         out = _block_factor_exact(zc, block_size)
     return out.reshape(shape)

@@ -17,11 +17,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import signal, stats
 
-from eegctl.simulate import PolynomialSDE, euler_maruyama
-
-from .basis import polyder, polyval
+from .basis import polyval, polyval_finite
+from .distributions import _compare, _kde_overlap, _std01  # noqa: F401 (_kde_overlap: tests)
+from .simulation import path_bound, simulate_models, stable_substeps
 
 __all__ = [
     "Diagnostics",
@@ -134,15 +133,17 @@ def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[floa
     return out
 
 
-def _acf1(x: np.ndarray) -> float | None:
-    x = x[np.isfinite(x)]
-    if x.size < 3 or np.std(x) == 0:
+def _acf1(x: np.ndarray, sd: float | None = None) -> float | None:
+    """Lag-1 autocorrelation of the finite values of ``x``; ``sd``: ``np.std(x)`` of an
+    all-finite ``x``, if known."""
+    if sd is None:
+        x = x[np.isfinite(x)]
+        sd = np.std(x) if x.size else 0.0
+    if x.size < 3 or sd == 0:
         return None
     xc = x - x.mean()
     return float(np.dot(xc[:-1], xc[1:]) / np.dot(xc, xc))
 
-
-KDE_GRID = 512  # grid points of the binned KDE
 
 
 def _acf1_paths(sim: np.ndarray) -> np.ndarray:
@@ -163,71 +164,6 @@ def _acf1_paths(sim: np.ndarray) -> np.ndarray:
     return np.asarray(out, dtype=float)
 
 
-def _bin(s: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """Linear binning of the samples ``s`` onto the uniform ``grid`` (weights sum to n)."""
-    step = grid[1] - grid[0]
-    pos = (s - grid[0]) / step
-    i = np.clip(np.floor(pos).astype(int), 0, grid.size - 2)
-    frac = np.clip(pos - i, 0.0, 1.0)
-    return np.bincount(i, 1.0 - frac, grid.size) + np.bincount(i + 1, frac, grid.size)
-
-
-def _binned_kde(
-    s: np.ndarray, grid: np.ndarray, counts: np.ndarray | None = None, sd: float | None = None
-) -> np.ndarray:
-    """Gaussian KDE of ``s`` on the uniform ``grid``, Scott's bandwidth (as
-    :class:`scipy.stats.gaussian_kde`): linear binning of all samples onto the grid, then
-    convolution with the sampled Gaussian kernel (FFT). Cost O(n + G log G) instead of
-    O(n G); the binning error is O((grid step / bandwidth)^2)."""
-    step = grid[1] - grid[0]
-    counts = _bin(s, grid) if counts is None else counts
-    bw = (float(np.std(s, ddof=1)) if sd is None else sd) * s.size ** (-1.0 / 5.0)
-    half = int(min(grid.size - 1, np.ceil(5.0 * bw / step)))
-    k = np.exp(-0.5 * (np.arange(-half, half + 1) * step / bw) ** 2)
-    dens = signal.fftconvolve(counts, k / (k.sum() * step), mode="same")
-    return np.clip(dens, 0.0, None) / s.size
-
-
-def _kde_grid(a: np.ndarray, b: np.ndarray, sds=None) -> np.ndarray | None:
-    """Common grid: >= KDE_GRID points, step <= half the smaller bandwidth, <= 2^16 points;
-    None when one sample is (numerically) a point mass. ``sds``: the samples' standard
-    deviations (ddof=1) if known."""
-    lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
-    span = hi - lo
-    if a.size < 2 or b.size < 2:
-        return None
-    if sds is None:
-        sds = (float(np.std(a, ddof=1)), float(np.std(b, ddof=1)))
-    for s, sd in zip((a, b), sds, strict=True):
-        if sd * np.sqrt((s.size - 1) / s.size) < 1e-12 * max(1.0, span):  # population std
-            return None
-    bw = min(sd * s.size ** (-0.2) for s, sd in zip((a, b), sds, strict=True))
-    n_grid = int(min(2**16, max(KDE_GRID, np.ceil(1.2 * span / (0.5 * bw)) + 1)))
-    return np.linspace(lo - 0.1 * span, hi + 0.1 * span, n_grid)
-
-
-def _kde_overlap(a: np.ndarray, b: np.ndarray) -> float:
-    """``integral min(p_a, p_b)`` of the two binned Gaussian KDEs (all samples), in [0, 1]."""
-    return _compare(a, b)[1]
-
-
-def _compare(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """(Wasserstein-1, KDE overlap) of the samples ``a`` and ``b`` on one binned grid.
-
-    W1 is ``integral |F_a - F_b|`` of the linear-binned empirical CDFs (error at most about
-    one grid step, i.e. a quarter of the smaller KDE bandwidth); a point mass gives the exact
-    :func:`scipy.stats.wasserstein_distance` and overlap 0.
-    """
-    sds = (float(np.std(a, ddof=1)), float(np.std(b, ddof=1))) if min(a.size, b.size) > 1 else None
-    grid = _kde_grid(a, b, sds)
-    if grid is None:
-        return float(stats.wasserstein_distance(a, b)), 0.0
-    step = grid[1] - grid[0]
-    ca, cb = _bin(a, grid), _bin(b, grid)
-    w1 = float(np.sum(np.abs(np.cumsum(ca) / a.size - np.cumsum(cb) / b.size)) * step)
-    pa, pb = _binned_kde(a, grid, ca, sds[0]), _binned_kde(b, grid, cb, sds[1])
-    return w1, float(np.clip(np.trapezoid(np.minimum(pa, pb), grid), 0.0, 1.0))
-
 
 DEFAULT_HORIZON = 1500  # simulated steps per path by default: min(n_samples - 1, this)
 
@@ -241,10 +177,6 @@ def default_horizon(n_samples: int) -> int:
     (a stiff drift needs several Euler substeps per sample, see :func:`stable_substeps`).
     """
     return max(1, min(int(n_samples) - 1, DEFAULT_HORIZON))
-
-
-def _bound(x: np.ndarray) -> float:
-    return 1e3 * max(abs(float(x.min())), abs(float(x.max())), float(np.std(x)))
 
 
 def diagnose(
@@ -283,7 +215,7 @@ def diagnose(
         ``1 - theta dt`` instead of ``e^{-theta dt}``) and makes stiff drifts blow up
         numerically (:func:`stable_substeps` says how many fine steps Euler would need);
         "auto" (what :func:`eegctl.identify.identify_series` uses) simulates with the
-        local-linearization scheme (:func:`_local_linear`, exact for OU, stable for stiff
+        local-linearization scheme (:func:`eegctl.identify.simulation.local_linear`, exact for OU, stable for stiff
         drift) at one step per sample; ``Diagnostics.substeps`` is then 0.
 
     Returns
@@ -357,7 +289,7 @@ def diagnose_many(
         groups.setdefault(s, []).append(m)
     out: list = [None] * len(models)
     for s, idx in groups.items():
-        paths = _simulate(
+        paths = simulate_models(
             [drifts[m] for m in idx], [diffs[m] for m in idx], [xs[m] for m in idx],
             [rngs[m] for m in idx], dt, n_paths, horizon, s,
         )
@@ -365,135 +297,10 @@ def diagnose_many(
             cols = slice(pos * n_paths, (pos + 1) * n_paths)
             out[m] = _summarize(
                 drifts[m], diffs[m], xs[m], dt, paths.x[:, cols, 0], paths.diverged_at[cols],
-                rngs[m], n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=_bound(xs[m]),
+                rngs[m], n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=path_bound(xs[m]),
                 substeps=s,
             )
     return out
-
-
-def _simulate(drifts, diffs, xs, rngs, dt, n_paths, horizon, substeps):
-    """One vectorized run of all models' paths (each model's own noise): Euler-Maruyama with
-    ``substeps`` fine steps, or (``substeps == 0``) the local-linearization scheme."""
-    width = max(c.size for c in drifts + diffs)
-    rep = lambda cs: np.repeat(  # noqa: E731
-        np.stack([np.pad(c, (0, width - c.size)) for c in cs]), n_paths, axis=0
-    )
-    if substeps == 0:
-        xi = np.concatenate([g.standard_normal((horizon, n_paths)) for g in rngs], axis=1)
-        x0 = np.repeat([x[0] for x in xs], n_paths)
-        bound = np.repeat([_bound(x) for x in xs], n_paths)
-        return _local_linear(rep(drifts), rep(diffs), x0, dt, xi, bound)
-    h = dt / substeps
-    dw = np.concatenate(
-        [g.standard_normal((horizon * substeps, n_paths, 1)) * np.sqrt(h) for g in rngs], axis=1
-    )
-    x0 = np.repeat([x[0] for x in xs], n_paths)[:, None]
-    bound = np.repeat([_bound(x) for x in xs], n_paths)
-    system = PolynomialSDE(rep(drifts), rep(diffs))
-    return euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
-
-
-@dataclass(frozen=True)
-class _Paths:
-    x: np.ndarray  # (horizon + 1, n_paths, 1)
-    diverged_at: np.ndarray  # (n_paths,)
-
-
-def _local_linear(fc, gc, x0, dt, xi, bound) -> _Paths:
-    """Local-linearization (Ozaki 1992; Shoji-Ozaki 1998) scheme, one step per sample.
-
-    ``x' = x + f(x) (e^{J dt} - 1) / J + g(x) sqrt((e^{2 J dt} - 1) / (2 J)) xi`` with the
-    local Jacobian ``J = f'(x)``, ``g = sqrt(max(g^2, 0))``, ``xi ~ N(0, 1)``. Exact for
-    linear drift with constant diffusion (OU) at any ``dt`` and stable for any ``J < 0``,
-    unlike explicit Euler, which blows up once ``|J| dt > 2`` (typical of drifts fitted to
-    16 Hz EEG). ``fc``, ``gc``: per-path coefficients (n_paths, n_basis); a path leaving
-    ``|x| <= bound`` or becoming non-finite is stopped (NaN afterwards), as in
-    :func:`eegctl.simulate.euler_maruyama`.
-    """
-    n_steps, n_paths = xi.shape
-    if fc.shape[1] < 2:  # a zero top coefficient leaves Horner's values unchanged
-        fc, gc = (np.pad(np.asarray(c, dtype=float), ((0, 0), (0, 2 - c.shape[1]))) for c in (fc, gc))
-    n_coef = fc.shape[1]
-    dc = fc[:, 1:] * np.arange(1, n_coef)
-    # f', f and g^2 evaluated together by Horner: coef (3, n_coef, n_paths); f' padded with a
-    # leading 0 coefficient (0 * x + c = c exactly, so the values equal separate Horner sums)
-    coef = np.zeros((3, n_coef, n_paths))
-    coef[0, : n_coef - 1] = dc.T
-    coef[1] = fc.T
-    coef[2] = np.asarray(gc, dtype=float).T
-    out = np.full((n_steps + 1, n_paths), np.nan)
-    x = np.asarray(x0, dtype=float).copy()
-    out[0] = x
-    alive = np.isfinite(x) & (np.abs(x) <= bound)
-    diverged_at = np.where(alive, -1, 0)
-    x[~alive] = 0.0
-    all_alive = bool(alive.all())
-    bound_finite = bool(np.all(np.isfinite(bound)))
-    # one buffer, rows [f', f, g^2, phi2, phi1], so that max(g^2, 0) and max(phi2, 0) are one
-    # call; J = [2 f' dt, f' dt] (2 (f' dt) == f' (2 dt) exactly)
-    w = np.empty((5, n_paths))
-    r, m2, e = w[0:3], w[2:4], w[3:5]
-    fp, f, phi1 = w[0], w[1], w[4]
-    dts = np.array([[2.0 * dt], [dt]])
-    j = np.empty((2, n_paths))
-    # a path about to diverge can overflow; it is then non-finite and stopped below
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        for i in range(n_steps):
-            np.multiply(coef[:, n_coef - 1], x, out=r)
-            r += coef[:, n_coef - 2]
-            for k in range(n_coef - 3, -1, -1):
-                r *= x
-                r += coef[:, k]
-            np.multiply(fp, dts, out=j)
-            jz = j[1]
-            if np.abs(jz).min() < 1e-8:
-                small = np.abs(jz) < 1e-8
-                jz_safe = np.where(small, 1.0, jz)
-                e[1] = np.where(small, 1.0 + 0.5 * jz, np.expm1(jz) / jz_safe)
-                e[0] = np.where(small, 1.0 + jz, np.expm1(2.0 * jz) / (2.0 * jz_safe))
-            else:
-                np.expm1(j, out=e)
-                e /= j
-            mm = np.maximum(m2, 0.0)  # [max(g^2, 0), max(phi2, 0)]
-            g = np.sqrt(mm[0] * dt * mm[1])
-            x = x + f * dt * phi1 + g * xi[i]
-            ok = np.abs(x) <= bound
-            if not bound_finite:
-                ok &= np.isfinite(x)
-            if all_alive and ok.all():
-                out[i + 1] = x
-                continue
-            ok &= alive
-            newly = alive & ~ok
-            diverged_at[newly] = i + 1
-            alive = ok
-            all_alive = bool(alive.all())
-            x[~alive] = 0.0
-            out[i + 1] = np.where(alive, x, np.nan)
-    return _Paths(x=out[:, :, None], diverged_at=diverged_at)
-
-
-MAX_STEP_STIFFNESS = 0.5  # auto substeps: fine step h with h * max|f'| <= this on the data range
-MAX_SUBSTEPS = 64
-
-
-def stable_substeps(drift_coef, x, dt: float) -> int:
-    """Fine Euler steps per sample so that ``h max|f'(x)| <= 0.5`` on the data range.
-
-    Explicit Euler of ``dx = f dt`` is unstable once ``h |f'| > 2`` and inaccurate well before
-    (one step of ``x' = -theta x`` gives ``1 - theta h`` instead of ``e^{-theta h}``). A drift
-    fitted to 16 Hz EEG typically has ``|f'| dt`` of 1 to 3, so plain Euler at ``dt`` makes a
-    stable SDE "blow up" numerically. ``f'`` is evaluated on a grid over [min x, max x]
-    extended by 10 % of the range; at most :data:`MAX_SUBSTEPS`.
-    """
-    x = np.asarray(x, dtype=float)
-    lo, hi = float(np.min(x)), float(np.max(x))
-    pad = 0.1 * (hi - lo)
-    grid = np.linspace(lo - pad, hi + pad, 101)
-    stiff = float(np.max(np.abs(polyval(polyder(np.asarray(drift_coef, dtype=float)), grid))))
-    if not np.isfinite(stiff):
-        return MAX_SUBSTEPS
-    return int(min(MAX_SUBSTEPS, max(1, np.ceil(stiff * dt / MAX_STEP_STIFFNESS))))
 
 
 def _normality(z: np.ndarray) -> tuple[float, float, float]:
@@ -509,8 +316,8 @@ def _normality(z: np.ndarray) -> tuple[float, float, float]:
     d = z - mean
     d2 = d * d
     m2 = float(np.mean(d2))
-    m3 = float(np.mean(d2 * d))
-    m4 = float(np.mean(d2 * d2))
+    m3 = float(np.mean(np.multiply(d2, d, out=d)))
+    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
     with np.errstate(all="ignore"):
         if m2 <= (np.finfo(float).eps * mean) ** 2:
             return float("nan"), float("nan"), float("nan")
@@ -556,12 +363,14 @@ def _summarize(
     substeps=1,
 ) -> Diagnostics:
     """Diagnostics of one model from its simulated paths ``sim`` (horizon + 1, n_paths)."""
-    sd = float(np.std(x))
+    sd, sd1 = _std01(x) if x.size > 1 else (float(np.std(x)), None)
     msgs: list[str] = []
 
     lo, hi = float(x.min()), float(x.max())
+    x_finite = np.isfinite(lo) and np.isfinite(hi)  # min and max are NaN if any sample is
     neg = negative_intervals(diffusion_coef, lo, hi)
-    g2_all = polyval(diffusion_coef, x)
+    horner = polyval_finite if x_finite else polyval
+    g2_all = horner(diffusion_coef, x)
     neg_frac = float(np.mean(g2_all < 0))
     if neg:
         txt = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in neg)
@@ -622,13 +431,13 @@ def _summarize(
     pooled = pooled[np.isfinite(pooled)]
     w1 = w1r = overlap = None
     if pooled.size > 1:
-        w1, overlap = _compare(pooled, x)
+        w1, overlap = _compare(pooled, x, sd1 if x_finite else None)
         w1r = w1 / sd
         msgs.append(
             f"Simulated vs data distribution: Wasserstein-1 = {w1:.3g} ({w1r:.2f} data std), "
             f"KDE overlap = {overlap:.2f}."
         )
-    acf_d = _acf1(x)
+    acf_d = _acf1(x, sd if x_finite else None)
     acf_m_list = _acf1_paths(sim)
     acf_m = float(np.mean(acf_m_list)) if acf_m_list.size else None
     if acf_d is not None:
@@ -639,8 +448,16 @@ def _summarize(
     res_verdict = "unavailable"
     g2 = g2_all[:-1]
     ok = g2 > 0
-    if ok.sum() >= 20:
-        z = (np.diff(x) - polyval(drift_coef, x[:-1]) * dt)[ok] / np.sqrt(g2[ok] * dt)
+    n_ok = int(ok.sum())
+    if n_ok >= 20:
+        z = np.diff(x)
+        f_dt = horner(drift_coef, x[:-1])
+        f_dt *= dt
+        z -= f_dt
+        if n_ok < ok.size:
+            z, g2 = z[ok], g2[ok]
+        g_dt = np.multiply(g2, dt, out=f_dt[: g2.size])
+        z /= np.sqrt(g_dt, out=g_dt)
         skew, kurt, pval = _normality(z)
         res_verdict = "close to normal" if abs(skew) < 0.5 and abs(kurt) < 1.0 else "not normal"
         msgs.append(

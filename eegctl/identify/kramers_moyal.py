@@ -65,7 +65,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from eegctl.errors import ConfigError, InputError, check_option
 
-from .basis import basis_names, format_polynomial, polyder, polyval
+from .basis import basis_names, format_polynomial, polyder, polyval, polyval_finite
 from .corrected_drift import _fit_corrected_drift_gen, fold_gram_blocks
 from .corrections import MIN_MAP_T, ou_variance_factor
 from .lasso_cv import MAX_EXACT_FEATURES, contiguous_folds, run_one
@@ -149,8 +149,15 @@ class _Series:
         return self._powers
 
 
-def _rmse(a: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
+def _rmse_sq(sq: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(sq))) if sq.size else float("nan")
+
+
+def _split_rmse(y: np.ndarray, fit: np.ndarray, n_train: int) -> dict:
+    """``{"train", "test"}`` RMSE of ``y - fit`` on the rows before / from ``n_train``."""
+    sq = y - fit
+    sq *= sq
+    return {"train": _rmse_sq(sq[:n_train]), "test": _rmse_sq(sq[n_train:])}
 
 
 class KramersMoyal(BaseEstimator):
@@ -384,7 +391,7 @@ class KramersMoyal(BaseEstimator):
             drift, map_coef, alpha1 = dfit.drift, dfit.map_coef, dfit.alpha
             corrections = dfit.corrections
             self.diffusion_z_max_, corrections["diffusion"] = self._diffusion_record(corrections)
-            map_v = polyval(map_coef, xj)
+            map_v = polyval_finite(map_coef, xj)
             y2 = self._diffusion_target_from(xj, dt, y1, map_v, drift)
             y2_tr = y2[:n_train]
             folds = _pairs(n_train, cv)
@@ -405,7 +412,7 @@ class KramersMoyal(BaseEstimator):
                 "summary": "none: the paper's naive estimator",
                 "diffusion": {"method": "raw second moment (dX)^2 / dt"},
             }
-            map_v = polyval(map_coef, xj)
+            map_v = polyval_finite(map_coef, xj)
         if corrected:
             ((res2, _),) = yield [(stats2, int(self.n_alphas), 1e-3, None)]
         diffusion = self._threshold(res2.coef / scale, col_rms)
@@ -425,10 +432,9 @@ class KramersMoyal(BaseEstimator):
         self.diffusion_alpha_ = res2.alpha
         self.n_train_ = n_train
         self.n_test_ = n_rows - n_train
-        fit2 = polyval(diffusion, xj)
-        e1, e2 = y1 - map_v, y2 - fit2
-        self.drift_rmse_ = {"train": _rmse(e1[:n_train]), "test": _rmse(e1[n_train:])}
-        self.diffusion_rmse_ = {"train": _rmse(e2[:n_train]), "test": _rmse(e2[n_train:])}
+        fit2 = polyval_finite(diffusion, xj)
+        self.drift_rmse_ = _split_rmse(y1, map_v, n_train)
+        self.diffusion_rmse_ = _split_rmse(y2, fit2, n_train)
         if keep_targets:
             self._kept = (start, x, y1, map_v, y2, fit2)
         return self
@@ -439,7 +445,7 @@ class KramersMoyal(BaseEstimator):
         start, x, y1, map_v, y2, fit2 = self.__dict__.pop("_kept")
         n_rows = y1.size
         xj = x[start : start + n_rows].copy()
-        f = map_v if self.estimator == "paper" else polyval(self.drift_coef_, xj)
+        f = map_v if self.estimator == "paper" else polyval_finite(self.drift_coef_, xj)
         return KMTargets(
             index=np.arange(start, start + n_rows),
             x=xj,
@@ -470,8 +476,13 @@ class KramersMoyal(BaseEstimator):
         """:meth:`_diffusion_target` given the fitted lag-1 rate ``map_v`` at ``xj``."""
         if self.estimator == "paper":
             return y1**2 * dt
-        resid = (y1 - map_v) * dt
-        return resid**2 / (dt * self._variance_factor(xj, dt, drift))
+        resid = y1 - map_v  # in place below: the same operations as resid**2 / (dt * factor)
+        resid *= dt
+        resid *= resid
+        den = self._variance_factor(xj, dt, drift)
+        den *= dt
+        resid /= den
+        return resid
 
     def _diffusion_target(self, x, j, dt, y1, map_coef, drift) -> np.ndarray:
         if self.estimator == "paper":
@@ -481,8 +492,9 @@ class KramersMoyal(BaseEstimator):
 
     def _variance_factor(self, xj, dt, drift) -> np.ndarray:
         """Exact OU residual-variance factor at the local stiffness, clipped to ``z_max``."""
-        z = -polyval(polyder(drift), xj) * dt
-        z = np.clip(z, 0.0, self.diffusion_z_max_)
+        z = polyval_finite(polyder(drift), xj)
+        z *= -dt
+        np.clip(z, 0.0, self.diffusion_z_max_, out=z)
         return ou_variance_factor(z, int(self.block_size))
 
     @staticmethod

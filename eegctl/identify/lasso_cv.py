@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 MAX_EXACT_FEATURES = 6
+_CHUNK = 32  # problems per chunk of the objective evaluation in lasso_gram
 
 
 @dataclass(frozen=True)
@@ -159,37 +160,54 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
     a0 = -0.5 * np.einsum("ki,kmi->km", b, u)
     a1 = np.einsum("mi,kmi->km", sign, u)
     a2 = -0.5 * np.einsum("mi,kmi->km", sign, v)
-    # sign consistency s_i (u_i - alpha v_i) > 0 on the active set is an interval lo < alpha < hi
-    a = sign[None] * u  # (k, m, p); 0 off the active set
-    bq = sign[None] * v
+    # sign consistency s_i (u_i - alpha v_i) > 0 on the active set is an interval lo < alpha < hi;
+    # feature-first copies (p, k, m) make the reductions over the p features elementwise
+    st = sign.T[:, None, :]
+    a = st * np.ascontiguousarray(np.moveaxis(u, -1, 0))  # (p, k, m); 0 off the active set
+    bq = st * np.ascontiguousarray(np.moveaxis(v, -1, 0))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = a / bq
-    act = np.broadcast_to(mask[None], a.shape)
-    hi = np.min(np.where(act & (bq > 0), ratio, np.inf), axis=-1)  # (k, m)
-    lo = np.max(np.where(act & (bq < 0), ratio, -np.inf), axis=-1)
-    ok0 = np.all(~act | (bq != 0) | (a > 0), axis=-1)
-    # only patterns consistent somewhere on the grid can win: evaluate those (in pattern
-    # order, padded with the always-consistent empty pattern, so argmin ties break as over
-    # all patterns)
+    act = mask.T[:, None, :]
+    hi = np.min(np.where(act & (bq > 0), ratio, np.inf), axis=0)  # (k, m)
+    lo = np.max(np.where(act & (bq < 0), ratio, -np.inf), axis=0)
+    ok0 = np.all(~act | (bq != 0) | (a > 0), axis=0)
+    # only patterns consistent somewhere on the grid can win: evaluate those, in chunks of
+    # problems with similar numbers of them (arrays of a chunk stay in cache)
     a2d = np.broadcast_to(alphas, (k, alphas.shape[-1]))  # (k, n_alphas)
     valid = ok0 & (lo < hi) & (hi > a2d.min(axis=1)[:, None]) & (lo < a2d.max(axis=1)[:, None])
     empty = int(np.flatnonzero(group < 0)[0])
-    m = mask.shape[0]
+    best = np.empty(a2d.shape, dtype=np.intp)
+    order = np.argsort(valid.sum(axis=1), kind="stable")
+    for c0 in range(0, k, _CHUNK):
+        sel = order[c0 : c0 + _CHUNK]
+        best[sel] = _best_pattern(valid[sel], lo[sel], hi[sel], a0[sel], a1[sel], a2[sel], a2d[sel], empty)
+    rows = np.arange(k)[:, None]
+    return u[rows, best] - a2d[:, :, None] * v[rows, best]
+
+
+def _best_pattern(valid, lo, hi, a0, a1, a2, alphas, empty) -> np.ndarray:
+    """Per problem and alpha, the sign-consistent pattern of lowest objective (k, n_alphas).
+
+    Only the ``valid`` patterns (k, m) are evaluated, in pattern order and padded with the
+    always-consistent ``empty`` pattern, so that argmin ties break as over all patterns (a
+    valid pattern is sign-consistent at some alpha, so only its interval needs checking);
+    ``lo < alpha < hi`` is a pattern's consistency interval, ``(a2 alpha + a1) alpha + a0``
+    its objective."""
+    k, m = valid.shape
     key = np.where(valid, 0, 1) * m + np.arange(m)
     idx = np.sort(key, axis=1)[:, : max(1, int(valid.sum(axis=1).max()))]
     idx = np.where(idx < m, idx, empty)  # (k, c)
-    take = lambda arr: np.take_along_axis(arr, idx, axis=1)[..., None]  # noqa: E731
-    al = a2d[:, None, :]
-    consistent = take(ok0) & (al > take(lo)) & (al < take(hi))
-    obj = take(a2) * al  # objective (a2 alpha + a1) alpha + a0, shape (k, c, n_alphas)
+    rows = np.arange(k)[:, None]
+    take = lambda arr: arr[rows, idx][..., None]  # noqa: E731
+    al = alphas[:, None, :]
+    consistent = al > take(lo)
+    consistent &= al < take(hi)
+    obj = take(a2) * al  # shape (k, c, n_alphas)
     obj += take(a1)
     obj *= al
     obj += take(a0)
-    np.putmask(obj, ~consistent, np.inf)
-    best = np.take_along_axis(idx, np.argmin(obj, axis=1), axis=1)  # (k, n_alphas)
-    ub = np.take_along_axis(u, best[..., None], axis=1)  # (k, n_alphas, p)
-    vb = np.take_along_axis(v, best[..., None], axis=1)
-    return ub - a2d[:, :, None] * vb
+    obj = np.where(consistent, obj, np.inf)
+    return idx[rows, np.argmin(obj, axis=1)]
 
 
 def lasso_cv(

@@ -91,7 +91,7 @@ def identify_series(
 
     ``km_kwargs`` go to :class:`KramersMoyal` (threshold, n_alphas, cv, test_size, refit);
     ``n_paths`` / ``horizon`` / ``substeps`` (default "auto": fine Euler steps chosen by
-    :func:`eegctl.identify.diagnostics.stable_substeps` so that a stiff drift does not blow up
+    :func:`eegctl.identify.simulation.stable_substeps` so that a stiff drift does not blow up
     numerically) to :func:`diagnose` (default horizon ``min(n_samples - 1,
     4000)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
     for unusable series (see :meth:`KramersMoyal.fit`).

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -159,6 +160,17 @@ def run_identify(
     """
     cfg = config or load_eeg_config()
     info = read_info(recording)
+    # I/O-bound work runs in one background thread (hashlib and file writes release the GIL):
+    # the input's SHA-256 while the recording is prepared and identified, arrays.npz while
+    # the result is assembled
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        sha = pool.submit(file_sha256, info.path)
+        return _run_identify(info, cfg, channels, summary, out, report, save_arrays,
+                             show_identifiers, progress, command_line, sha, pool)
+
+
+def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_identifiers,
+                  progress, command_line, sha: Future, pool: ThreadPoolExecutor) -> RunOutput:
     names = resolve_channels(info, channels)
     pp = cfg.preprocess
     prep = prepare_recording(
@@ -213,11 +225,13 @@ def run_identify(
     if not channels_out:
         reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
         raise InputError(f"no channel of {info.path.name} could be identified ({reasons}).")
+    folder = output_dir(out, Path(info.path).stem, "identify")
+    npz = pool.submit(write_npz_atomic, folder / "arrays.npz", arrays) if save_arrays or report else None
     result = {
         "schema_version": SCHEMA_VERSION,
         "kind": "identify",
         "eegctl_version": __version__,
-        "input": _input_block(info, file_sha256(info.path)),
+        "input": _input_block(info, sha.result()),
         "config": config_to_dict(cfg),
         "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": "numpy SeedSequence(seed).spawn(n_channels), one per channel in order"}),
         "recording": {
@@ -232,9 +246,8 @@ def run_identify(
         "channels": channels_out,
         "skipped": skipped,
     }
-    folder = output_dir(out, Path(info.path).stem, "identify")
-    if save_arrays or report:
-        write_npz_atomic(folder / "arrays.npz", arrays)
+    if npz is not None:
+        npz.result()  # result.json is written after arrays.npz, as a complete pair
     result_path = write_json_atomic(folder / "result.json", result)
     report_path = None
     if report:

@@ -3,8 +3,8 @@
 Times (median of REPEATS runs, same process, same file):
   1. mne.io.read_raw_edf(preload=True)                     -- the reference
   2. eegctl load + preprocess of all 23 channels (prepare_recording, start=0, duration=3600)
-  3. eegctl identification of all channels on the prepared data: identify_series per channel
-     (what the pipeline calls) and identify_many (batched diagnostics)
+  3. eegctl identification of all channels on the prepared data: identify_series one channel
+     at a time, and identify_many (batched Lasso and diagnostics; what the pipeline calls)
   4. eegctl.pipeline.identify.run_identify(report=False) end to end (load, fits, diagnostics,
      result.json and arrays.npz)
 and the peak RSS of load+preprocess (a fresh subprocess, /proc VmHWM) against the
@@ -126,8 +126,8 @@ def main() -> None:
     rows = [
         ("mne.io.read_raw_edf(preload=True)", t_mne),
         ("eegctl load + preprocess (prepare_recording, 23 ch, 3600 s)", t_prep),
-        ("eegctl identify, identify_series per channel (pipeline today)", t_ser),
-        ("eegctl identify, identify_many (batched diagnostics)", t_many),
+        ("eegctl identify, identify_series one channel at a time", t_ser),
+        ("eegctl identify, identify_many (what the pipeline calls)", t_many),
         ("run_identify end to end, report=False (incl. load, npz, json)", t_run),
     ]
     for name, t in rows:

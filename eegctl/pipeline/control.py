@@ -10,8 +10,8 @@ apart (``result["paper"]``) for comparison only.
 Choices the paper leaves open (all configurable in ``[control]`` of ``pipelines/eeg.toml``):
 
 - **Model.** Without ``model`` the channel is identified here with the identify defaults and
-  the same seed scheme as ``eegctl identify`` (``SeedSequence(seed).spawn(1)[0]``), so the
-  model equals ``eegctl identify -c CHANNEL``'s; no identify result is overwritten. A model
+  the same seed scheme as ``eegctl identify`` (:func:`~eegctl.pipeline.identify.channel_seed`),
+  so the model and its diagnostics equal ``eegctl identify``'s for that channel; no identify result is overwritten. A model
   whose diagnostics say "collapses" or "blows up" stops the run with a :class:`ModelError`
   explaining why and what to change, unless ``force``.
 - **Time axis and phase alignment.** The window (paper: 1500 samples, onset at 600) is split
@@ -67,7 +67,7 @@ from eegctl.simulate import PolynomialSDE, euler_maruyama
 
 from .config import config_to_dict
 from .eeg_config import EEGConfig
-from .identify import RunOutput, _input_block, identify_channel, load_eeg_config
+from .identify import RunOutput, _input_block, channel_seed, identify_channel, load_eeg_config
 from .provenance import file_sha256, provenance
 
 __all__ = ["run_control", "PAPER_FIGURES", "MIN_STEPS", "plan_phases", "check_model"]
@@ -351,7 +351,8 @@ def run_control(
         warnings += w
         source = os.fspath(Path(model).resolve())
     else:
-        fit = identify_channel(x, dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(seeds[0]))
+        fit = identify_channel(x, dt, cfg, block_size=prep.downsample,
+                               rng=np.random.default_rng(channel_seed(cfg.seed, name)))
         entry, source = fit.to_dict(), "identified in this run (identify settings of the configuration)"
     if progress:
         progress(1, 4)
@@ -396,8 +397,9 @@ def run_control(
     result = {
         "schema_version": SCHEMA_VERSION, "kind": "control", "eegctl_version": __version__,
         "input": _input_block(info, sha), "config": config_to_dict(cfg),
-        "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": "SeedSequence(seed).spawn(4): identify, "
-                                                "perturbation u, Phase A/B Wiener increments, Phase C Wiener increments"}),
+        "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": "identify diagnostics: channel_seed(seed, "
+                                                "channel) as eegctl identify; SeedSequence(seed).spawn(4)[1:]: perturbation u, "
+                                                "Phase A/B Wiener increments, Phase C Wiener increments"}),
         "channel": name, "noise_mode": cc.noise_mode,
         "model": {"source": source, "drift_coef": entry["drift"]["coef"], "diffusion_coef": entry["diffusion"]["coef"],
                   "basis": entry.get("basis"), "equations": entry.get("equations"), "estimator": entry.get("estimator"),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+import zlib
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -27,7 +28,9 @@ from .eeg_config import EEGConfig
 from .files import pipeline_path
 from .provenance import file_sha256, provenance
 
-__all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_channel"]
+__all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_channel", "channel_seed"]
+
+SEED_SCHEME = "numpy SeedSequence(seed, spawn_key=(crc32(channel label),)) per channel"
 
 logger = logging.getLogger("eegctl")
 
@@ -64,6 +67,13 @@ def _input_block(info, sha: str) -> dict:
         "start_time": info.start_time.isoformat() if info.start_time else None,
         "identifiers": dict(info.identifiers),
     }
+
+
+def channel_seed(seed: int, name: str) -> np.random.SeedSequence:
+    """The random stream of channel ``name`` (diagnostic simulations): keyed by the label, so
+    a channel gets the same stream whichever other channels are identified with it, and
+    ``eegctl control`` reproduces ``eegctl identify``'s diagnostics of its channel."""
+    return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(name.encode("utf-8")),))
 
 
 def identify_channel(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, rng) -> object:
@@ -178,8 +188,7 @@ def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_i
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
         onset_sample=pp.onset_sample,
     )
-    seeds = np.random.SeedSequence(cfg.seed).spawn(len(prep.ch_names))
-    rngs = {name: np.random.default_rng(seeds[i]) for i, name in enumerate(prep.ch_names)}
+    rngs = {name: np.random.default_rng(channel_seed(cfg.seed, name)) for name in prep.ch_names}
     channels_out: dict = {}
     skipped: dict = {}
     arrays: dict = {"overview": prep.raw_overview.astype(np.float32),
@@ -216,7 +225,8 @@ def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_i
             if onset is None or not 0 < onset < x.size:
                 entry["regimes"] = {"skipped": "no seizure onset inside the window"}
             else:
-                entry["regimes"] = _regimes(x, prep.dt, onset, cfg, prep.downsample, np.random.default_rng(seeds[i]))
+                entry["regimes"] = _regimes(x, prep.dt, onset, cfg, prep.downsample,
+                                             np.random.default_rng(channel_seed(cfg.seed, name)))
         channels_out[name] = entry
         for key, arr in _channel_arrays(fit).items():
             arrays[f"ch{i}/{key}"] = arr
@@ -233,7 +243,7 @@ def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_i
         "eegctl_version": __version__,
         "input": _input_block(info, sha.result()),
         "config": config_to_dict(cfg),
-        "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": "numpy SeedSequence(seed).spawn(n_channels), one per channel in order"}),
+        "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": SEED_SCHEME}),
         "recording": {
             "channels": list(prep.ch_names),
             "seizures": [s.to_dict() for s in prep.seizures],

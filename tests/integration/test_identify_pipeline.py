@@ -105,3 +105,33 @@ def test_identify_real_edf_plus_report(tmp_path):
     run = run_identify(shared_file("eegmmidb", "S001R03.edf"), channels=["Fc5.", "Cz..", "Iz.."], out=tmp_path)
     html = run.report_path.read_text()
     assert "Fc5." in html and "Iz.." in html and "</html>" in html
+
+
+def _assert_close(a, b, path="result"):
+    """Equal structure, strings and verdicts; floats equal up to rounding (the block average
+    of the channels is one BLAS call whose summation order depends on how many there are)."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _assert_close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (u, v) in enumerate(zip(a, b, strict=True)):
+            _assert_close(u, v, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert b == pytest.approx(a, rel=1e-6, abs=1e-12), path
+    else:
+        assert a == b, path
+
+
+def test_channel_result_does_not_depend_on_the_other_channels(sample_edf, tmp_path):
+    """A channel's diagnostics (a seeded simulation) come from a stream keyed by its label:
+    identifying it alone or among others, first or not, gives the same result."""
+    alone = run_identify(sample_edf, channels=["F7-T7"], out=tmp_path / "a", report=False, save_arrays=False)
+    many = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=tmp_path / "b", report=False, save_arrays=False)
+    a = json.loads(alone.result_path.read_text())["channels"]["F7-T7"]
+    chans = json.loads(many.result_path.read_text())["channels"]
+    b = chans["F7-T7"]
+    a.pop("index"), b.pop("index")
+    _assert_close(a, b)
+    assert a["diagnostics"]["wasserstein"] != chans["FP1-F7"]["diagnostics"]["wasserstein"]

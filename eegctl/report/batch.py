@@ -15,7 +15,7 @@ import pandas as pd
 
 from .html import Report
 from .render import read_result_json
-from .style import PALETTE, figure, kde_plot
+from .style import PALETTE, figure
 
 __all__ = ["render_batch", "load_rows"]
 
@@ -93,23 +93,44 @@ def _distributions(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
     sec.text("Each value is one channel of one recording over the analysis window (the paper's layout). "
              "f(x) = sum_k a_k x^k is the drift and g^2(x) = sum_k b_k x^k the squared diffusion of dX = f dt + g dW, "
              "with X the normalized signal.")
-    ncols = len(coefs) // 2
-    fig, axes = figure(2, ncols, figsize=(9.0, 5.8), squeeze=False)
-    hidden = 0
+    fig, axes = figure(2, len(coefs) // 2, figsize=(9.0, 5.8), squeeze=False)
     for ax, col in zip(axes.ravel(), coefs, strict=False):
-        values, n_out = _inliers(win[col])
-        hidden += n_out
-        kde_plot(ax, {"window": values}, xlabel=_label(col), colors=_REGIME_COLORS)
-        ax.set_title(f"{n_out} far outlier(s) not drawn" if n_out else "", fontsize=8)
-        ax.legend(fontsize=7)
-    sec.figure(fig, alt=f"Kernel density of each of the {len(coefs)} drift and diffusion coefficients across {len(win)} channel models.",
-               caption="Gaussian KDE per coefficient (bandwidth by Scott's rule, h in the legend) across channels and "
-                       f"recordings (analysis window); {hidden} far outlier(s) (beyond 5 IQR from the quartiles) are not "
-                       "drawn but are in the table below and in the data.")
+        _box_panel(ax, {"window": win[col].dropna().to_numpy()}, _label(col), points=True)
+    sec.figure(fig, alt=f"Box plots of each of the {len(coefs)} drift and diffusion coefficients across {len(win)} channel models, "
+                        "with every model as a dot.",
+               caption="One dot per channel model (recordings and channels of the analysis window, spread sideways to "
+                       "be seen); box: quartiles; line: median; whiskers: 1.5 IQR. Coefficients that the sparse fit set "
+                       "to 0 sit on the 0 line. Some panels use a symmetric-log axis (linear near 0, within one IQR or up to "
+                       "the smallest nonzero value) because outliers span orders of magnitude.")
     stats = [{"coefficient": _label(c), "n": int(win[c].notna().sum()), "median": win[c].median(),
               "25 %": win[c].quantile(0.25), "75 %": win[c].quantile(0.75), "share zero": float((win[c] == 0).mean())}
              for c in coefs]
     sec.table(stats, caption="Coefficient statistics (analysis window)")
+
+
+def _box_panel(ax, data: dict, title: str, *, points: bool = False) -> None:
+    """Box plots of ``data`` (label -> values) side by side on ``ax``, optionally with every
+    value as a dot (deterministic sideways spread); a symmetric-log axis when outliers span
+    orders of magnitude."""
+    labels = list(data)
+    values = [np.asarray(data[k], dtype=float) for k in labels]
+    box = ax.boxplot(values, tick_labels=labels, patch_artist=True, widths=0.55, showfliers=not points)
+    for patch, label in zip(box["boxes"], labels, strict=True):
+        patch.set_facecolor(_REGIME_COLORS[label])
+        patch.set_alpha(0.45)
+    if points:
+        for i, v in enumerate(values, start=1):
+            spread = ((np.arange(v.size) * 0.618034) % 1.0 - 0.5) * 0.4  # golden-ratio offsets
+            ax.plot(i + spread, v, "o", ms=2.5, color="0.25", alpha=0.7)
+    both = np.concatenate(values) if any(v.size for v in values) else np.zeros(1)
+    iqr = float(np.subtract(*np.percentile(both, [75, 25])))
+    nonzero = np.abs(both[both != 0])
+    # linear within one IQR of 0 (or, when most values are 0, up to the smallest other one)
+    lin = iqr if iqr > 0 else (float(nonzero.min()) if nonzero.size else 1.0)
+    if float(np.max(np.abs(both))) > 100 * lin:  # outliers span orders of magnitude
+        ax.set_yscale("symlog", linthresh=lin)
+        ax.set_ylabel("symmetric-log axis", fontsize=7)
+    ax.set_title(title, fontsize=8)
 
 
 def _regimes(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
@@ -118,24 +139,13 @@ def _regimes(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
     if reg.empty:
         sec.text("No regime fits in this batch (run it with --regimes on recordings with a seizure inside the window).")
         return
-    ncols = len(coefs) // 2
-    fig, axes = figure(2, ncols, figsize=(9.0, 5.8), squeeze=False)
+    fig, axes = figure(2, len(coefs) // 2, figsize=(9.0, 5.8), squeeze=False)
     for ax, col in zip(axes.ravel(), coefs, strict=False):
-        data = [reg.loc[reg["regime"] == r, col].dropna().to_numpy() for r in ("pre-ictal", "ictal")]
-        box = ax.boxplot(data, tick_labels=["pre-ictal", "ictal"], patch_artist=True, widths=0.55)
-        for patch, r in zip(box["boxes"], ("pre-ictal", "ictal"), strict=True):
-            patch.set_facecolor(_REGIME_COLORS[r])
-            patch.set_alpha(0.45)
-        ax.set_title(_label(col), fontsize=8)
-        both = np.concatenate(data) if any(d.size for d in data) else np.zeros(1)
-        iqr = float(np.subtract(*np.percentile(both, [75, 25])))
-        spread = float(np.max(np.abs(both)))
-        if spread > 100 * max(iqr, 1e-12):  # outliers span orders of magnitude: symmetric log axis
-            ax.set_yscale("symlog", linthresh=max(iqr, 1e-6))
-            ax.set_title(_label(col) + " (symlog)", fontsize=8)
+        _box_panel(ax, {r: reg.loc[reg["regime"] == r, col].dropna().to_numpy() for r in ("pre-ictal", "ictal")}, _label(col))
     sec.figure(fig, alt="Box plots of each coefficient, pre-ictal next to ictal, across channels and recordings.",
-               caption="Box: quartiles; line: median; whiskers: 1.5 IQR; dots: beyond. Panels marked symlog use a "
-                       "symmetric-log axis (linear within one IQR of 0) because outliers span orders of magnitude.")
+               caption="Box: quartiles; line: median; whiskers: 1.5 IQR; dots: beyond. Some panels use a "
+                       "symmetric-log axis (linear near 0, within one IQR or up to the smallest nonzero value) because "
+                       "outliers span orders of magnitude.")
     paired = reg.pivot_table(index=["recording", "channel"], columns="regime", values=coefs, aggfunc="first")
     table = []
     for c in coefs:
@@ -201,16 +211,3 @@ def render_batch(result_dir: str | os.PathLike, out: str | os.PathLike | None = 
     target = Path(out) if out is not None else result_dir / "report.html"
     rep.write(target)
     return target
-
-
-
-def _inliers(values: pd.Series) -> tuple[np.ndarray, int]:
-    """Finite values within 5 IQR of the quartiles (for drawing), and how many were left out."""
-    a = values.to_numpy(dtype=float)
-    a = a[np.isfinite(a)]
-    if a.size < 4:
-        return a, 0
-    q1, q3 = np.percentile(a, [25, 75])
-    iqr = q3 - q1
-    keep = (a >= q1 - 5 * iqr) & (a <= q3 + 5 * iqr)
-    return a[keep], int((~keep).sum())

@@ -19,7 +19,8 @@ import numpy as np
 
 from eegctl.control import InverseController, run_closed_loop
 from eegctl.model import NGRC, design_matrix
-from eegctl.pipeline.validate import CASES, load_case, run_case
+from eegctl.pipeline.validate import load_case, run_case
+from eegctl.pipeline.validate_config import CASES
 from eegctl.simulate import VanDerPol, euler_maruyama
 
 

@@ -19,8 +19,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .basis import polyval, polyval_finite
-from .distributions import _compare, _kde_overlap, _std01  # noqa: F401 (_kde_overlap: tests)
-from .simulation import path_bound, simulate_models, stable_substeps
+from .distributions import _compare, _std01
+from .simulation import path_bound, simulate_models
 
 __all__ = [
     "Diagnostics",
@@ -28,7 +28,6 @@ __all__ = [
     "diagnose_many",
     "default_horizon",
     "DEFAULT_HORIZON",
-    "stable_substeps",
     "negative_intervals",
     "VERDICTS",
 ]
@@ -174,7 +173,7 @@ def default_horizon(n_samples: int) -> int:
     1500 steps (the paper's window, 93.75 s at 16 Hz) is 30x the collapse time of the paper's
     model (< 3 s) and, with 20 paths, gives 27,000 post-burn-in samples for the distribution
     and autocorrelation comparisons, while keeping the cost bounded for hour-long recordings
-    (a stiff drift needs several Euler substeps per sample, see :func:`stable_substeps`).
+    (a stiff drift needs several Euler substeps per sample, see :func:`~eegctl.identify.simulation.stable_substeps`).
     """
     return max(1, min(int(n_samples) - 1, DEFAULT_HORIZON))
 
@@ -206,14 +205,14 @@ def diagnose(
     n_paths : int
         Simulated paths, all from ``x[0]``.
     horizon : int, optional
-        Steps per path; default :func:`default_horizon` (``min(n_samples - 1, 4000)``).
+        Steps per path; default :func:`default_horizon` (``min(n_samples - 1, 1500)``).
     burn_in : float
         Fraction of the horizon discarded before comparing distributions.
     substeps : int or "auto"
         Fine Euler steps per sample. 1 (the paper's plain Euler at ``dt``) re-introduces the
         finite-dt bias the corrected estimator removed (e.g. lag-1 autocorrelation
         ``1 - theta dt`` instead of ``e^{-theta dt}``) and makes stiff drifts blow up
-        numerically (:func:`stable_substeps` says how many fine steps Euler would need);
+        numerically (:func:`~eegctl.identify.simulation.stable_substeps` says how many fine steps Euler would need);
         "auto" (what :func:`eegctl.identify.identify_series` uses) simulates with the
         local-linearization scheme (:func:`eegctl.identify.simulation.local_linear`, exact for OU, stable for stiff
         drift) at one step per sample; ``Diagnostics.substeps`` is then 0.

@@ -93,7 +93,7 @@ def identify_series(
     ``n_paths`` / ``horizon`` / ``substeps`` (default "auto": fine Euler steps chosen by
     :func:`eegctl.identify.simulation.stable_substeps` so that a stiff drift does not blow up
     numerically) to :func:`diagnose` (default horizon ``min(n_samples - 1,
-    4000)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
+    1500)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
     for unusable series (see :meth:`KramersMoyal.fit`).
     """
     with threadpool_limits(limits=1, user_api="blas"):
@@ -202,7 +202,7 @@ def identify_many(
         the order of ``series``).
     estimator, degree, block_size, n_paths, horizon, substeps, km_kwargs
         As in :func:`identify_series`. ``horizon`` defaults per series to
-        ``min(n_samples - 1, 4000)``; series of different lengths are simulated in one
+        ``min(n_samples - 1, 1500)``; series of different lengths are simulated in one
         batch per horizon.
 
     Returns

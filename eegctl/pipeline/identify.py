@@ -188,7 +188,6 @@ def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_i
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
         onset_sample=pp.onset_sample,
     )
-    rngs = {name: np.random.default_rng(channel_seed(cfg.seed, name)) for name in prep.ch_names}
     channels_out: dict = {}
     skipped: dict = {}
     arrays: dict = {"overview": prep.raw_overview.astype(np.float32),
@@ -206,7 +205,7 @@ def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_i
     ic = cfg.identify
     fits = identify_many(
         todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
-        random_state={n: rngs[n] for n in todo}, n_paths=ic.diagnostic_paths,
+        random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
     ) if todo else {}
     for i, name in enumerate(prep.ch_names):

@@ -37,36 +37,15 @@ from eegctl.simulate import VanDerPol, euler_maruyama
 from .validate_config import (
     CASES,
     PAPER,
-    ControlSection,
-    DataSection,
     ExecutionConfig,
-    ModelSection,
     PerturbationSection,
-    SweepSection,
     SystemSection,
     VdPConfig,
     seed_sequences,
 )
 
-__all__ = [
-    "SystemSection",
-    "SweepSection",
-    "DataSection",
-    "PerturbationSection",
-    "ModelSection",
-    "ControlSection",
-    "VdPConfig",
-    "ExecutionConfig",
-    "CASES",
-    "PAPER",
-    "run_setting",
-    "seed_sequences",
-    "load_case",
-    "run_case",
-    "run_validate",
-    "run_pipeline",
-    "pipelines_dir",
-]
+# the configuration classes live in eegctl.pipeline.validate_config
+__all__ = ["run_setting", "load_case", "run_case", "run_validate", "run_pipeline", "pipelines_dir"]
 
 log = logging.getLogger("eegctl")
 

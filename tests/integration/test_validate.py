@@ -12,7 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from eegctl.pipeline.validate import CASES, load_case, run_setting, run_validate
+from eegctl.pipeline.validate import load_case, run_setting, run_validate
+from eegctl.pipeline.validate_config import CASES
 
 ROBUST_CORNERS = ["sweep.sigma=[2.0]", "sweep.eps=[1.0, 0.1]"]  # the noisiest cells
 

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import pytest
 
-from eegctl.pipeline.validate import CASES, load_case, run_setting
+from eegctl.pipeline.validate import load_case, run_setting
+from eegctl.pipeline.validate_config import CASES
 
 ROBUST_CORNERS = ["sweep.sigma=[2.0]", "sweep.eps=[1.0, 0.1]"]  # the noisiest cells
 

@@ -17,7 +17,8 @@ from eegctl.pipeline.config import (
     load_toml,
     parse_override,
 )
-from eegctl.pipeline.validate import CASES, VdPConfig, load_case, pipelines_dir
+from eegctl.pipeline.validate import load_case, pipelines_dir
+from eegctl.pipeline.validate_config import CASES, VdPConfig
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import pytest
 
 from eegctl.identify import KramersMoyal, diagnose, identify_many
 from eegctl.identify.corrections import cragg_donald, map_factor_problem
-from eegctl.identify.diagnostics import stable_substeps
+from eegctl.identify.simulation import stable_substeps
 from eegctl.pipeline.identify import load_eeg_config
 from eegctl.preprocess import prepare_recording
 
@@ -181,7 +181,7 @@ def test_binned_kde_overlap_matches_scipy(shift, scale):
     """The binned FFT KDE overlap agrees with scipy.stats.gaussian_kde on the same samples."""
     from scipy import stats
 
-    from eegctl.identify.diagnostics import _kde_overlap
+    from eegctl.identify.distributions import _kde_overlap
 
     rng = np.random.default_rng(11)
     a = rng.standard_normal(1500)
@@ -196,7 +196,7 @@ def test_binned_kde_overlap_matches_scipy(shift, scale):
 def test_binned_wasserstein_matches_scipy():
     from scipy import stats
 
-    from eegctl.identify.diagnostics import _compare
+    from eegctl.identify.distributions import _compare
 
     rng = np.random.default_rng(12)
     a, b = rng.standard_normal(20_000), 0.3 + 1.5 * rng.standard_normal(8000)

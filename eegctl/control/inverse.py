@@ -23,10 +23,10 @@ from itertools import combinations_with_replacement
 import numpy as np
 
 from eegctl.errors import ConfigError, ModelError
+from eegctl.options import NOISE_MODES
 
 __all__ = ["InverseController", "NOISE_MODES", "check_gain"]
 
-NOISE_MODES = ("oracle", "causal")
 
 
 def check_gain(gain, n_dim: int) -> np.ndarray:

@@ -18,6 +18,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from eegctl.seeds import spawn
+
 from .basis import polyval, polyval_finite
 from .distributions import _compare, _std01
 from .simulation import path_bound, simulate_models
@@ -274,7 +276,7 @@ def diagnose_many(
     models = list(models)
     if not models:
         return []
-    rngs = _per_model_rngs(random_state, len(models))
+    rngs = spawn(random_state, len(models))
     xs = [np.asarray(m[2], dtype=float) for m in models]
     drifts = [np.asarray(m[0], dtype=float) for m in models]
     diffs = [np.asarray(m[1], dtype=float) for m in models]
@@ -345,16 +347,6 @@ def _normality(z: np.ndarray) -> tuple[float, float, float]:
         k2 = zs * zs + zk * zk
         pval = float(np.exp(-0.5 * k2))  # chi^2(2) survival function
     return float(b1), float(b2 - 3.0), pval
-
-
-def _per_model_rngs(random_state, n: int) -> list[np.random.Generator]:
-    if isinstance(random_state, list | tuple):
-        if len(random_state) != n:
-            raise ValueError(f"random_state has {len(random_state)} entries for {n} models")
-        return [np.random.default_rng(r) for r in random_state]
-    if isinstance(random_state, np.random.Generator):
-        return list(random_state.spawn(n))
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(random_state).spawn(n)]
 
 
 def _summarize(

@@ -64,6 +64,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from eegctl.errors import ConfigError, InputError, check_option
+from eegctl.options import ESTIMATORS
 
 from .basis import basis_names, format_polynomial, polyder, polyval, polyval_finite
 from .corrected_drift import _fit_corrected_drift_gen, fold_gram_blocks
@@ -73,7 +74,6 @@ from .lasso_cv import MAX_EXACT_FEATURES, contiguous_folds, run_one
 __all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
 
 MIN_SAMPLES = 50
-ESTIMATORS = ("corrected", "paper")
 _N_LAGS = 3
 #: Default relative sparsity threshold per estimator (``threshold=None``). ``paper``: 1e-3,
 #: practically no thresholding (the paper does not state its threshold). ``corrected``: 0.1,

@@ -9,6 +9,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from eegctl.errors import ConfigError, EegctlError, check_option
+from eegctl.seeds import spawn
 
 from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
 from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal, _Series
@@ -229,11 +230,8 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
         if missing:
             raise ConfigError(f"random_state has no generator for series {missing}.")
         rngs = {n: np.random.default_rng(random_state[n]) for n in names}
-    elif isinstance(random_state, np.random.Generator):
-        rngs = dict(zip(names, random_state.spawn(len(names)), strict=True))
     else:
-        seq = np.random.SeedSequence(random_state).spawn(len(names))
-        rngs = {n: np.random.default_rng(s) for n, s in zip(names, seq, strict=True)}
+        rngs = dict(zip(names, spawn(random_state, len(names)), strict=True))
     out: dict = {}
     fitted: dict = {}
     fits = _fit_pairs([series[n] for n in names], dt, estimator, degree, block_size, km_kwargs)

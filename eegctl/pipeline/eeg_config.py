@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from eegctl.errors import ConfigError, check_option
+from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
 
 __all__ = ["PreprocessConfig", "IdentifyConfig", "ControlConfig", "EEGConfig"]
 
@@ -32,7 +33,7 @@ class PreprocessConfig:
     onset: float | None = None
 
     def __post_init__(self) -> None:
-        check_option("preprocess.normalize", self.normalize, ("minmax", "zscore", "none"))
+        check_option("preprocess.normalize", self.normalize, NORMALIZATIONS)
         if self.downsample < 1:
             raise ConfigError(f"preprocess.downsample must be >= 1, got {self.downsample}.")
 
@@ -58,7 +59,7 @@ class IdentifyConfig:
     diagnostic_paths: int = 20
 
     def __post_init__(self) -> None:
-        check_option("identify.estimator", self.estimator, ("corrected", "paper"))
+        check_option("identify.estimator", self.estimator, ESTIMATORS)
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,7 @@ class ControlConfig:
     target_samples: int = 500
 
     def __post_init__(self) -> None:
-        check_option("control.noise_mode", self.noise_mode, ("causal", "oracle"))
+        check_option("control.noise_mode", self.noise_mode, NOISE_MODES)
         check_option("control.perturbation_law", self.perturbation_law, ("uniform", "gaussian"))
         if not abs(self.gain) < 1:
             raise ConfigError(f"control.gain must satisfy |k| < 1 (spectral radius), got {self.gain}.")

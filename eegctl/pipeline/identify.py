@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import logging
 import os
-import zlib
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from eegctl.identify import identify_many, identify_series
 from eegctl.io import read_info, resolve_channels, write_json_atomic, write_npz_atomic
 from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
+from eegctl.seeds import CHANNEL_SEED_SCHEME, channel_seed
 
 from .config import config_to_dict, load_config
 from .eeg_config import EEGConfig
@@ -30,7 +30,7 @@ from .provenance import file_sha256, provenance
 
 __all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_channel", "channel_seed"]
 
-SEED_SCHEME = "numpy SeedSequence(seed, spawn_key=(crc32(channel label),)) per channel"
+SEED_SCHEME = CHANNEL_SEED_SCHEME
 
 logger = logging.getLogger("eegctl")
 
@@ -67,13 +67,6 @@ def _input_block(info, sha: str) -> dict:
         "start_time": info.start_time.isoformat() if info.start_time else None,
         "identifiers": dict(info.identifiers),
     }
-
-
-def channel_seed(seed: int, name: str) -> np.random.SeedSequence:
-    """The random stream of channel ``name`` (diagnostic simulations): keyed by the label, so
-    a channel gets the same stream whichever other channels are identified with it, and
-    ``eegctl control`` reproduces ``eegctl identify``'s diagnostics of its channel."""
-    return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(name.encode("utf-8")),))
 
 
 def identify_channel(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, rng) -> object:

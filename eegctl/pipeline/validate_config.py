@@ -11,6 +11,8 @@ from typing import Literal
 
 import numpy as np
 
+from eegctl.options import VALIDATION_CASES
+
 __all__ = [
     "CASES",
     "PAPER",
@@ -25,7 +27,7 @@ __all__ = [
     "seed_sequences",
 ]
 
-CASES = ("low-noise", "ngrc-vs-sngrc", "robustness", "multiplicative")
+CASES = VALIDATION_CASES
 
 #: The paper's reported values (Cheng, Gao, Duan 2025), labelled as such, never results.
 PAPER: dict[str, dict] = {

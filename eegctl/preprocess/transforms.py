@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from eegctl.errors import check_option
+from eegctl.options import NORMALIZATIONS
 
 __all__ = ["NORMALIZATIONS", "normalize", "normalization_params", "apply_normalization", "block_average"]
 
-NORMALIZATIONS = ("minmax", "zscore", "none")
 
 
 def normalize(x: np.ndarray, method: str = "minmax") -> tuple[np.ndarray, np.ndarray]:

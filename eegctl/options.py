@@ -1,0 +1,24 @@
+"""The enumerated options of eegctl, each defined once.
+
+Library checks, configuration dataclasses and the CLI's choice types are all built from these
+tuples, so a new estimator, noise mode or case is added in one place. This module imports
+nothing, so the CLI can build its option types without loading any scientific library.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "VALIDATION_CASES"]
+
+ESTIMATORS = ("corrected", "paper")
+"""Kramers-Moyal estimators: ``corrected`` (dt- and block-average-aware, the default) and
+``paper`` (the naive method of the paper)."""
+
+NOISE_MODES = ("causal", "oracle")
+"""Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``
+(the exact coming noise: the paper's idealization, simulation only)."""
+
+NORMALIZATIONS = ("minmax", "zscore", "none")
+"""Per-channel normalizations of the analysis window (``minmax``: to [-0.5, 0.5])."""
+
+VALIDATION_CASES = ("low-noise", "ngrc-vs-sngrc", "robustness", "multiplicative")
+"""The stochastic Van der Pol cases of the paper (``pipelines/<case>.toml``)."""

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["basis_names", "monomials", "polyval", "polyval_finite", "polyder", "format_polynomial"]
+__all__ = [
+    "basis_names",
+    "monomials",
+    "polyval",
+    "polyval_finite",
+    "polyder",
+    "format_polynomial",
+    "threshold_terms",
+]
 
 
 def basis_names(degree: int) -> list[str]:
@@ -57,6 +65,21 @@ def polyder(coef: np.ndarray) -> np.ndarray:
     d = np.zeros_like(coef)
     d[:-1] = coef[1:] * np.arange(1, coef.size)
     return d
+
+
+def threshold_terms(coef: np.ndarray, rms: np.ndarray, threshold: float) -> np.ndarray:
+    """Zero the terms of ``coef`` whose RMS contribution ``|c_k| rms_k`` is below
+    ``threshold`` times the largest one (``rms_k``: RMS of ``x^k`` over the training data).
+
+    Returns ``coef`` itself when ``threshold <= 0``, else a copy.
+    """
+    if threshold <= 0:
+        return coef
+    contrib = np.abs(coef) * rms
+    out = coef.copy()
+    if contrib.max() > 0:
+        out[contrib < threshold * contrib.max()] = 0.0
+    return out
 
 
 def format_polynomial(name: str, coef: np.ndarray, precision: int = 4) -> str:

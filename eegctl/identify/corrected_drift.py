@@ -45,11 +45,12 @@ coefficients then change); a candidate failing it there is rejected too.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .basis import threshold_terms
 from .corrections import (
     MIN_FIRST_STAGE_F,
     cragg_donald_gram,
@@ -57,9 +58,16 @@ from .corrections import (
     map_factor_problem,
     richardson3,
 )
-from .lasso_cv import LassoCVResult, contiguous_folds, run_one
+from .lasso_cv import LassoCVResult, LassoRequest, contiguous_folds, lasso_cv_batch, solve_lstsq
 
-__all__ = ["DriftDesign", "DriftFit", "fit_corrected_drift", "fit_corrected_drift_stats", "fold_gram", "fold_gram_blocks", "CANDIDATES"]
+__all__ = [
+    "CANDIDATES",
+    "DriftDesign",
+    "DriftFit",
+    "DriftProblem",
+    "fit_corrected_drifts",
+    "fold_gram_blocks",
+]
 
 N_LAGS = 3
 #: The extrapolation is used only when its change exceeds this many jackknife standard errors:
@@ -82,21 +90,64 @@ def _rms(gram: np.ndarray, c: np.ndarray) -> float:
     return float(np.sqrt(max(c @ gram @ c, 0.0)))
 
 
-def _solve(g: np.ndarray, b: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.solve(g, b)
-    except np.linalg.LinAlgError:
-        return np.linalg.lstsq(g, b, rcond=None)[0]
+@dataclass(frozen=True, eq=False)
+class DriftProblem:
+    """The corrected-drift problem of one series, as Gram statistics of its training rows.
+
+    Attributes
+    ----------
+    s_f : ndarray, shape (cv, c, c)
+        Per-fold ``A^T A`` of ``A = [Z, X, r_1 .. r_L]`` (``Z``, the scaled basis at the
+        instrument samples ``X_{j-1}``, only if ``has_inst``; ``X`` the scaled basis at the
+        regressor samples ``X_j``, ``p`` columns each; ``r_k`` the lag-k rates
+        ``(X_{j+k} - X_j) / (k dt)``), see :func:`fold_gram_blocks`.
+    counts : ndarray, shape (cv,)
+        Rows per fold.
+    p, has_inst, n_rates : int, bool, int
+        Basis size, whether ``Z`` is present, number of lags ``L``.
+    scale : ndarray, shape (p,)
+        Column scales of the basis (coefficients are divided by them).
+    dt : float
+        Sampling interval, s.
+    design_tr : ndarray, shape (p, p)
+        Gram ``Phi^T Phi / n_train`` of the unscaled basis on the training rows (RMS of f).
+    col_rms : ndarray, shape (p,)
+        RMS of each unscaled basis column on the training rows (sparsity threshold).
+    threshold : float
+        Relative sparsity threshold (:func:`eegctl.identify.basis.threshold_terms`).
+    refit : bool
+        Least-squares refit of the thresholded support (STLSQ).
+    n_alphas : int
+        Length of the Lasso alpha grid.
+    """
+
+    s_f: np.ndarray
+    counts: np.ndarray
+    p: int
+    has_inst: bool
+    n_rates: int
+    scale: np.ndarray
+    dt: float
+    design_tr: np.ndarray
+    col_rms: np.ndarray
+    threshold: float
+    refit: bool
+    n_alphas: int
+
+    def thresholded(self, coef: np.ndarray) -> np.ndarray:
+        """``coef`` (original basis) with its small terms zeroed."""
+        return threshold_terms(coef, self.col_rms, self.threshold)
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class DriftDesign:
     """Gram statistics of one drift design (2SLS or OLS) on the training rows (scaled basis).
 
     ``gram = R^T R / n`` and ``bs[k] = R^T r_k / n`` with ``R`` the second-stage regressors
     (projected for 2SLS) and ``r_k`` the lag-``k`` rate; ``gpp``, ``bp``, ``rr`` the same with
     the actual regressors, for residual variances; ``g_f`` (cv, p, p) and ``b_f`` (cv, L, p)
-    the per-fold ``R^T R`` and ``R^T r_k`` (block jackknife).
+    the per-fold ``R^T R`` and ``R^T r_k`` (block jackknife). ``lasso`` and ``per_lag`` (the
+    Lasso coefficients of each lag at the CV penalty of lag 1) are set by :meth:`solved`.
     """
 
     instrumented: bool
@@ -108,32 +159,20 @@ class DriftDesign:
     n: int
     g_f: np.ndarray
     b_f: np.ndarray
+    request: LassoRequest
     lasso: LassoCVResult | None = None
-    per_lag: list = field(default_factory=list)
-
-    @classmethod
-    def build(cls, reg_tr, phis_tr, rates_tr, instrumented, cv, n_alphas) -> DriftDesign:
-        """Design from the rows: regressors ``reg_tr``, basis ``phis_tr``, rates ``rates_tr``."""
-        p = phis_tr.shape[1]
-        a = np.column_stack([reg_tr, phis_tr, *rates_tr])
-        s_f, counts = fold_gram(a, cv)
-        return cls.from_stats(s_f, counts, slice(0, p), slice(p, 2 * p), 2 * p, len(rates_tr),
-                              instrumented, None, n_alphas)
+    per_lag: tuple = ()
 
     @classmethod
     def from_stats(cls, s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas) -> DriftDesign:
-        """Design from per-fold Gram statistics (no pass over the rows).
+        """Design from per-fold Gram statistics (no pass over the rows), not yet solved.
 
         ``s_f`` (cv, c, c): per-fold ``A^T A`` of the columns ``A = [.., Z (slice z), X
         (slice xs), r_1 .. r_L (columns r0 ..)]``; the second-stage regressors are ``Z proj``
         (2SLS, ``proj`` the (p, p) first-stage coefficients) or ``Z`` itself (``proj=None``;
-        OLS passes ``z = xs``). ``counts``: rows per fold.
+        OLS passes ``z = xs``). ``counts``: rows per fold. ``request`` is the Lasso problem
+        (:func:`eegctl.identify.lasso_cv.lasso_cv_batch`) of all lags.
         """
-        return run_one(cls._from_stats_gen(s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas))
-
-    @classmethod
-    def _from_stats_gen(cls, s_f, counts, z, xs, r0, n_rates, instrumented, proj, n_alphas):
-        """:meth:`from_stats` as a generator yielding its Lasso request (see ``drive``)."""
         n = int(counts.sum())
         tot = s_f.sum(0)
         rk = [r0 + k for k in range(n_rates)]
@@ -144,23 +183,26 @@ class DriftDesign:
             g_f = np.einsum("ij,kil,lm->kjm", proj, s_f[:, z, z], proj)
             b_f = np.einsum("ij,kil->klj", proj, s_f[:, z, rk])
         gr_f = b_f[:, 0]
-        bs_tot = list(b_f.sum(0))
-        d = cls(
+        bs = [v / n for v in b_f.sum(0)]
+        stats = (g_f, gr_f, s_f[:, rk[0], rk[0]], counts.astype(float))
+        extra_b = np.array(bs[1:]).reshape(-1, g_f.shape[1])
+        return cls(
             instrumented=instrumented,
             gram=g_f.sum(0) / n,
-            bs=[v / n for v in bs_tot],
+            bs=bs,
             gpp=tot[xs, xs] / n,
             bp=[tot[xs, c] / n for c in rk],
             rr=[float(tot[c, c]) / n for c in rk],
             n=n,
             g_f=g_f,
             b_f=b_f,
+            request=(stats, n_alphas, 1e-3, extra_b),
         )
-        stats = (g_f, gr_f, s_f[:, rk[0], rk[0]], counts.astype(float))
-        extra_b = np.array(d.bs[1:]).reshape(-1, g_f.shape[1])
-        ((d.lasso, extra),) = yield [(stats, n_alphas, 1e-3, extra_b)]
-        d.per_lag = [d.lasso.coef] + list(extra)
-        return d
+
+    def solved(self, result: tuple[LassoCVResult, np.ndarray]) -> DriftDesign:
+        """This design with the solution of its :attr:`request`."""
+        lasso, extra = result
+        return replace(self, lasso=lasso, per_lag=(lasso.coef, *extra))
 
     def lstsq(self, support: np.ndarray) -> list:
         """Per-lag least-squares coefficients (scaled basis) on ``support``."""
@@ -168,7 +210,7 @@ class DriftDesign:
         g = self.gram[np.ix_(support, support)]
         for b in self.bs:
             c = np.zeros(self.gram.shape[0])
-            c[support] = _solve(g, b[support])
+            c[support] = solve_lstsq(g, b[support])
             out.append(c)
         return out
 
@@ -212,13 +254,96 @@ class DriftDesign:
 
 @dataclass(frozen=True)
 class DriftFit:
-    """Outcome of :func:`fit_corrected_drift`: drift and lag-1 map coefficients (original
-    basis), the CV penalty, and ``corrections`` (JSON-ready record of what was applied)."""
+    """Outcome of :func:`fit_corrected_drifts` for one series: drift and lag-1 map
+    coefficients (original basis), the CV penalty, and ``corrections`` (JSON-ready record of
+    what was applied)."""
 
     drift: np.ndarray
     map_coef: np.ndarray
     alpha: float
     corrections: dict
+
+
+def fit_corrected_drifts(problems: Sequence[DriftProblem]) -> list[DriftFit]:
+    """Corrected drift of each problem, with the fallback order of the module docstring.
+
+    All Lasso problems are solved together, in at most two batched calls: first the design
+    of each series' first candidate (2SLS when the instrument is strong, else OLS), then the
+    OLS design of the series whose 2SLS candidates all failed.
+    """
+    first = [_first_design(pb) for pb in problems]
+    designs = _solve([d for _, d in first])
+    out: list[DriftFit | None] = [
+        _first_passing(pb, d, rec) for pb, (rec, _), d in zip(problems, first, designs, strict=True)
+    ]
+    todo = [i for i, fit in enumerate(out) if fit is None]
+    ols = _solve([_ols_design(problems[i]) for i in todo])
+    for i, d in zip(todo, ols, strict=True):
+        out[i] = _first_passing(problems[i], d, first[i][0])
+    return out  # type: ignore[return-value]  # every entry is set: naive always passes
+
+
+def _slices(pb: DriftProblem) -> tuple[slice, slice, int]:
+    """Columns of ``Z``, of ``X`` and the first rate column in :attr:`DriftProblem.s_f`."""
+    zo = pb.p if pb.has_inst else 0
+    return slice(0, pb.p), slice(zo, zo + pb.p), zo + pb.p
+
+
+def _ols_design(pb: DriftProblem) -> DriftDesign:
+    _, xs, r0 = _slices(pb)
+    return DriftDesign.from_stats(pb.s_f, pb.counts, xs, xs, r0, pb.n_rates, False, None, pb.n_alphas)
+
+
+def _first_design(pb: DriftProblem) -> tuple[dict, DriftDesign]:
+    """The corrections record (instrument check) and the design of the first candidate."""
+    record: dict = {"instrument": None, "first_stage_cd": None, "fallbacks": []}
+    if pb.has_inst:
+        z, xs, r0 = _slices(pb)
+        tot = pb.s_f.sum(0)
+        cd = cragg_donald_gram(tot[z, z], tot[z, xs], tot[xs, xs], int(pb.counts.sum()))
+        record["first_stage_cd"] = cd
+        if cd >= MIN_FIRST_STAGE_F:
+            b_proj = solve_lstsq(tot[z, z], tot[z, xs])
+            return record, DriftDesign.from_stats(
+                pb.s_f, pb.counts, z, xs, r0, pb.n_rates, True, b_proj, pb.n_alphas
+            )
+        record["fallbacks"].append(
+            f"2SLS (block averages): weak instrument, Cragg-Donald first-stage statistic "
+            f"{cd:.3g} < {MIN_FIRST_STAGE_F:g}; ordinary least squares used, so the "
+            "block-average bias of the drift is not removed"
+        )
+    return record, _ols_design(pb)
+
+
+def _solve(designs: list[DriftDesign]) -> list[DriftDesign]:
+    """The designs with their Lasso problems solved, in one batched call."""
+    if not designs:
+        return []
+    results = lasso_cv_batch([d.request for d in designs])
+    return [d.solved(r) for d, r in zip(designs, results, strict=True)]
+
+
+def _first_passing(pb: DriftProblem, design: DriftDesign, record: dict) -> DriftFit | None:
+    """The first candidate of ``design`` that passes its checks (failures are appended to
+    ``record["fallbacks"]``); None if none does (only possible for 2SLS)."""
+    for instrumented, method in CANDIDATES:
+        if instrumented != design.instrumented:
+            continue
+        out, problem, factors = _try(design, method, pb)
+        if problem is None:
+            drift, map_coef = out
+            record.update(
+                drift=method,
+                instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
+                map_factors=[m for m, _ in factors],
+                map_factor_se=[se for _, se in factors],
+                summary=_summary(method, instrumented, pb.has_inst, record["fallbacks"]),
+            )
+            assert design.lasso is not None
+            return DriftFit(drift, map_coef, float(design.lasso.alpha), record)
+        label = f"{method}, {'2SLS' if instrumented else 'OLS'}"
+        record["fallbacks"].append(f"{label}: {problem}")
+    return None
 
 
 def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
@@ -260,19 +385,20 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
     return drift, map_coef, None, factors
 
 
-def _try(design, method, scale, dt, design_tr, threshold: Callable, refit: bool):
-    """Fit one candidate: Lasso per lag, combine, threshold, STLSQ refit (checks each time)."""
-    p = scale.size
-    full = np.arange(p)
+def _try(design: DriftDesign, method: str, pb: DriftProblem):
+    """Fit one candidate: Lasso per lag, combine, threshold, STLSQ refit (checks each time).
+    Returns ``((drift, map_coef) or None, problem or None, map factors)``."""
+    scale, dt, design_tr = pb.scale, pb.dt, pb.design_tr
+    full = np.arange(pb.p)
     drift, map_coef, problem, factors = _evaluate(
         design.per_lag, full, design, method, scale, dt, design_tr
     )
     if problem:
         return None, problem, factors
-    drift = threshold(drift)
-    if not refit:
+    drift = pb.thresholded(drift)
+    if not pb.refit:
         return (drift, map_coef), None, factors
-    for _ in range(p):
+    for _ in range(pb.p):
         support = np.flatnonzero(drift != 0.0)
         if support.size == 0:
             return (drift, np.zeros_like(drift)), None, factors
@@ -282,69 +408,18 @@ def _try(design, method, scale, dt, design_tr, threshold: Callable, refit: bool)
         if problem:
             return None, f"after the least-squares refit, {problem}", factors
         new[drift == 0.0] = 0.0
-        new = threshold(new)
+        new = pb.thresholded(new)
         if np.array_equal(new != 0.0, drift != 0.0):
             return (new, map_coef), None, factors
         drift = new
     return (drift, map_coef), None, factors
 
 
-def fit_corrected_drift(
-    phis: np.ndarray,
-    inst: np.ndarray | None,
-    rates: list,
-    n_train: int,
-    scale: np.ndarray,
-    dt: float,
-    design_tr: np.ndarray,
-    *,
-    threshold: Callable[[np.ndarray], np.ndarray],
-    refit: bool,
-    cv: int,
-    n_alphas: int,
-) -> DriftFit:
-    """Corrected drift with the fallback order of the module docstring.
-
-    Parameters
-    ----------
-    phis : ndarray, shape (n_rows, p)
-        Scaled basis at the regressor samples ``X_j``.
-    inst : ndarray, shape (n_rows, p), or None
-        Scaled basis at the instrument samples ``X_{j-1}`` (block averages), else None.
-    rates : list of ndarray, shape (n_rows,)
-        Lag-1..3 rates ``(X_{j+k} - X_j) / (k dt)``.
-    n_train : int
-        Training rows (the first ``n_train``).
-    scale : ndarray, shape (p,)
-        Column scales (coefficients are divided by them).
-    dt : float
-        Sampling interval, s.
-    design_tr : ndarray, shape (p, p)
-        Gram ``Phi^T Phi / n_train`` of the unscaled basis on the training rows (RMS of f).
-    threshold : callable
-        Zeroes small coefficients (original basis).
-    """
-    tr = slice(0, n_train)
-    cols = ([inst[tr]] if inst is not None else []) + [phis[tr]] + [r[tr] for r in rates]
-    s_f, counts = fold_gram(np.column_stack(cols), cv)
-    return fit_corrected_drift_stats(
-        s_f, counts, phis.shape[1], inst is not None, len(rates), scale, dt, design_tr,
-        threshold=threshold, refit=refit, n_alphas=n_alphas,
-    )
-
-
-def fold_gram(a: np.ndarray, cv: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-fold ``A_f^T A_f`` (shape (cv, c, c)) and row counts (cv,) of the contiguous
-    folds of ``a`` (shape (n, c)), as :class:`sklearn.model_selection.KFold`."""
-    edges = contiguous_folds(a.shape[0], cv)
-    s_f = np.stack([a[edges[k] : edges[k + 1]].T @ a[edges[k] : edges[k + 1]] for k in range(cv)])
-    return s_f, np.diff(edges)
-
-
 def fold_gram_blocks(blocks: list, cv: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`fold_gram` of ``A = [B_1^T, B_2^T, ...]`` given as row-major blocks ``B_i``
-    (shape (c_i, n), e.g. views of one array at different offsets), without copying them
-    into one matrix: per fold, ``B_i B_j^T`` for every pair of blocks."""
+    """Per-fold ``A_f^T A_f`` (shape (cv, c, c)) and row counts (cv,) of the contiguous folds
+    (as :class:`sklearn.model_selection.KFold`) of ``A = [B_1^T, B_2^T, ...]``, given as
+    row-major blocks ``B_i`` (shape (c_i, n), e.g. views of one array at different offsets),
+    without copying them into one matrix: per fold, ``B_i B_j^T`` for every pair of blocks."""
     n = blocks[0].shape[1]
     edges = contiguous_folds(n, cv)
     sizes = [b.shape[0] for b in blocks]
@@ -359,89 +434,6 @@ def fold_gram_blocks(blocks: list, cv: int) -> tuple[np.ndarray, np.ndarray]:
                 if j != i:
                     s_f[k, off[j] : off[j + 1], off[i] : off[i + 1]] = g.T
     return s_f, np.diff(edges)
-
-
-def fit_corrected_drift_stats(
-    s_f: np.ndarray,
-    counts: np.ndarray,
-    p: int,
-    has_inst: bool,
-    n_rates: int,
-    scale: np.ndarray,
-    dt: float,
-    design_tr: np.ndarray,
-    *,
-    threshold: Callable[[np.ndarray], np.ndarray],
-    refit: bool,
-    n_alphas: int,
-) -> DriftFit:
-    """:func:`fit_corrected_drift` from per-fold Gram statistics of the training rows.
-
-    Parameters
-    ----------
-    s_f : ndarray, shape (cv, c, c)
-        Per-fold ``A^T A`` of ``A = [Z, X, r_1 .. r_L]`` (``Z``, the scaled basis at the
-        instrument samples, only if ``has_inst``; ``X`` the scaled basis at the regressor
-        samples, ``p`` columns each; ``r_k`` the lag-k rates), see :func:`fold_gram`.
-    counts : ndarray, shape (cv,)
-        Rows per fold.
-    p, has_inst, n_rates
-        Basis size, whether ``Z`` is present, number of lags ``L``.
-    scale, dt, design_tr, threshold, refit, n_alphas
-        As in :func:`fit_corrected_drift`.
-    """
-    return run_one(_fit_corrected_drift_gen(
-        s_f, counts, p, has_inst, n_rates, scale, dt, design_tr, threshold=threshold,
-        refit=refit, n_alphas=n_alphas,
-    ))
-
-
-def _fit_corrected_drift_gen(
-    s_f, counts, p, has_inst, n_rates, scale, dt, design_tr, *, threshold, refit, n_alphas
-):
-    """:func:`fit_corrected_drift_stats` as a generator yielding its Lasso requests."""
-    n = int(counts.sum())
-    tot = s_f.sum(0)
-    zo = p if has_inst else 0
-    z, xs, r0 = slice(0, p), slice(zo, zo + p), zo + p
-    record: dict = {"instrument": None, "first_stage_cd": None, "fallbacks": []}
-    designs: dict = {}
-    if has_inst:
-        cd = cragg_donald_gram(tot[z, z], tot[z, xs], tot[xs, xs], n)
-        record["first_stage_cd"] = cd
-        if cd >= MIN_FIRST_STAGE_F:
-            b_proj = _solve(tot[z, z], tot[z, xs])
-            designs[True] = yield from DriftDesign._from_stats_gen(
-                s_f, counts, z, xs, r0, n_rates, True, b_proj, n_alphas
-            )
-        else:
-            record["fallbacks"].append(
-                f"2SLS (block averages): weak instrument, Cragg-Donald first-stage statistic "
-                f"{cd:.3g} < {MIN_FIRST_STAGE_F:g}; ordinary least squares used, so the "
-                "block-average bias of the drift is not removed"
-            )
-    for instrumented, method in CANDIDATES:
-        if instrumented and True not in designs:
-            continue
-        if not instrumented and False not in designs:
-            designs[False] = yield from DriftDesign._from_stats_gen(
-                s_f, counts, xs, xs, r0, n_rates, False, None, n_alphas
-            )
-        design = designs[instrumented]
-        out, problem, factors = _try(design, method, scale, dt, design_tr, threshold, refit)
-        label = f"{method}, {'2SLS' if instrumented else 'OLS'}"
-        if problem is None:
-            drift, map_coef = out
-            record.update(
-                drift=method,
-                instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
-                map_factors=[m for m, _ in factors],
-                map_factor_se=[se for _, se in factors],
-                summary=_summary(method, instrumented, has_inst, record["fallbacks"]),
-            )
-            return DriftFit(drift, map_coef, float(design.lasso.alpha), record)
-        record["fallbacks"].append(f"{label}: {problem}")
-    raise AssertionError("the naive candidate always succeeds")  # pragma: no cover
 
 
 def _summary(method, instrumented, block, fallbacks) -> str:

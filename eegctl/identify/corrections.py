@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .lasso_cv import solve_lstsq
+
 __all__ = [
     "ou_variance_factor",
     "log_rate",
@@ -158,10 +160,7 @@ def cragg_donald_gram(zz: np.ndarray, zx: np.ndarray, xx: np.ndarray, n: int) ->
     czz = zz[1:, 1:] - np.outer(zz[0, 1:], zz[0, 1:]) / zz[0, 0]
     czx = zx[1:, 1:] - np.outer(zz[0, 1:], zx[0, 1:]) / zz[0, 0]
     cxx = xx[1:, 1:] - np.outer(xx[0, 1:], xx[0, 1:]) / xx[0, 0]
-    try:
-        coef = np.linalg.solve(czz, czx)
-    except np.linalg.LinAlgError:
-        coef = np.linalg.lstsq(czz, czx, rcond=None)[0]
+    coef = solve_lstsq(czz, czx)
     fitted = czx.T @ coef  # (Z coef)^T (Z coef)
     fitted = 0.5 * (fitted + fitted.T)
     s = (cxx - fitted) / (n - L - 1)

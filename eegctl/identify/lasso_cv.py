@@ -21,9 +21,9 @@ once with numpy, so there is no convergence tolerance and no warm-start path.
 All ``2^p - 1`` active sets are solved in one batched linear solve, and only the patterns
 that are sign-consistent somewhere on the alpha grid are evaluated. Many independent problems
 (the folds, the refit, further right-hand sides, other channels and estimators) are solved in
-ONE call: :func:`lasso_cv_batch`, driven by :func:`drive`, which runs the fits of
-:mod:`eegctl.identify.kramers_moyal` as generators that yield their Lasso requests, so that
-identifying 23 channels costs a few numpy calls for all Lasso problems instead of ~100.
+ONE call: :func:`lasso_cv_batch`, which :func:`eegctl.identify.km_batch.fit_statistics` uses
+for the fits of all series and estimators at once, so that identifying 23 channels costs a
+few numpy calls for all Lasso problems instead of ~100.
 
 Cross-validation follows :class:`sklearn.linear_model.LassoCV` semantics: contiguous folds
 (``KFold(n_splits=cv, shuffle=False)``), alpha grid ``geomspace(alpha_max, eps * alpha_max,
@@ -35,17 +35,29 @@ from __future__ import annotations
 
 import functools
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = [
-    "LassoCVResult", "alpha_grid", "contiguous_folds", "drive", "run_one", "fold_stats", "lasso_cv", "lasso_cv_batch",
+    "LassoCVResult",
+    "LassoRequest",
+    "alpha_grid",
+    "contiguous_folds",
+    "fold_stats",
+    "lasso_cv",
+    "lasso_cv_batch",
     "lasso_cv_stats",
     "lasso_gram",
+    "solve_lstsq",
 ]
 
 MAX_EXACT_FEATURES = 6
+#: Per-fold sufficient statistics ``(XtX (cv, p, p), Xty (cv, p), yty (cv,), counts (cv,))``.
+FoldStats = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: One problem of :func:`lasso_cv_batch`: ``(stats, n_alphas, eps, extra_b)``.
+LassoRequest = tuple[FoldStats, int, float, "np.ndarray | None"]
 _CHUNK = 32  # problems per chunk of the objective evaluation in lasso_gram
 
 
@@ -100,10 +112,19 @@ def _patterns(p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return mask, signs, sets, group
 
 
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def solve_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve ``a w = b`` (e.g. normal equations from Gram statistics); least squares when
+    ``a`` is singular.
+
+    ``a`` has shape (p, p) or a stack (..., p, p); ``np.linalg.solve``, falling back to the
+    minimum-norm least-squares solution (``np.linalg.lstsq`` for one system, the
+    pseudo-inverse for a stack).
+    """
     try:
         return np.linalg.solve(a, b)
     except np.linalg.LinAlgError:
+        if a.ndim == 2:
+            return np.linalg.lstsq(a, b, rcond=None)[0]
         return np.linalg.pinv(a) @ b
 
 
@@ -148,7 +169,7 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
         ],
         axis=-1,
     )  # (k, g, p, 1 + p)
-    sol = _solve(sys_, rhs)
+    sol = solve_lstsq(sys_, rhs)
     ext = np.concatenate([np.zeros((k, 1, p, 1 + p)), sol], axis=1)  # row 0: empty set
     gi = group + 1
     pat = ext[:, gi]  # (k, m, p, 1 + p)
@@ -277,7 +298,9 @@ def lasso_cv_stats(
     return lasso_cv_batch([(stats, n_alphas, eps, extra_b)])[0]
 
 
-def lasso_cv_batch(requests: list) -> list:
+def lasso_cv_batch(
+    requests: Sequence[LassoRequest],
+) -> list[tuple[LassoCVResult, np.ndarray]]:
     """Many :func:`lasso_cv_stats` problems in as few exact-Lasso calls as possible.
 
     ``requests``: list of ``(stats, n_alphas, eps, extra_b)``; requests with the same number
@@ -286,7 +309,7 @@ def lasso_cv_batch(requests: list) -> list:
     same values as separate calls.
     """
     out: list = [None] * len(requests)
-    groups: dict = {}
+    groups: dict[tuple[int, int], list[int]] = {}
     for i, (stats, n_alphas, _, _) in enumerate(requests):
         groups.setdefault((stats[0].shape[1], int(n_alphas)), []).append(i)
     for (p, n_alphas), idx in groups.items():
@@ -323,47 +346,6 @@ def lasso_cv_batch(requests: list) -> list:
                 coef=w_req[cv, i_best].copy(), alpha=float(alphas[i_best]), alphas=alphas, mse_path=mse
             )
             out[i] = (res, w_req[cv + 1 :, i_best].copy())
-    return out
-
-
-def run_one(gen):
-    """Run one fitting generator (see :func:`drive`) and return its result (or raise)."""
-    (res,) = drive([gen])
-    if isinstance(res, BaseException):
-        raise res
-    return res
-
-
-def drive(gens: list) -> list:
-    """Run fitting generators in lockstep, batching their Lasso requests.
-
-    Each generator yields a list of :func:`lasso_cv_batch` requests and is sent the list of
-    their results; its return value is its result. All generators' pending requests are
-    solved together (one :func:`lasso_gram` call per round). Returns, per generator, its
-    return value or the exception it raised (the others continue).
-    """
-    out: list = [None] * len(gens)
-    pending: dict = {}
-
-    def step(i, value):
-        try:
-            pending[i] = gens[i].send(value)
-        except StopIteration as stop:
-            out[i] = stop.value
-        except Exception as exc:  # noqa: BLE001 - handed back to the caller per generator
-            out[i] = exc
-
-    for i in range(len(gens)):
-        step(i, None)
-    while pending:
-        batch = list(pending.items())
-        pending.clear()
-        flat = [r for _, reqs in batch for r in reqs]
-        res = lasso_cv_batch(flat)
-        pos = 0
-        for i, reqs in batch:
-            step(i, res[pos : pos + len(reqs)])
-            pos += len(reqs)
     return out
 
 

@@ -12,8 +12,8 @@ from eegctl.errors import ConfigError, EegctlError, check_option
 from eegctl.seeds import spawn
 
 from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
-from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal, _Series
-from .lasso_cv import drive
+from .km_batch import KMSeries, KMSettings, KMStatistics, fit_statistics, km_statistics
+from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal
 
 __all__ = ["ChannelIdentification", "identify_series", "identify_many"]
 
@@ -91,11 +91,11 @@ def identify_series(
     diagnose the chosen one.
 
     ``km_kwargs`` go to :class:`KramersMoyal` (threshold, n_alphas, cv, test_size, refit);
-    ``n_paths`` / ``horizon`` / ``substeps`` (default "auto": fine Euler steps chosen by
-    :func:`eegctl.identify.simulation.stable_substeps` so that a stiff drift does not blow up
-    numerically) to :func:`diagnose` (default horizon ``min(n_samples - 1,
-    1500)`` steps, see :func:`eegctl.identify.diagnostics.default_horizon`). Raises :class:`eegctl.errors.InputError`
-    for unusable series (see :meth:`KramersMoyal.fit`).
+    ``n_paths`` / ``horizon`` / ``substeps`` to :func:`diagnose` (default "auto": the
+    local-linearization scheme, one step per sample, stable for a stiff drift; default
+    horizon ``min(n_samples - 1, 1500)`` steps, see
+    :func:`eegctl.identify.diagnostics.default_horizon`). Raises
+    :class:`eegctl.errors.InputError` for unusable series (see :meth:`KramersMoyal.fit`).
     """
     with threadpool_limits(limits=1, user_api="blas"):
         return _identify_series(
@@ -106,7 +106,7 @@ def identify_series(
 
 def _identify_series(x, dt, estimator, degree, block_size, random_state, n_paths, horizon,
                      substeps, km_kwargs):
-    model, other = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
+    model, other, targets, other_targets = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
     diag = diagnose(
         model.drift_coef_,
         model.diffusion_coef_,
@@ -117,7 +117,7 @@ def _identify_series(x, dt, estimator, degree, block_size, random_state, n_paths
         horizon=horizon,
         substeps=substeps,
     )
-    return _assemble(x, dt, model, other, diag)
+    return _assemble(x, dt, model, other, targets, other_targets, diag)
 
 
 def _fit_pair(x, dt, estimator, degree, block_size, km_kwargs):
@@ -129,44 +129,40 @@ def _fit_pair(x, dt, estimator, degree, block_size, km_kwargs):
 
 def _fit_pairs(xs, dt, estimator, degree, block_size, km_kwargs) -> list:
     """Fit both estimators to each series; all Lasso problems of all fits are solved in a few
-    batched calls (:func:`eegctl.identify.lasso_cv.drive`). Returns per series ``(model,
-    other)`` or the exception that made it unusable; invalid options raise immediately."""
+    batched calls (:func:`eegctl.identify.km_batch.fit_statistics`). Returns per series
+    ``(model, other, targets, other_targets)`` or the :class:`eegctl.errors.EegctlError` that
+    made it unusable; invalid options raise immediately."""
     check_option("estimator", estimator, ESTIMATORS)
     other_name = next(e for e in ESTIMATORS if e != estimator)
     kw = dict(degree=degree, block_size=block_size, **km_kwargs)
-    pairs, gens, slots = [], [], []
-    for i, x in enumerate(xs):
-        model = KramersMoyal(estimator=estimator, **kw)
-        other = KramersMoyal(estimator=other_name, **kw)
-        # validate once; both estimators share the series' monomials and keep their targets
-        model._check_params()
-        other._check_params()
-        try:
-            xv, dtv = model._check_series(x, dt)
+    pair = (KMSettings(estimator=estimator, **kw), KMSettings(estimator=other_name, **kw))
+    out: list = []
+    stats: list[KMStatistics] = []
+    for x in xs:
+        try:  # both estimators share the series' monomials
+            series = KMSeries.from_array(x, dt, degree)
+            stats += [km_statistics(series, settings) for settings in pair]
         except EegctlError as exc:
-            pairs.append(exc)
+            out.append(exc)
             continue
-        pairs.append((model, other))
-        s = _Series(xv, int(degree))
-        gens += [model._fit_gen(s, dtv, keep_targets=True), other._fit_gen(s, dtv, keep_targets=True)]
-        slots += [i, i]
-    for i, res in zip(slots, drive(gens), strict=True):
-        if isinstance(res, BaseException):
-            if isinstance(res, ConfigError) or not isinstance(res, EegctlError):
-                raise res
-            if not isinstance(pairs[i], BaseException):
-                pairs[i] = res
-    return pairs
+        out.append(None)
+    fits = iter(fit_statistics(stats, targets=True))
+    for i, res in enumerate(out):
+        if res is None:
+            model, other = next(fits), next(fits)
+            out[i] = (KramersMoyal.from_fit(model), KramersMoyal.from_fit(other),
+                      model.targets, other.targets)
+    return out
 
 
-def _assemble(x, dt, model, other, diag) -> ChannelIdentification:
+def _assemble(x, dt, model, other, targets, other_targets, diag) -> ChannelIdentification:
     return ChannelIdentification(
         dt=float(dt),
         model=model,
         other=other,
         diagnostics=diag,
-        targets=model._fit_targets(),
-        other_targets=other._fit_targets(),
+        targets=targets,
+        other_targets=other_targets,
     )
 
 
@@ -229,9 +225,10 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
         missing = [n for n in names if n not in random_state]
         if missing:
             raise ConfigError(f"random_state has no generator for series {missing}.")
-        rngs = {n: np.random.default_rng(random_state[n]) for n in names}
+        streams = spawn([random_state[n] for n in names], len(names))
     else:
-        rngs = dict(zip(names, spawn(random_state, len(names)), strict=True))
+        streams = spawn(random_state, len(names))
+    rngs = dict(zip(names, streams, strict=True))
     out: dict = {}
     fitted: dict = {}
     fits = _fit_pairs([series[n] for n in names], dt, estimator, degree, block_size, km_kwargs)
@@ -261,6 +258,6 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
             result[name] = out[name]
             continue
         x = np.asarray(series[name], dtype=float)
-        model, other = fitted[name]
-        result[name] = _assemble(x, dt, model, other, diags[name])
+        model, other, targets, other_targets = fitted[name]
+        result[name] = _assemble(x, dt, model, other, targets, other_targets, diags[name])
     return result

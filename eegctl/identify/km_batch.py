@@ -1,0 +1,551 @@
+"""Kramers-Moyal fits of many series at once, from per-fold sufficient statistics.
+
+The computation behind :meth:`eegctl.identify.KramersMoyal.fit` and
+:func:`eegctl.identify.identify_many` (method: :mod:`eegctl.identify.kramers_moyal`, after
+Cheng, Gao & Duan 2025, arXiv 2505.09327). A fit is three steps:
+
+1. :func:`km_statistics`: one pass over the rows of one series gives the per-fold Gram
+   statistics ``A_f^T A_f`` of the basis (at the instrument and regressor samples) and the
+   lag rates, on the training rows; the monomials of a series (:class:`KMSeries`) are shared
+   by the estimators fitted to it.
+2. :func:`fit_statistics`: the Lasso problems of all fits are solved together, in a few
+   batched exact-Lasso calls (:func:`eegctl.identify.lasso_cv.lasso_cv_batch`): the corrected
+   drifts (:func:`eegctl.identify.corrected_drift.fit_corrected_drifts`), then the diffusions
+   with the paper fits. The corrected diffusion target depends on the fitted drift, so its
+   statistics take a second pass over the rows.
+3. The result of each fit is a :class:`KMFit` (coefficients, penalties, RMSEs, corrections
+   record and, on request, the regression targets).
+
+The results do not depend on which other series are fitted in the same call.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from eegctl.errors import ConfigError, InputError, check_option
+from eegctl.options import ESTIMATORS
+
+from .basis import polyder, polyval_finite, threshold_terms
+from .corrected_drift import DriftFit, DriftProblem, fit_corrected_drifts, fold_gram_blocks
+from .corrections import MIN_MAP_T, ou_variance_factor
+from .lasso_cv import (
+    MAX_EXACT_FEATURES,
+    FoldStats,
+    LassoRequest,
+    contiguous_folds,
+    lasso_cv_batch,
+    solve_lstsq,
+)
+
+__all__ = [
+    "DEFAULT_THRESHOLD",
+    "MIN_SAMPLES",
+    "KMFit",
+    "KMSeries",
+    "KMSettings",
+    "KMStatistics",
+    "KMTargets",
+    "diffusion_target",
+    "fit_statistics",
+    "km_statistics",
+    "series_targets",
+    "validate_series",
+]
+
+MIN_SAMPLES = 50
+N_LAGS = 3
+#: Default relative sparsity threshold per estimator (``threshold=None``). ``paper``: 1e-3,
+#: practically no thresholding (the paper does not state its threshold). ``corrected``: 0.1,
+#: with a least-squares refit on the support; chosen on exploration data (16 double-well
+#: series, seeds 1000-1015, none used by the tests: 16/16 recover the true support
+#: {x, x^3} at 0.1, 15/16 at 0.05, 3/16 at 0.01) and checked on OU series.
+DEFAULT_THRESHOLD = {"corrected": 0.1, "paper": 1e-3}
+
+
+@dataclass(frozen=True)
+class KMSettings:
+    """Validated parameters of :class:`eegctl.identify.KramersMoyal` (see there); raises
+    :class:`eegctl.errors.ConfigError` on construction when one is invalid."""
+
+    degree: int = 3
+    estimator: str = "corrected"
+    threshold: float | None = None
+    n_alphas: int = 100
+    cv: int = 5
+    test_size: float = 0.2
+    block_size: int = 1
+    refit: bool = True
+
+    def __post_init__(self) -> None:
+        check_option("estimator", self.estimator, ESTIMATORS)
+        d = self.degree
+        if not isinstance(d, int | np.integer) or not 1 <= d <= MAX_EXACT_FEATURES - 1:
+            raise ConfigError(
+                f"degree must be an integer from 1 to {MAX_EXACT_FEATURES - 1}, got {d!r}. "
+                "Use degree=3 for the paper's cubic basis."
+            )
+        if not isinstance(self.cv, int | np.integer) or self.cv < 2:
+            raise ConfigError(f"cv must be an integer >= 2 (number of folds), got {self.cv!r}.")
+        if not isinstance(self.n_alphas, int | np.integer) or self.n_alphas < 1:
+            raise ConfigError(f"n_alphas must be a positive integer, got {self.n_alphas!r}.")
+        if not 0.0 <= float(self.test_size) < 1.0:
+            raise ConfigError(f"test_size must be in [0, 1), got {self.test_size!r}; e.g. 0.2.")
+        th = self.threshold
+        if th is not None and (
+            not isinstance(th, int | float | np.integer | np.floating) or not np.isfinite(th) or th < 0
+        ):
+            raise ConfigError(f"threshold must be a number >= 0 or None, got {th!r}.")
+        if not isinstance(self.refit, bool | np.bool_):
+            raise ConfigError(f"refit must be True or False, got {self.refit!r}.")
+        b = self.block_size
+        if not isinstance(b, int | np.integer) or b < 1:
+            raise ConfigError(
+                f"block_size must be an integer >= 1 (fine samples per block), got {b!r}; "
+                "use 1 for plain samples, 16 for 256 Hz averaged to 16 Hz."
+            )
+
+    @property
+    def corrected(self) -> bool:
+        return self.estimator == "corrected"
+
+    @property
+    def resolved_threshold(self) -> float:
+        """``threshold``, or the estimator's :data:`DEFAULT_THRESHOLD` when it is None."""
+        return DEFAULT_THRESHOLD[self.estimator] if self.threshold is None else float(self.threshold)
+
+    def rows(self, n_samples: int) -> tuple[int, int, int]:
+        """``(start, n_rows, n_train)``: the rows regress on samples ``start .. start +
+        n_rows - 1`` (``start = 1`` for block means: sample ``j - 1`` is the instrument), the
+        first ``n_train`` of them train."""
+        start = 1 if self.corrected and self.block_size > 1 else 0
+        n_rows = n_samples - (N_LAGS if self.corrected else 1) - start
+        return start, n_rows, int(np.floor((1.0 - float(self.test_size)) * n_rows))
+
+    def params(self) -> dict:
+        """The parameters as keyword arguments of :class:`eegctl.identify.KramersMoyal`."""
+        return asdict(self)
+
+
+def validate_series(x, dt) -> tuple[np.ndarray, float]:
+    """``(x, dt)`` as a float array of shape (n_samples,) and seconds, or an
+    :class:`eegctl.errors.InputError` saying what is wrong with them."""
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError):
+        raise InputError(f"dt must be a positive number of seconds, got {dt!r}.") from None
+    if not np.isfinite(dt) or dt <= 0:
+        raise InputError(
+            f"dt must be a positive, finite number of seconds, got {dt!r}; "
+            "pass 1 / sfreq (e.g. 0.0625 for 16 Hz)."
+        )
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise InputError(
+            f"x must be a 1-D series (n_samples,), got shape {x.shape}; fit one channel."
+        )
+    if x.size < MIN_SAMPLES:
+        raise InputError(
+            f"the series is too short: {x.size} samples, at least {MIN_SAMPLES} are needed "
+            "for the train/test split and cross-validation; use a longer window."
+        )
+    bad = ~np.isfinite(x)
+    if bad.any():
+        raise InputError(
+            f"the series has {int(bad.sum())} non-finite samples (NaN/inf), first at index "
+            f"{int(np.flatnonzero(bad)[0])}; remove or interpolate them before fitting."
+        )
+    if np.ptp(x) == 0.0:
+        raise InputError(
+            f"the series is constant (every sample = {x[0]!r}); a flat channel has no "
+            "dynamics to identify."
+        )
+    return x, dt
+
+
+@dataclass(frozen=True, eq=False)
+class KMSeries:
+    """A validated series ``x`` (n_samples,) sampled every ``dt`` s, and its monomials
+    ``rows`` (degree + 1, n_samples), row k = x**k (:func:`eegctl.identify.basis.monomials`,
+    transposed), shared by the estimators fitted to it."""
+
+    x: np.ndarray
+    dt: float
+    rows: np.ndarray
+
+    @classmethod
+    def from_array(cls, x, dt, degree: int) -> KMSeries:
+        """Validate ``x`` and ``dt`` (:func:`validate_series`) and compute the monomials."""
+        x, dt = validate_series(x, dt)
+        rows = np.empty((int(degree) + 1, x.size))
+        rows[0] = 1.0
+        for k in range(1, int(degree) + 1):
+            np.multiply(rows[k - 1], x, out=rows[k])
+        return cls(x, dt, rows)
+
+
+@dataclass(frozen=True)
+class KMTargets:
+    """Regression targets of a fitted :class:`KramersMoyal` on one series, for plotting.
+
+    Attributes
+    ----------
+    index : ndarray of int, shape (n_rows,)
+        Sample index (into the series) of the state each row is regressed on.
+    x : ndarray, shape (n_rows,)
+        That state.
+    y1, y1_fit : ndarray, shape (n_rows,)
+        Drift target ``(X_{j+1} - X_j) / dt`` (``j = index``) and its fitted value: the
+        fitted one-step rate (corrected) or ``f(x)`` (paper). Units of x per second.
+    f : ndarray, shape (n_rows,)
+        The identified drift ``f(x)``.
+    y2, y2_fit : ndarray, shape (n_rows,)
+        Diffusion target (``(dX)^2 / dt`` for paper, the corrected squared residual for
+        corrected) and the fitted ``g^2(x)``. Units of x^2 per second.
+    n_train : int
+        Rows ``[:n_train]`` are the training part, the rest the test part.
+    """
+
+    index: np.ndarray
+    x: np.ndarray
+    y1: np.ndarray
+    y1_fit: np.ndarray
+    f: np.ndarray
+    y2: np.ndarray
+    y2_fit: np.ndarray
+    n_train: int
+
+
+@dataclass(frozen=True, eq=False)
+class KMStatistics:
+    """Sufficient statistics of one estimator (``settings``) on one series (:func:`km_statistics`).
+
+    ``s_f`` (cv, c, c) and ``counts`` (cv,): per-fold Gram statistics of the training rows of
+    ``[Z, X, rates]`` (``Z`` the basis at the instrument samples, corrected with block means
+    only; ``X`` the basis at the regressor samples; the lag-1..3 rates for corrected, the
+    drift and diffusion targets ``y1``, ``y1^2 dt`` for paper), with the basis columns divided
+    by ``scale`` (their RMS for corrected, 1 for paper); ``col_rms`` and ``gxx`` (p, p): RMS
+    and summed Gram of the unscaled basis on the training rows. ``rates`` (n_rates, n_rows)
+    holds the rates on all rows (row 0 = ``y1``) and ``phi`` (p, n_train) the basis on the
+    training rows: the corrected diffusion target is computed from them once the drift is
+    known.
+    """
+
+    settings: KMSettings
+    series: KMSeries
+    start: int
+    n_rows: int
+    n_train: int
+    s_f: np.ndarray
+    counts: np.ndarray
+    scale: np.ndarray
+    col_rms: np.ndarray
+    gxx: np.ndarray
+    rates: np.ndarray
+    phi: np.ndarray
+
+    @property
+    def xj(self) -> np.ndarray:
+        """The regressor samples ``X_j`` of all rows, shape (n_rows,)."""
+        return self.series.x[self.start : self.start + self.n_rows]
+
+
+@dataclass(frozen=True, eq=False)
+class KMFit:
+    """Outcome of one fit of :func:`fit_statistics` (the fitted attributes of
+    :class:`eegctl.identify.KramersMoyal`, named alike without the trailing ``_``).
+
+    ``diffusion_z_max`` is the largest local stiffness ``theta dt`` the corrected diffusion
+    factor may use (None for paper); ``targets`` the regression targets on the fitted series
+    when requested, else None.
+    """
+
+    settings: KMSettings
+    dt: float
+    drift_coef: np.ndarray
+    drift_map_coef: np.ndarray
+    diffusion_coef: np.ndarray
+    drift_alpha: float
+    diffusion_alpha: float
+    drift_rmse: dict
+    diffusion_rmse: dict
+    n_train: int
+    n_test: int
+    corrections: dict
+    diffusion_z_max: float | None
+    targets: KMTargets | None
+
+
+@dataclass(frozen=True, eq=False)
+class _Drift:
+    """A fitted drift (original basis) and what the diffusion stage derived from it: the
+    fitted lag-1 rate ``map_v`` and the diffusion target ``y2`` on all rows."""
+
+    coef: np.ndarray
+    map_coef: np.ndarray
+    alpha: float
+    corrections: dict
+    z_max: float | None
+    map_v: np.ndarray
+    y2: np.ndarray
+
+
+def km_statistics(series: KMSeries, settings: KMSettings) -> KMStatistics:
+    """Per-fold sufficient statistics of the estimator ``settings`` on ``series``.
+
+    Raises :class:`eegctl.errors.InputError` when the training part has fewer than 2 rows per
+    cross-validation fold.
+    """
+    x, dt, cv = series.x, series.dt, int(settings.cv)
+    corrected = settings.corrected
+    block = corrected and settings.block_size > 1
+    p = int(settings.degree) + 1
+    if series.rows.shape[0] != p:
+        raise ValueError(f"the series has monomials up to degree {series.rows.shape[0] - 1}, "
+                         f"the estimator needs degree {p - 1}")
+    n_lags = N_LAGS if corrected else 1
+    start, n_rows, n_train = settings.rows(x.size)
+    if n_train < 2 * cv:
+        raise InputError(
+            f"the training part has {n_train} rows, fewer than 2 per fold for cv={cv}; "
+            "use a longer series or fewer folds."
+        )
+    rows = series.rows
+    xj = x[start : start + n_rows]
+    rate = np.empty((n_lags if corrected else 2, n_rows))
+    for k in range(1, n_lags + 1):  # (x_{j+k} - x_j) / (k dt)
+        np.subtract(x[start + k : start + k + n_rows], xj, out=rate[k - 1])
+        rate[k - 1] /= k * dt
+    phi = rows[:, start : start + n_train]
+    if corrected:
+        blocks = ([rows[:, start - 1 : start - 1 + n_train]] if block else []) + [phi]
+    else:
+        np.multiply(rate[0], rate[0], out=rate[1])  # y2 = y1^2 dt
+        rate[1] *= dt
+        blocks = [phi]
+    s_f, counts = fold_gram_blocks(blocks + [rate[:, :n_train]], cv)
+    xo = p if block else 0
+    xs = slice(xo, xo + p)
+    gxx = s_f[:, xs, xs].sum(0)
+    col_rms = np.sqrt(np.diag(gxx) / n_train)  # threshold statistics, once
+    scale = col_rms.copy() if corrected else np.ones(p)
+    scale[scale == 0] = 1.0
+    # statistics of the scaled basis phi / scale
+    d = np.ones(s_f.shape[1])
+    d[: xo + p] = np.tile(1.0 / scale, 2 if block else 1)
+    s_f = s_f * d[None, :, None] * d[None, None, :]
+    return KMStatistics(
+        settings=settings, series=series, start=start, n_rows=n_rows, n_train=n_train,
+        s_f=s_f, counts=counts, scale=scale, col_rms=col_rms, gxx=gxx, rates=rate, phi=phi,
+    )
+
+
+def fit_statistics(stats: Sequence[KMStatistics], *, targets: bool = False) -> list[KMFit]:
+    """Fit every estimator from its :func:`km_statistics`, all Lasso problems batched.
+
+    The corrected drifts take one or two batched Lasso calls
+    (:func:`eegctl.identify.corrected_drift.fit_corrected_drifts`); the diffusions of all
+    fits and the drifts of the paper fits one more. Each fit gives the values it would give
+    alone. ``targets``: also return the regression targets on the fitted series
+    (:attr:`KMFit.targets`, the same values as :func:`series_targets`).
+    """
+    corr = [i for i, s in enumerate(stats) if s.settings.corrected]
+    drifts = dict(zip(corr, fit_corrected_drifts([_drift_problem(stats[i]) for i in corr]), strict=True))
+    requests: list[LassoRequest] = []
+    stages = []
+    for i, s in enumerate(stats):
+        stage = _diffusion_stage(s, drifts.get(i))
+        requests += stage[0]
+        stages.append(stage)
+    results = lasso_cv_batch(requests)
+    out, pos = [], 0
+    for s, (reqs, drift, diffusion_stats) in zip(stats, stages, strict=True):
+        out.append(_finish(s, drift, diffusion_stats, results[pos : pos + len(reqs)], targets))
+        pos += len(reqs)
+    return out
+
+
+def _xs(s: KMStatistics) -> slice:
+    """Columns of the regressor basis ``X`` in ``s.s_f``."""
+    xo = s.scale.size if s.settings.corrected and s.settings.block_size > 1 else 0
+    return slice(xo, xo + s.scale.size)
+
+
+def _drift_problem(s: KMStatistics) -> DriftProblem:
+    st = s.settings
+    return DriftProblem(
+        s_f=s.s_f, counts=s.counts, p=s.scale.size, has_inst=st.block_size > 1,
+        n_rates=N_LAGS, scale=s.scale, dt=s.series.dt, design_tr=s.gxx / s.n_train,
+        col_rms=s.col_rms, threshold=st.resolved_threshold, refit=bool(st.refit),
+        n_alphas=int(st.n_alphas),
+    )
+
+
+def _diffusion_stage(
+    s: KMStatistics, dfit: DriftFit | None
+) -> tuple[list[LassoRequest], _Drift | None, FoldStats]:
+    """The Lasso requests of the fit's second stage (corrected: the diffusion; paper: drift
+    and diffusion), the corrected drift (None for paper) and the diffusion statistics."""
+    p, xs, counts = s.scale.size, _xs(s), s.counts.astype(float)
+    nal = int(s.settings.n_alphas)
+    gram = s.s_f[:, xs, xs]
+    if dfit is None:
+        stats1 = (gram, s.s_f[:, xs, p], s.s_f[:, p, p], counts)
+        stats2 = (gram, s.s_f[:, xs, p + 1], s.s_f[:, p + 1, p + 1], counts)
+        return [(stats1, nal, 1e-3, None), (stats2, nal, 1e-3, None)], None, stats2
+    z_max, record = _diffusion_record(dfit.corrections)
+    corrections = {**dfit.corrections, "diffusion": record}
+    xj = s.xj
+    map_v = polyval_finite(dfit.map_coef, xj)
+    y2 = diffusion_target(xj, s.series.dt, s.rates[0], map_v, dfit.drift, s.settings, z_max)
+    y2_tr = y2[: s.n_train]
+    e = contiguous_folds(s.n_train, int(s.settings.cv))
+    folds = list(zip(e[:-1], e[1:], strict=True))
+    xy2 = np.stack([s.phi[:, a:b] @ y2_tr[a:b] for a, b in folds]) / s.scale
+    yy2 = np.array([y2_tr[a:b] @ y2_tr[a:b] for a, b in folds])
+    stats2 = (gram, xy2, yy2, counts)
+    drift = _Drift(dfit.drift, dfit.map_coef, dfit.alpha, corrections, z_max, map_v, y2)
+    return [(stats2, nal, 1e-3, None)], drift, stats2
+
+
+def _finish(s: KMStatistics, drift: _Drift | None, stats2: FoldStats, results: list,
+            with_targets: bool) -> KMFit:
+    """Threshold (and refit) the diffusion, RMSEs and targets of one fit."""
+    st, dt, n_train = s.settings, s.series.dt, s.n_train
+    th = st.resolved_threshold
+    xj, y1 = s.xj, s.rates[0]
+    if drift is None:  # paper
+        (res1, _), (res2, _) = results
+        coef = threshold_terms(res1.coef / s.scale, s.col_rms, th)
+        map_coef, alpha1, corrections, z_max = coef, res1.alpha, _paper_corrections(), None
+        map_v = polyval_finite(map_coef, xj)
+        y2 = s.rates[1]
+    else:
+        ((res2, _),) = results
+        coef, map_coef, alpha1, corrections = drift.coef, drift.map_coef, drift.alpha, drift.corrections
+        z_max, map_v, y2 = drift.z_max, drift.map_v, drift.y2
+    diffusion = threshold_terms(res2.coef / s.scale, s.col_rms, th)
+    if st.corrected and st.refit:
+        diffusion = _refit_diffusion(
+            diffusion, stats2[0].sum(0) / n_train, stats2[1].sum(0) / n_train, s.scale, s.col_rms, th
+        )
+    fit2 = polyval_finite(diffusion, xj)
+    targets = None
+    if with_targets:
+        f = map_v if not st.corrected else polyval_finite(coef, xj)
+        targets = _targets(s.start, xj.copy(), y1, map_v, f, y2, fit2, n_train)
+    return KMFit(
+        settings=st, dt=dt, drift_coef=coef, drift_map_coef=map_coef, diffusion_coef=diffusion,
+        drift_alpha=alpha1, diffusion_alpha=res2.alpha, drift_rmse=_split_rmse(y1, map_v, n_train),
+        diffusion_rmse=_split_rmse(y2, fit2, n_train), n_train=n_train, n_test=s.n_rows - n_train,
+        corrections=corrections, diffusion_z_max=z_max, targets=targets,
+    )
+
+
+def _paper_corrections() -> dict:
+    return {
+        "drift": "naive",
+        "instrument": "none (OLS)",
+        "fallbacks": [],
+        "summary": "none: the paper's naive estimator",
+        "diffusion": {"method": "raw second moment (dX)^2 / dt"},
+    }
+
+
+def _targets(start, xj, y1, map_v, f, y2, fit2, n_train) -> KMTargets:
+    return KMTargets(
+        index=np.arange(start, start + y1.size), x=xj, y1=y1, y1_fit=map_v, f=f, y2=y2,
+        y2_fit=fit2, n_train=n_train,
+    )
+
+
+def series_targets(x, dt, settings: KMSettings, drift_coef, map_coef, diffusion_coef,
+                   z_max: float | None) -> KMTargets:
+    """Regression targets and fitted values of a fitted model (coefficients, ``z_max`` as in
+    :class:`KMFit`) on the series ``x`` (validated here), the train/test boundary by
+    ``settings.test_size``."""
+    x, dt = validate_series(x, dt)
+    start, n_rows, n_train = settings.rows(x.size)
+    xj = x[start : start + n_rows]
+    y1 = (x[start + 1 : start + 1 + n_rows] - xj) / dt
+    map_v = polyval_finite(map_coef, xj)
+    y2 = diffusion_target(xj, dt, y1, map_v, drift_coef, settings, z_max)
+    f = polyval_finite(drift_coef, xj)
+    return _targets(start, xj.copy(), y1, map_v, f, y2, polyval_finite(diffusion_coef, xj), n_train)
+
+
+def diffusion_target(xj, dt: float, y1, map_v, drift, settings: KMSettings,
+                     z_max: float | None) -> np.ndarray:
+    """Diffusion regression target of each row (x^2/s).
+
+    ``paper``: ``y1^2 dt``. ``corrected``: the squared residual ``(dt (y1 - map_v))^2`` of
+    the fitted lag-1 rate ``map_v`` at ``xj``, divided by ``dt R``, with ``R`` the exact OU
+    variance factor (:func:`eegctl.identify.corrections.ou_variance_factor`) at the local
+    stiffness ``z = -f'(x) dt`` of the corrected drift ``drift``, clipped to ``[0, z_max]``.
+    """
+    if not settings.corrected:
+        return y1**2 * dt
+    resid = y1 - map_v  # in place below: the same operations as resid**2 / (dt * factor)
+    resid *= dt
+    resid *= resid
+    z = polyval_finite(polyder(drift), xj)
+    z *= -dt
+    np.clip(z, 0.0, z_max, out=z)
+    den = ou_variance_factor(z, int(settings.block_size))
+    den *= dt
+    resid /= den
+    return resid
+
+
+def _diffusion_record(drift_record: dict) -> tuple[float, dict]:
+    """Largest local stiffness ``z = theta dt`` the variance factor may use, and why.
+
+    With a log-corrected drift the factor is trusted up to ``z_max = -ln(t_min se)``, the
+    stiffest lag-1 map factor ``e^{-z}`` the data could still tell from 0 (the drift check
+    of :mod:`eegctl.identify.corrected_drift`). With the naive drift the one-step map is
+    not a contraction the OU relation can invert, so only the ``z -> 0`` (Brownian) limit
+    is used: ``1`` for plain samples, ``2/3 + 1/(3 B^2)`` for block means.
+    """
+    if drift_record["drift"] == "naive":
+        return 0.0, {
+            "method": "conditional variance, Brownian-limit factor only",
+            "reason": "the drift fell back to the naive lag-1 rate, so the local OU "
+            "stiffness is not identified; g^2 may be biased low",
+        }
+    se = drift_record["map_factor_se"][0]
+    floor = MIN_MAP_T * se
+    z_max = float(-np.log(floor)) if floor > 0 else float("inf")
+    return z_max, {
+        "method": "conditional variance / exact OU factor at the local stiffness",
+        "z_max": z_max,
+    }
+
+
+def _refit_diffusion(coef, gram, b, scale, col_rms, th):
+    """Least-squares refit of g^2 on its thresholded support (as for the drift), from the
+    Gram statistics ``gram = Phi_s^T Phi_s / n`` and ``b = Phi_s^T y / n`` (scaled basis)."""
+    for _ in range(coef.size):
+        support = np.flatnonzero(coef != 0.0)
+        if support.size == 0:
+            return coef
+        new = np.zeros_like(coef)
+        new[support] = solve_lstsq(gram[np.ix_(support, support)], b[support])
+        new = threshold_terms(new / scale, col_rms, th)
+        if np.array_equal(new != 0.0, coef != 0.0):
+            return new
+        coef = new
+    return coef
+
+
+def _rmse_sq(sq: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(sq))) if sq.size else float("nan")
+
+
+def _split_rmse(y: np.ndarray, fit: np.ndarray, n_train: int) -> dict:
+    """``{"train", "test"}`` RMSE of ``y - fit`` on the rows before / from ``n_train``."""
+    sq = y - fit
+    sq *= sq
+    return {"train": _rmse_sq(sq[:n_train]), "test": _rmse_sq(sq[n_train:])}

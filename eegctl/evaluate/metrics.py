@@ -9,6 +9,7 @@ import numpy as np
 from scipy import stats
 
 from eegctl.errors import InputError
+from eegctl.identify.distributions import binned_kde, scott_bandwidth
 
 __all__ = [
     "rmse",
@@ -101,7 +102,10 @@ def wasserstein_1(a: np.ndarray, b: np.ndarray) -> float:
 def kde_overlap(a: np.ndarray, b: np.ndarray, *, n_grid: int = 512) -> tuple[float, float]:
     """Overlap ``integral min(p_a, p_b)`` of Gaussian KDEs of two 1-D samples, in [0, 1].
 
-    One bandwidth (Scott's rule on the pooled sample, state units) serves both densities.
+    One bandwidth (Scott's rule on the pooled sample, state units) serves both densities,
+    evaluated on ``n_grid`` points from 4 bandwidths below the smallest to 4 above the
+    largest value (:func:`eegctl.identify.distributions.binned_kde`, the KDE of the
+    identification diagnostics); NaNs dropped.
 
     Returns
     -------
@@ -114,15 +118,11 @@ def kde_overlap(a: np.ndarray, b: np.ndarray, *, n_grid: int = 512) -> tuple[flo
         return float("nan"), float("nan")
     pooled = np.concatenate([a, b])
     sd = float(np.std(pooled, ddof=1))
-    bw = sd * pooled.size ** (-1.0 / 5.0) if sd > 0 else 1e-12
-    lo, hi = pooled.min() - 4 * bw, pooled.max() + 4 * bw
-    grid = np.linspace(lo, hi, n_grid)
-
-    def dens(s):
-        z = (grid[:, None] - s[None, :]) / bw
-        return np.exp(-0.5 * z**2).sum(axis=1) / (s.size * bw * np.sqrt(2 * np.pi))
-
-    ov = np.trapezoid(np.minimum(dens(a), dens(b)), grid)
+    bw = scott_bandwidth(sd, pooled.size) if sd > 0 else 1e-12
+    grid = np.linspace(pooled.min() - 4 * bw, pooled.max() + 4 * bw, n_grid)
+    if not grid[1] > grid[0]:  # all values equal up to rounding: one point mass
+        return 1.0, float(bw)
+    ov = np.trapezoid(np.minimum(binned_kde(a, grid, bw), binned_kde(b, grid, bw)), grid)
     return float(min(ov, 1.0)), float(bw)
 
 

@@ -6,22 +6,23 @@ sample (Euler-Maruyama, several paths) classified as collapsing to a point, blow
 stationary; Wasserstein-1 distance and KDE overlap between simulated and data distributions;
 lag-1 autocorrelation of data and model; normality of the standardised drift residuals.
 All statistics use every sample (no subsampling); the residual skewness, kurtosis and
-D'Agostino-Pearson test are computed from one set of central moments (:func:`_normality`,
-equal to scipy's up to rounding).
+D'Agostino-Pearson test are scipy's.
 The paper (Cheng, Gao, Duan 2025, arXiv 2505.09327) reports f = -5.8878 x,
 g^2 = -0.115 x + 4.0277 x^2 + 0.0375 x^3, which these checks flag as collapsing.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy import stats
 
 from eegctl.seeds import spawn
 
 from .basis import polyval, polyval_finite
-from .distributions import _compare, _std01
+from .distributions import compare_distributions, std01
 from .simulation import path_bound, simulate_models
 
 __all__ = [
@@ -175,7 +176,7 @@ def default_horizon(n_samples: int) -> int:
     1500 steps (the paper's window, 93.75 s at 16 Hz) is 30x the collapse time of the paper's
     model (< 3 s) and, with 20 paths, gives 27,000 post-burn-in samples for the distribution
     and autocorrelation comparisons, while keeping the cost bounded for hour-long recordings
-    (a stiff drift needs several Euler substeps per sample, see :func:`~eegctl.identify.simulation.stable_substeps`).
+    (with Euler-Maruyama, ``substeps > 0``, a stiff drift needs several fine steps per sample).
     """
     return max(1, min(int(n_samples) - 1, DEFAULT_HORIZON))
 
@@ -214,10 +215,11 @@ def diagnose(
         Fine Euler steps per sample. 1 (the paper's plain Euler at ``dt``) re-introduces the
         finite-dt bias the corrected estimator removed (e.g. lag-1 autocorrelation
         ``1 - theta dt`` instead of ``e^{-theta dt}``) and makes stiff drifts blow up
-        numerically (:func:`~eegctl.identify.simulation.stable_substeps` says how many fine steps Euler would need);
+        numerically (explicit Euler needs a fine step ``h`` with ``h max|f'|`` well below 2);
         "auto" (what :func:`eegctl.identify.identify_series` uses) simulates with the
-        local-linearization scheme (:func:`eegctl.identify.simulation.local_linear`, exact for OU, stable for stiff
-        drift) at one step per sample; ``Diagnostics.substeps`` is then 0.
+        local-linearization scheme (:func:`eegctl.identify.simulation.local_linear`, exact
+        for OU, stable for stiff drift) at one step per sample; ``Diagnostics.substeps`` is
+        then 0.
 
     Returns
     -------
@@ -298,78 +300,66 @@ def diagnose_many(
             cols = slice(pos * n_paths, (pos + 1) * n_paths)
             out[m] = _summarize(
                 drifts[m], diffs[m], xs[m], dt, paths.x[:, cols, 0], paths.diverged_at[cols],
-                rngs[m], n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=path_bound(xs[m]),
+                n_paths=n_paths, horizon=horizon, burn_in=burn_in, bound=path_bound(xs[m]),
                 substeps=s,
             )
     return out
 
 
-def _normality(z: np.ndarray) -> tuple[float, float, float]:
-    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
-
-    The same statistics as :func:`scipy.stats.skew`, :func:`scipy.stats.kurtosis` (biased
-    moments) and :func:`scipy.stats.normaltest` (skewtest and kurtosistest combined,
-    chi^2 with 2 degrees of freedom), from one set of central moments instead of three
-    passes through scipy's array-API wrappers (equal up to rounding).
-    """
-    n = float(z.size)
-    mean = float(np.mean(z))
-    d = z - mean
-    d2 = d * d
-    m2 = float(np.mean(d2))
-    m3 = float(np.mean(np.multiply(d2, d, out=d)))
-    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
-    with np.errstate(all="ignore"):
-        if m2 <= (np.finfo(float).eps * mean) ** 2:
-            return float("nan"), float("nan"), float("nan")
-        b1 = m3 / m2**1.5
-        b2 = m4 / m2**2.0
-        # skewtest
-        y = b1 * np.sqrt(((n + 1) * (n + 3)) / (6.0 * (n - 2)))
-        beta2 = 3.0 * (n**2 + 27 * n - 70) * (n + 1) * (n + 3) / ((n - 2.0) * (n + 5) * (n + 7) * (n + 9))
-        w2 = -1 + np.sqrt(2 * (beta2 - 1))
-        delta = 1 / np.sqrt(0.5 * np.log(w2))
-        alpha = np.sqrt(2.0 / (w2 - 1))
-        y = 1.0 if y == 0 else y
-        zs = delta * np.log(y / alpha + np.sqrt((y / alpha) ** 2 + 1))
-        # kurtosistest
-        e = 3.0 * (n - 1) / (n + 1)
-        varb2 = 24.0 * n * (n - 2) * (n - 3) / ((n + 1) * (n + 1.0) * (n + 3) * (n + 5))
-        xk = (b2 - e) / varb2**0.5
-        sb1 = 6.0 * (n * n - 5 * n + 2) / ((n + 7) * (n + 9)) * (
-            (6.0 * (n + 3) * (n + 5)) / (n * (n - 2) * (n - 3))
-        ) ** 0.5
-        a = 6.0 + 8.0 / sb1 * (2.0 / sb1 + (1 + 4.0 / (sb1**2)) ** 0.5)
-        term1 = 1 - 2 / (9.0 * a)
-        denom = 1 + xk * (2 / (a - 4.0)) ** 0.5
-        term2 = np.nan if denom == 0 else np.sign(denom) * ((1 - 2.0 / a) / abs(denom)) ** (1 / 3)
-        zk = (term1 - term2) / (2 / (9.0 * a)) ** 0.5
-        k2 = zs * zs + zk * zk
-        pval = float(np.exp(-0.5 * k2))  # chi^2(2) survival function
-    return float(b1), float(b2 - 3.0), pval
-
-
 def _summarize(
-    drift_coef, diffusion_coef, x, dt, sim, diverged_at, rng, *, n_paths, horizon, burn_in, bound,
+    drift_coef, diffusion_coef, x, dt, sim, diverged_at, *, n_paths, horizon, burn_in, bound,
     substeps=1,
 ) -> Diagnostics:
-    """Diagnostics of one model from its simulated paths ``sim`` (horizon + 1, n_paths)."""
-    sd, sd1 = _std01(x) if x.size > 1 else (float(np.std(x)), None)
-    msgs: list[str] = []
-
+    """Diagnostics of one model from its simulated paths ``sim`` (horizon + 1, n_paths): one
+    helper per check, each giving its fields and message, then the verdict."""
+    sd, sd1 = std01(x) if x.size > 1 else (float(np.std(x)), None)
     lo, hi = float(x.min()), float(x.max())
     x_finite = np.isfinite(lo) and np.isfinite(hi)  # min and max are NaN if any sample is
-    neg = negative_intervals(diffusion_coef, lo, hi)
     horner = polyval_finite if x_finite else polyval
     g2_all = horner(diffusion_coef, x)
+    checks = [
+        _negative_g2(diffusion_coef, g2_all, lo, hi),
+        _behaviour(sim, diverged_at, sd, dt, n_paths, horizon, bound),
+        _distribution(sim, x, sd, sd1 if x_finite else None, burn_in, horizon),
+        _autocorrelation(x, sim, sd if x_finite else None),
+        _residuals(drift_coef, g2_all, x, dt, horner),
+    ]
+    fields: dict = {}
+    msgs: list[str] = []
+    for values, msg in checks:
+        fields.update(values)
+        if msg is not None:
+            msgs.append(msg)
+    return Diagnostics(
+        verdict=_verdict(fields["behaviour"], fields["wasserstein_rel"], fields["kde_overlap"]),
+        messages=msgs,
+        n_paths=int(n_paths),
+        horizon=int(horizon),
+        substeps=int(substeps),
+        simulated=sim,
+        **fields,
+    )
+
+
+_Check = tuple[dict, "str | None"]  # Diagnostics fields of one check, and its message
+
+
+def _negative_g2(diffusion_coef, g2_all, lo, hi) -> _Check:
+    """Where g^2 < 0 on the data range, and the fraction of samples there."""
+    neg = negative_intervals(diffusion_coef, lo, hi)
     neg_frac = float(np.mean(g2_all < 0))
+    msg = None
     if neg:
         txt = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in neg)
-        msgs.append(
+        msg = (
             f"g^2(x) is negative on {txt} ({100 * neg_frac:.1f} % of the data samples); "
             "the simulation clips it to 0 there."
         )
+    return {"negative_g2_intervals": neg, "negative_g2_fraction": neg_frac}, msg
 
+
+def _behaviour(sim, diverged_at, sd, dt, n_paths, horizon, bound) -> _Check:
+    """Collapse to a point / blow-up / stationary (majority of paths), with times and rates."""
     diverged = diverged_at >= 0
     tail = sim[-max(2, horizon // 10) :]
     end = tail[-1]
@@ -399,44 +389,67 @@ def _summarize(
         blow_t = float(np.median(diverged_at[diverged]) * dt)
     if b_frac >= 0.5:
         behaviour = "blow-up"
-        msgs.append(
+        msg = (
             f"The identified SDE blows up: {int(diverged.sum())} of {n_paths} simulated paths "
             f"leave |x| <= {bound:.3g} (median after {blow_t:.3g} s)."
         )
     elif c_frac >= 0.5:
         behaviour = "collapse"
         g = "" if growth is None else f", mean log-growth {growth:.3f} per sample"
-        msgs.append(
+        msg = (
             f"The identified SDE collapses to a point: {int(collapsed.sum())} of {n_paths} "
             f"paths settle at x = {np.median(end[collapsed]):.3g} within "
             f"{collapse_t:.3g} s (median{g}); it cannot generate EEG-like signals."
         )
     else:
         behaviour = "stationary"
-        msgs.append(
+        msg = (
             f"Simulated paths stay bounded and fluctuating ({int(collapsed.sum())} collapsed, "
             f"{int(diverged.sum())} diverged of {n_paths})."
         )
+    return {
+        "behaviour": behaviour, "collapse_fraction": c_frac, "blowup_fraction": b_frac,
+        "collapse_time_s": collapse_t, "log_growth_per_sample": growth, "blowup_time_s": blow_t,
+    }, msg
 
+
+def _distribution(sim, x, sd, x_sd1, burn_in, horizon) -> _Check:
+    """Wasserstein-1 and KDE overlap of the pooled simulated samples after burn-in vs the data
+    (``x_sd1``: ``np.std(x, ddof=1)`` if known)."""
     pooled = sim[int(burn_in * horizon) + 1 :].ravel()
     pooled = pooled[np.isfinite(pooled)]
     w1 = w1r = overlap = None
+    msg = None
     if pooled.size > 1:
-        w1, overlap = _compare(pooled, x, sd1 if x_finite else None)
+        w1, overlap = compare_distributions(pooled, x, x_sd1)
         w1r = w1 / sd
-        msgs.append(
+        msg = (
             f"Simulated vs data distribution: Wasserstein-1 = {w1:.3g} ({w1r:.2f} data std), "
             f"KDE overlap = {overlap:.2f}."
         )
-    acf_d = _acf1(x, sd if x_finite else None)
+    return {"wasserstein": w1, "wasserstein_rel": w1r, "kde_overlap": overlap}, msg
+
+
+def _autocorrelation(x, sim, sd) -> _Check:
+    """Lag-1 autocorrelation of the data and of the simulated paths (mean over paths)."""
+    acf_d = _acf1(x, sd)
     acf_m_list = _acf1_paths(sim)
     acf_m = float(np.mean(acf_m_list)) if acf_m_list.size else None
+    msg = None
     if acf_d is not None:
         am = "undefined" if acf_m is None else f"{acf_m:.3f}"
-        msgs.append(f"Lag-1 autocorrelation: data {acf_d:.3f}, model {am}.")
+        msg = f"Lag-1 autocorrelation: data {acf_d:.3f}, model {am}."
+    return {"acf1_data": acf_d, "acf1_model": acf_m}, msg
 
+
+def _residuals(drift_coef, g2_all, x, dt, horner) -> _Check:
+    """Normality of the standardised drift residuals ``(dX - f dt) / sqrt(g^2 dt)`` where
+    g^2 > 0 (at least 20 of them): skewness, excess kurtosis (biased moments, as
+    :func:`scipy.stats.skew` and :func:`scipy.stats.kurtosis`) and the D'Agostino-Pearson
+    p-value of :func:`scipy.stats.normaltest`."""
     skew = kurt = pval = None
     res_verdict = "unavailable"
+    msg = None
     g2 = g2_all[:-1]
     ok = g2 > 0
     n_ok = int(ok.sum())
@@ -451,41 +464,45 @@ def _summarize(
         z /= np.sqrt(g_dt, out=g_dt)
         skew, kurt, pval = _normality(z)
         res_verdict = "close to normal" if abs(skew) < 0.5 and abs(kurt) < 1.0 else "not normal"
-        msgs.append(
+        msg = (
             f"Drift residuals are {res_verdict} (skew {skew:.2f}, excess kurtosis {kurt:.2f}, "
             f"normaltest p = {pval:.2g})."
         )
+    return {
+        "residual_skew": skew, "residual_excess_kurtosis": kurt, "residual_normaltest_p": pval,
+        "residual_verdict": res_verdict,
+    }, msg
 
+
+def _normality(z: np.ndarray) -> tuple[float, float, float]:
+    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
+
+    Skewness and kurtosis from one set of biased central moments (the definitions of
+    :func:`scipy.stats.skew` and :func:`scipy.stats.kurtosis`, without their three passes of
+    input checks); the p-value is :func:`scipy.stats.normaltest`'s. NaN for a numerically
+    constant ``z``.
+    """
+    mean = float(np.mean(z))
+    d = z - mean
+    d2 = d * d
+    m2 = float(np.mean(d2))
+    m3 = float(np.mean(np.multiply(d2, d, out=d)))
+    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
+    if m2 <= (np.finfo(float).eps * mean) ** 2:
+        return float("nan"), float("nan"), float("nan")
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # nearly constant z (below scipy's own precision bound): NaN p-value, no warning
+        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
+        pval = float(stats.normaltest(z).pvalue)
+    return m3 / m2**1.5, m4 / m2**2.0 - 3.0, pval
+
+
+def _verdict(behaviour: str, w1r: float | None, overlap: float | None) -> str:
+    """One of :data:`VERDICTS` from the simulated behaviour and the distribution comparison."""
     if behaviour == "blow-up":
-        verdict = "blows up"
-    elif behaviour == "collapse":
-        verdict = "collapses"
-    elif w1r is None or w1r > POOR_W1_REL or (overlap is not None and overlap < POOR_OVERLAP):
-        verdict = "poor fit"
-    else:
-        verdict = "usable"
-    return Diagnostics(
-        verdict=verdict,
-        messages=msgs,
-        negative_g2_intervals=neg,
-        negative_g2_fraction=neg_frac,
-        behaviour=behaviour,
-        n_paths=int(n_paths),
-        horizon=int(horizon),
-        substeps=int(substeps),
-        collapse_fraction=c_frac,
-        blowup_fraction=b_frac,
-        collapse_time_s=collapse_t,
-        log_growth_per_sample=growth,
-        blowup_time_s=blow_t,
-        wasserstein=w1,
-        wasserstein_rel=w1r,
-        kde_overlap=overlap,
-        acf1_data=acf_d,
-        acf1_model=acf_m,
-        residual_skew=skew,
-        residual_excess_kurtosis=kurt,
-        residual_normaltest_p=pval,
-        residual_verdict=res_verdict,
-        simulated=sim,
-    )
+        return "blows up"
+    if behaviour == "collapse":
+        return "collapses"
+    if w1r is None or w1r > POOR_W1_REL or (overlap is not None and overlap < POOR_OVERLAP):
+        return "poor fit"
+    return "usable"

@@ -15,12 +15,8 @@ import numpy as np
 
 from eegctl.simulate import PolynomialSDE, euler_maruyama
 
-from .basis import polyder, polyval
+__all__ = ["Paths", "simulate_models", "local_linear", "path_bound"]
 
-__all__ = ["Paths", "simulate_models", "local_linear", "stable_substeps", "path_bound"]
-
-MAX_STEP_STIFFNESS = 0.5  # auto substeps: fine step h with h * max|f'| <= this on the data range
-MAX_SUBSTEPS = 64
 #: Local-linearization steps run between two checks for divergence; a chunk in which a path
 #: diverges is run again step by step with the check, so the paths do not depend on this.
 CHECK_EVERY = 64
@@ -203,22 +199,3 @@ def _chunk_checked(step, x, xi, out, i0, i1, alive, bound, diverged_at) -> None:
         alive[:] = ok
         x[~alive] = 0.0
         out[i + 1] = np.where(alive, x, np.nan)
-
-
-def stable_substeps(drift_coef, x, dt: float) -> int:
-    """Fine Euler steps per sample so that ``h max|f'(x)| <= 0.5`` on the data range.
-
-    Explicit Euler of ``dx = f dt`` is unstable once ``h |f'| > 2`` and inaccurate well before
-    (one step of ``x' = -theta x`` gives ``1 - theta h`` instead of ``e^{-theta h}``). A drift
-    fitted to 16 Hz EEG typically has ``|f'| dt`` of 1 to 3, so plain Euler at ``dt`` makes a
-    stable SDE "blow up" numerically. ``f'`` is evaluated on a grid over [min x, max x]
-    extended by 10 % of the range; at most :data:`MAX_SUBSTEPS`.
-    """
-    x = np.asarray(x, dtype=float)
-    lo, hi = float(np.min(x)), float(np.max(x))
-    pad = 0.1 * (hi - lo)
-    grid = np.linspace(lo - pad, hi + pad, 101)
-    stiff = float(np.max(np.abs(polyval(polyder(np.asarray(drift_coef, dtype=float)), grid))))
-    if not np.isfinite(stiff):
-        return MAX_SUBSTEPS
-    return int(min(MAX_SUBSTEPS, max(1, np.ceil(stiff * dt / MAX_STEP_STIFFNESS))))

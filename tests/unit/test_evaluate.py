@@ -55,3 +55,23 @@ def test_distribution_metrics():
     assert ov2 < 0.01
     assert np.isnan(wasserstein_1(np.array([np.nan]), a))
     np.testing.assert_allclose(amplitude_ratio(3 * a[:, None], a[:, None]), [3.0])
+
+
+@pytest.mark.parametrize("n, shift, scale", [(60, 0.0, 1.0), (800, 0.5, 0.5), (3000, 2.0, 2.0)])
+def test_kde_overlap_matches_the_direct_kernel_sum(n, shift, scale):
+    """The binned KDE behind kde_overlap agrees with the exact Gaussian kernel sums on the same
+    grid and pooled Scott bandwidth (binning error, not rounding: within 2e-3)."""
+    rng = np.random.default_rng(n)
+    a, b = rng.normal(0, 1, n), shift + scale * rng.standard_t(5, n)
+    ov, bw = kde_overlap(a, b)
+    pooled = np.concatenate([a, b])
+    assert bw == pytest.approx(np.std(pooled, ddof=1) * pooled.size ** -0.2, rel=1e-12)
+    grid = np.linspace(pooled.min() - 4 * bw, pooled.max() + 4 * bw, 512)
+
+    def dens(s):
+        z = (grid[:, None] - s[None, :]) / bw
+        return np.exp(-0.5 * z**2).sum(axis=1) / (s.size * bw * np.sqrt(2 * np.pi))
+
+    assert ov == pytest.approx(np.trapezoid(np.minimum(dens(a), dens(b)), grid), abs=2e-3)
+    c = np.full(10, 0.3)
+    assert kde_overlap(c, c)[0] == 1.0

@@ -11,12 +11,33 @@ import numpy as np
 import pytest
 
 from eegctl.identify import KramersMoyal, diagnose, identify_many
+from eegctl.identify.basis import polyder, polyval
 from eegctl.identify.corrections import cragg_donald, map_factor_problem
-from eegctl.identify.simulation import stable_substeps
 from eegctl.pipeline.identify import load_eeg_config
 from eegctl.preprocess import prepare_recording
 
 DT = 0.0625
+MAX_STEP_STIFFNESS = 0.5  # fine step h with h * max|f'| <= this on the data range
+MAX_SUBSTEPS = 64
+
+
+def stable_substeps(drift_coef, x, dt: float) -> int:
+    """Fine Euler steps per sample so that ``h max|f'(x)| <= 0.5`` on the data range.
+
+    Explicit Euler of ``dx = f dt`` is unstable once ``h |f'| > 2`` and inaccurate well before
+    (one step of ``x' = -theta x`` gives ``1 - theta h`` instead of ``e^{-theta h}``). A drift
+    fitted to 16 Hz EEG typically has ``|f'| dt`` of 1 to 3, so plain Euler at ``dt`` makes a
+    stable SDE "blow up" numerically. ``f'`` is evaluated on a grid over [min x, max x]
+    extended by 10 % of the range; at most ``MAX_SUBSTEPS``.
+    """
+    x = np.asarray(x, dtype=float)
+    lo, hi = float(np.min(x)), float(np.max(x))
+    pad = 0.1 * (hi - lo)
+    grid = np.linspace(lo - pad, hi + pad, 101)
+    stiff = float(np.max(np.abs(polyval(polyder(np.asarray(drift_coef, dtype=float)), grid))))
+    if not np.isfinite(stiff):
+        return MAX_SUBSTEPS
+    return int(min(MAX_SUBSTEPS, max(1, np.ceil(stiff * dt / MAX_STEP_STIFFNESS))))
 
 
 # ---------------------------------------------------------------- (a) bundled EEG sample
@@ -181,7 +202,7 @@ def test_binned_kde_overlap_matches_scipy(shift, scale):
     """The binned FFT KDE overlap agrees with scipy.stats.gaussian_kde on the same samples."""
     from scipy import stats
 
-    from eegctl.identify.distributions import _kde_overlap
+    from eegctl.identify.distributions import compare_distributions
 
     rng = np.random.default_rng(11)
     a = rng.standard_normal(1500)
@@ -189,16 +210,16 @@ def test_binned_kde_overlap_matches_scipy(shift, scale):
     lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
     grid = np.linspace(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo), 4000)
     ref = np.trapezoid(np.minimum(stats.gaussian_kde(a)(grid), stats.gaussian_kde(b)(grid)), grid)
-    assert _kde_overlap(a, b) == pytest.approx(ref, abs=0.01)
-    assert _kde_overlap(a, np.full(10, 0.3)) == 0.0
+    assert compare_distributions(a, b)[1] == pytest.approx(ref, abs=0.01)
+    assert compare_distributions(a, np.full(10, 0.3))[1] == 0.0
 
 
 def test_binned_wasserstein_matches_scipy():
     from scipy import stats
 
-    from eegctl.identify.distributions import _compare
+    from eegctl.identify.distributions import compare_distributions
 
     rng = np.random.default_rng(12)
     a, b = rng.standard_normal(20_000), 0.3 + 1.5 * rng.standard_normal(8000)
-    w1, _ = _compare(a, b)
+    w1, _ = compare_distributions(a, b)
     assert w1 == pytest.approx(stats.wasserstein_distance(a, b), rel=0.01)

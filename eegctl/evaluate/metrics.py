@@ -9,7 +9,6 @@ import numpy as np
 from scipy import stats
 
 from eegctl.errors import InputError
-from eegctl.identify.distributions import binned_kde, scott_bandwidth
 
 __all__ = [
     "rmse",
@@ -111,6 +110,8 @@ def kde_overlap(a: np.ndarray, b: np.ndarray, *, n_grid: int = 512) -> tuple[flo
     -------
     (overlap, bandwidth)
     """
+    from eegctl.identify.distributions import binned_kde, scott_bandwidth  # identify is heavy
+
     a = np.ravel(a)
     b = np.ravel(b)
     a, b = a[np.isfinite(a)], b[np.isfinite(b)]

@@ -10,6 +10,7 @@ of the Kramers-Moyal method (Cheng, Gao, Duan 2025, arXiv 2505.09327).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -43,10 +44,11 @@ def simulate_models(drifts, diffs, xs, rngs, dt, n_paths, horizon, substeps) -> 
     Euler-Maruyama with ``substeps`` fine steps, or (``substeps == 0``) the
     local-linearization scheme."""
     width = max(c.size for c in drifts + diffs)
-    rep = lambda cs: np.repeat(  # noqa: E731
-        np.stack([np.pad(c, (0, width - c.size)) for c in cs]), n_paths, axis=0
-    )
-    bound = np.repeat([path_bound(x) for x in xs], n_paths)
+
+    def rep(cs) -> Any:  # per-path coefficient rows (PolynomialSDE accepts arrays)
+        return np.repeat(np.stack([np.pad(c, (0, width - c.size)) for c in cs]), n_paths, axis=0)
+
+    bound: Any = np.repeat([path_bound(x) for x in xs], n_paths)  # one bound per path
     if substeps == 0:
         xi = np.concatenate([g.standard_normal((horizon, n_paths)) for g in rngs], axis=1)
         x0 = np.repeat([x[0] for x in xs], n_paths)
@@ -56,8 +58,9 @@ def simulate_models(drifts, diffs, xs, rngs, dt, n_paths, horizon, substeps) -> 
         [g.standard_normal((horizon * substeps, n_paths, 1)) * np.sqrt(h) for g in rngs], axis=1
     )
     x0 = np.repeat([x[0] for x in xs], n_paths)[:, None]
-    system = PolynomialSDE(rep(drifts), rep(diffs))
-    return euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
+    system: Any = PolynomialSDE(rep(drifts), rep(diffs))
+    p = euler_maruyama(system, x0, dt, horizon, dw=dw, bound=bound, substeps=substeps)
+    return Paths(p.x, p.diverged_at)
 
 
 class _LocalLinearStep:

@@ -58,7 +58,7 @@ from .corrections import (
     map_factor_problem,
     richardson3,
 )
-from .lasso_cv import LassoCVResult, LassoRequest, contiguous_folds, lasso_cv_batch, solve_lstsq
+from .lasso_cv import LassoCVResult, LassoRequest, lasso_cv_batch, solve_lstsq
 
 __all__ = [
     "CANDIDATES",
@@ -66,7 +66,6 @@ __all__ = [
     "DriftFit",
     "DriftProblem",
     "fit_corrected_drifts",
-    "fold_gram_blocks",
 ]
 
 N_LAGS = 3
@@ -413,27 +412,6 @@ def _try(design: DriftDesign, method: str, pb: DriftProblem):
             return (new, map_coef), None, factors
         drift = new
     return (drift, map_coef), None, factors
-
-
-def fold_gram_blocks(blocks: list, cv: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-fold ``A_f^T A_f`` (shape (cv, c, c)) and row counts (cv,) of the contiguous folds
-    (as :class:`sklearn.model_selection.KFold`) of ``A = [B_1^T, B_2^T, ...]``, given as
-    row-major blocks ``B_i`` (shape (c_i, n), e.g. views of one array at different offsets),
-    without copying them into one matrix: per fold, ``B_i B_j^T`` for every pair of blocks."""
-    n = blocks[0].shape[1]
-    edges = contiguous_folds(n, cv)
-    sizes = [b.shape[0] for b in blocks]
-    off = np.concatenate([[0], np.cumsum(sizes)])
-    s_f = np.empty((cv, off[-1], off[-1]))
-    for k in range(cv):
-        seg = [b[:, edges[k] : edges[k + 1]] for b in blocks]
-        for i, bi in enumerate(seg):
-            for j in range(i, len(seg)):
-                g = bi @ seg[j].T
-                s_f[k, off[i] : off[i + 1], off[j] : off[j + 1]] = g
-                if j != i:
-                    s_f[k, off[j] : off[j + 1], off[i] : off[i + 1]] = g.T
-    return s_f, np.diff(edges)
 
 
 def _summary(method, instrumented, block, fallbacks) -> str:

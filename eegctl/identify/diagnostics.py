@@ -22,7 +22,7 @@ from scipy import stats
 from eegctl.seeds import spawn
 
 from .basis import polyval, polyval_finite
-from .distributions import compare_distributions, std01
+from .distributions import acf1, acf1_paths, compare_distributions, std01
 from .simulation import path_bound, simulate_models
 
 __all__ = [
@@ -133,38 +133,6 @@ def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[floa
             else:
                 out.append([float(a), float(b)])
     return out
-
-
-def _acf1(x: np.ndarray, sd: float | None = None) -> float | None:
-    """Lag-1 autocorrelation of the finite values of ``x``; ``sd``: ``np.std(x)`` of an
-    all-finite ``x``, if known."""
-    if sd is None:
-        x = x[np.isfinite(x)]
-        sd = np.std(x) if x.size else 0.0
-    if x.size < 3 or sd == 0:
-        return None
-    xc = x - x.mean()
-    return float(np.dot(xc[:-1], xc[1:]) / np.dot(xc, xc))
-
-
-
-def _acf1_paths(sim: np.ndarray) -> np.ndarray:
-    """:func:`_acf1` of every column of ``sim`` (horizon + 1, n_paths), vectorized; paths
-    with NaN (diverged) use their finite values; undefined values are dropped."""
-    out = []
-    whole = np.isfinite(sim).all(axis=0)
-    if whole.any():
-        vc = sim[:, whole] - sim[:, whole].mean(axis=0)
-        den = np.einsum("ij,ij->j", vc, vc)
-        num = np.einsum("ij,ij->j", vc[:-1], vc[1:])
-        ok = den > 0
-        out.extend((num[ok] / den[ok]).tolist())
-    for p in np.flatnonzero(~whole):
-        a = _acf1(sim[:, p])
-        if a is not None:
-            out.append(a)
-    return np.asarray(out, dtype=float)
-
 
 
 DEFAULT_HORIZON = 1500  # simulated steps per path by default: min(n_samples - 1, this)
@@ -432,8 +400,8 @@ def _distribution(sim, x, sd, x_sd1, burn_in, horizon) -> _Check:
 
 def _autocorrelation(x, sim, sd) -> _Check:
     """Lag-1 autocorrelation of the data and of the simulated paths (mean over paths)."""
-    acf_d = _acf1(x, sd)
-    acf_m_list = _acf1_paths(sim)
+    acf_d = acf1(x, sd)
+    acf_m_list = acf1_paths(sim)
     acf_m = float(np.mean(acf_m_list)) if acf_m_list.size else None
     msg = None
     if acf_d is not None:

@@ -1,8 +1,9 @@
-"""Comparison of simulated and data distributions for the diagnostics of identified SDEs.
+"""Comparison of simulated and data series for the diagnostics of identified SDEs.
 
 Wasserstein-1 distance and overlap of Gaussian kernel density estimates, both computed on one
 linear-binned grid (all samples, O(n + G log G)); used by :mod:`eegctl.identify.diagnostics`
 to judge the Kramers-Moyal models of Cheng, Gao, Duan (2025), arXiv 2505.09327.
+Lag-1 autocorrelations of data and simulated paths are here too.
 :func:`binned_kde` is eegctl's one kernel density estimate (also behind
 :func:`eegctl.evaluate.kde_overlap`).
 """
@@ -13,7 +14,15 @@ import numpy as np
 from scipy import fft as sp_fft
 from scipy import stats
 
-__all__ = ["KDE_GRID", "binned_kde", "compare_distributions", "scott_bandwidth", "std01"]
+__all__ = [
+    "KDE_GRID",
+    "acf1",
+    "acf1_paths",
+    "binned_kde",
+    "compare_distributions",
+    "scott_bandwidth",
+    "std01",
+]
 
 KDE_GRID = 512  # grid points of the binned KDE
 
@@ -111,3 +120,32 @@ def compare_distributions(
     pa = binned_kde(a, grid, scott_bandwidth(sds[0], a.size), ca)
     pb = binned_kde(b, grid, scott_bandwidth(sds[1], b.size), cb)
     return w1, float(np.clip(np.trapezoid(np.minimum(pa, pb), grid), 0.0, 1.0))
+
+
+def acf1(x: np.ndarray, sd: float | None = None) -> float | None:
+    """Lag-1 autocorrelation of the finite values of ``x``; ``sd``: ``np.std(x)`` of an
+    all-finite ``x``, if known."""
+    if sd is None:
+        x = x[np.isfinite(x)]
+        sd = np.std(x) if x.size else 0.0
+    if x.size < 3 or sd == 0:
+        return None
+    xc = x - x.mean()
+    return float(np.dot(xc[:-1], xc[1:]) / np.dot(xc, xc))
+
+def acf1_paths(sim: np.ndarray) -> np.ndarray:
+    """:func:`acf1` of every column of ``sim`` (horizon + 1, n_paths), vectorized; paths
+    with NaN (diverged) use their finite values; undefined values are dropped."""
+    out = []
+    whole = np.isfinite(sim).all(axis=0)
+    if whole.any():
+        vc = sim[:, whole] - sim[:, whole].mean(axis=0)
+        den = np.einsum("ij,ij->j", vc, vc)
+        num = np.einsum("ij,ij->j", vc[:-1], vc[1:])
+        ok = den > 0
+        out.extend((num[ok] / den[ok]).tolist())
+    for p in np.flatnonzero(~whole):
+        a = acf1(sim[:, p])
+        if a is not None:
+            out.append(a)
+    return np.asarray(out, dtype=float)

@@ -66,17 +66,8 @@ from sklearn.utils.validation import check_is_fitted
 from eegctl.options import ESTIMATORS
 
 from .basis import basis_names, format_polynomial, polyval
-from .km_batch import (
-    DEFAULT_THRESHOLD,
-    MIN_SAMPLES,
-    KMFit,
-    KMSeries,
-    KMSettings,
-    KMTargets,
-    fit_statistics,
-    km_statistics,
-    series_targets,
-)
+from .km_batch import KMFit, fit_statistics, km_statistics, series_targets
+from .km_data import DEFAULT_THRESHOLD, MIN_SAMPLES, KMSeries, KMSettings, KMTargets
 
 __all__ = ["KramersMoyal", "KMTargets", "MIN_SAMPLES", "ESTIMATORS", "DEFAULT_THRESHOLD"]
 

@@ -47,8 +47,8 @@ __all__ = [
     "contiguous_folds",
     "fold_stats",
     "lasso_cv",
+    "fold_gram_blocks",
     "lasso_cv_batch",
-    "lasso_cv_stats",
     "lasso_gram",
     "solve_lstsq",
 ]
@@ -238,7 +238,7 @@ def lasso_cv(
     cv: int = 5,
     n_alphas: int = 100,
     eps: float = 1e-3,
-    stats: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
+    stats: FoldStats | None = None,
 ) -> LassoCVResult:
     """Lasso with the penalty chosen by contiguous K-fold cross-validation.
 
@@ -264,49 +264,26 @@ def lasso_cv(
     """
     if stats is None:
         stats = fold_stats(x, y, cv)
-    return lasso_cv_stats(stats, n_alphas=n_alphas, eps=eps)[0]
-
-
-def lasso_cv_stats(
-    stats: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    *,
-    n_alphas: int = 100,
-    eps: float = 1e-3,
-    extra_b: np.ndarray | None = None,
-) -> tuple[LassoCVResult, np.ndarray]:
-    """:func:`lasso_cv` from per-fold statistics, in ONE batched exact-Lasso call.
-
-    The ``cv`` fold problems, the refit on all rows and ``extra_b`` (further right-hand sides
-    ``X^T y' / n`` with the same ``X``, e.g. the lag-2, 3 rates) are solved together on the
-    whole alpha grid; the refit and the extra problems are then read at the chosen alpha
-    (the same values as separate :func:`lasso_gram` calls at that alpha).
-
-    Parameters
-    ----------
-    stats : tuple
-        ``(XtX (cv, p, p), Xty (cv, p), yty (cv,), counts (cv,))`` of contiguous folds.
-    n_alphas, eps
-        As in :func:`lasso_cv`.
-    extra_b : ndarray, shape (q, p), optional
-        Further ``X^T y' / n`` vectors on all rows.
-
-    Returns
-    -------
-    (LassoCVResult, ndarray of shape (q, p)): the CV result and the extra problems' Lasso
-    coefficients at the chosen alpha (shape (0, p) without ``extra_b``).
-    """
-    return lasso_cv_batch([(stats, n_alphas, eps, extra_b)])[0]
+    return lasso_cv_batch([(stats, n_alphas, eps, None)])[0][0]
 
 
 def lasso_cv_batch(
     requests: Sequence[LassoRequest],
 ) -> list[tuple[LassoCVResult, np.ndarray]]:
-    """Many :func:`lasso_cv_stats` problems in as few exact-Lasso calls as possible.
+    """Many :func:`lasso_cv` problems from per-fold statistics, in as few exact-Lasso calls
+    as possible.
 
-    ``requests``: list of ``(stats, n_alphas, eps, extra_b)``; requests with the same number
-    of features and alphas are solved in ONE :func:`lasso_gram` call (each problem with its
-    own alpha grid). Returns the ``(LassoCVResult, extra coefficients)`` of each request, the
-    same values as separate calls.
+    Each request is ``(stats, n_alphas, eps, extra_b)``: ``stats`` the per-fold ``(XtX (cv,
+    p, p), Xty (cv, p), yty (cv,), counts (cv,))`` of contiguous folds (:func:`fold_stats`),
+    ``n_alphas`` and ``eps`` as in :func:`lasso_cv`, ``extra_b`` (q, p) or None further
+    right-hand sides ``X^T y' / n`` on all rows with the same ``X`` (e.g. the lag-2, 3 rates).
+    The cv fold problems, the refit on all rows and the extra problems of every request with
+    the same number of features and alphas are solved in ONE :func:`lasso_gram` call on the
+    whole alpha grid (each problem with its own grid); the refit and the extra problems are
+    read at the alpha chosen by CV.
+
+    Returns, per request, ``(LassoCVResult, extra coefficients (q, p))`` (shape (0, p)
+    without ``extra_b``): the same values as separate calls.
     """
     out: list = [None] * len(requests)
     groups: dict[tuple[int, int], list[int]] = {}
@@ -349,18 +326,30 @@ def lasso_cv_batch(
     return out
 
 
-def fold_stats(
-    x: np.ndarray, y: np.ndarray, cv: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per-fold ``X^T X``, ``X^T y``, ``y^T y`` and row counts for contiguous folds."""
-    edges = contiguous_folds(x.shape[0], cv)
+def fold_stats(x: np.ndarray, y: np.ndarray, cv: int) -> FoldStats:
+    """Per-fold ``X^T X``, ``X^T y``, ``y^T y`` and row counts for contiguous folds of the
+    design ``x`` (n, p) and target ``y`` (n,)."""
     p = x.shape[1]
-    xtx = np.empty((cv, p, p))
-    xty = np.empty((cv, p))
-    yty = np.empty(cv)
+    s_f, counts = fold_gram_blocks([np.asarray(x, dtype=float).T, np.asarray(y, dtype=float)[None]], cv)
+    return s_f[:, :p, :p], s_f[:, :p, p], s_f[:, p, p], counts.astype(float)
+
+
+def fold_gram_blocks(blocks: list, cv: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-fold ``A_f^T A_f`` (shape (cv, c, c)) and row counts (cv,) of the contiguous folds
+    (as :class:`sklearn.model_selection.KFold`) of ``A = [B_1^T, B_2^T, ...]``, given as
+    row-major blocks ``B_i`` (shape (c_i, n), e.g. views of one array at different offsets),
+    without copying them into one matrix: per fold, ``B_i B_j^T`` for every pair of blocks."""
+    n = blocks[0].shape[1]
+    edges = contiguous_folds(n, cv)
+    sizes = [b.shape[0] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    s_f = np.empty((cv, off[-1], off[-1]))
     for k in range(cv):
-        xs, ys = x[edges[k] : edges[k + 1]], y[edges[k] : edges[k + 1]]
-        xtx[k] = xs.T @ xs
-        xty[k] = xs.T @ ys
-        yty[k] = ys @ ys
-    return xtx, xty, yty, np.diff(edges).astype(float)
+        seg = [b[:, edges[k] : edges[k + 1]] for b in blocks]
+        for i, bi in enumerate(seg):
+            for j in range(i, len(seg)):
+                g = bi @ seg[j].T
+                s_f[k, off[i] : off[i + 1], off[j] : off[j + 1]] = g
+                if j != i:
+                    s_f[k, off[j] : off[j + 1], off[i] : off[i + 1]] = g.T
+    return s_f, np.diff(edges)

@@ -12,7 +12,8 @@ from eegctl.errors import ConfigError, EegctlError, check_option
 from eegctl.seeds import spawn
 
 from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
-from .km_batch import KMSeries, KMSettings, KMStatistics, fit_statistics, km_statistics
+from .km_batch import KMStatistics, fit_statistics, km_statistics
+from .km_data import KMSeries, KMSettings
 from .kramers_moyal import ESTIMATORS, KMTargets, KramersMoyal
 
 __all__ = ["ChannelIdentification", "identify_series", "identify_many"]

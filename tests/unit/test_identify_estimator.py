@@ -8,7 +8,8 @@ from sklearn.exceptions import NotFittedError
 
 from eegctl.errors import ConfigError
 from eegctl.identify import KramersMoyal
-from eegctl.identify.km_batch import KMSeries, KMSettings, fit_statistics, km_statistics
+from eegctl.identify.km_batch import fit_statistics, km_statistics
+from eegctl.identify.km_data import KMSeries, KMSettings
 from eegctl.simulate import PolynomialSDE, euler_maruyama
 
 DT = 0.0625

@@ -50,6 +50,7 @@ __all__ = [
     "series_targets",
 ]
 
+
 @dataclass(frozen=True, eq=False)
 class KMStatistics:
     """Sufficient statistics of one estimator (``settings``) on one series (:func:`km_statistics`).

@@ -49,3 +49,16 @@ def test_alpha_grid_top_gives_zero(problem):
     grid = alpha_grid(design.T @ y, n)
     w = lasso_gram((design.T @ design / n)[None], (design.T @ y / n)[None], grid[:1] * 1.0001)
     assert np.all(w == 0)
+
+
+def test_solve_lstsq_falls_back_to_least_squares():
+    from eegctl.identify.lasso_cv import solve_lstsq
+
+    g = np.array([[2.0, 1.0], [1.0, 3.0]])
+    b = np.array([1.0, 2.0])
+    np.testing.assert_allclose(solve_lstsq(g, b), np.linalg.solve(g, b))
+    singular = np.array([[1.0, 1.0], [1.0, 1.0]])  # minimum-norm solution of w0 + w1 = 2
+    np.testing.assert_allclose(solve_lstsq(singular, np.array([2.0, 2.0])), [1.0, 1.0])
+    stack = np.stack([g, singular])
+    rhs = np.stack([b, [2.0, 2.0]])[..., None]
+    np.testing.assert_allclose(solve_lstsq(stack, rhs)[..., 0], [np.linalg.solve(g, b), [1.0, 1.0]])

@@ -59,6 +59,8 @@ noise or filtering other than block averaging is not modelled.
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
@@ -162,7 +164,7 @@ class KramersMoyal(BaseEstimator):
         """
         for name in [k for k in vars(self) if k.endswith("_") and not k.startswith("_")]:
             delattr(self, name)  # no attribute of an earlier fit survives this one
-        settings = KMSettings(**self.get_params())
+        settings = self._settings
         stats = km_statistics(KMSeries.from_array(x, dt, settings.degree), settings)
         (fit,) = fit_statistics([stats])
         return self._store(fit)
@@ -192,7 +194,8 @@ class KramersMoyal(BaseEstimator):
 
     @property
     def _settings(self) -> KMSettings:
-        return KMSettings(**self.get_params())
+        """The parameters, validated (:class:`eegctl.identify.km_data.KMSettings`)."""
+        return KMSettings(**{f.name: getattr(self, f.name) for f in fields(KMSettings)})
 
     # ------------------------------------------------------------------ use
     def predict_drift(self, x) -> np.ndarray:

@@ -55,8 +55,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ARG0
         f"fuzz: inputs tried {c['tried']} ({per}); clear errors {c['errors']}; successes {c['successes']}; "
         f"skips {c['skips']}; tracebacks {c['tracebacks']}; hangs>10s {c['hangs']}; partial files "
         f"{c['partial']}; written outside --out {c['outside']}; inputs modified {c['modified']}; "
-        f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}; "
-        f"known bugs (strict xfail, owned elsewhere) {c['known_bugs']}"
+        f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}"
     )
     for line in COLLECTOR.failures[:20]:
         tr.write_line(f"  fuzz failure: {line}")

@@ -33,7 +33,7 @@ import numpy as np
 
 HANG_S = 10.0
 COUNTERS = ("tried", "errors", "successes", "skips", "tracebacks", "hangs", "partial", "outside",
-            "modified", "bad_error", "bad_output", "known_bugs")
+            "modified", "bad_error", "bad_output")
 MUST_BE_ZERO = ("tracebacks", "hangs", "partial", "outside", "modified", "bad_error", "bad_output")
 
 
@@ -49,12 +49,9 @@ class Collector:
     by_command: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
 
-    def add(self, outcome: Outcome, known_bug: str | None = None) -> None:
+    def add(self, outcome: Outcome) -> None:
         self.counts["tried"] += 1
         self.by_command[outcome.command] = self.by_command.get(outcome.command, 0) + 1
-        if known_bug and not outcome.ok:  # an xfail(strict=True) test: reported, owned elsewhere
-            self.counts["known_bugs"] += 1
-            return
         self.counts[outcome.kind] += 1
         for p in outcome.problems:
             self.counts[p.split(":", 1)[0]] += 1
@@ -162,12 +159,8 @@ class Sandbox:
 
 
 def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = True,
-            known_bug: str | None = None, collector: Collector = COLLECTOR) -> Outcome:
-    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``.
-
-    ``known_bug`` (the reason of the test's strict xfail) files a failing outcome under
-    ``known_bugs`` instead of the must-be-zero counters.
-    """
+            collector: Collector = COLLECTOR) -> Outcome:
+    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``."""
     from eegctl.cli.main import main
 
     argv = [str(a) for a in argv] + (["--out", "out"] if uses_out else [])
@@ -228,7 +221,7 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     if stray:
         problems.append(f"outside: files written outside --out: {[os.fspath(p) for p in stray]}")
     outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail)
-    collector.add(outcome, known_bug)
+    collector.add(outcome)
     return outcome
 
 

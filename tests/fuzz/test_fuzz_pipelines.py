@@ -29,10 +29,10 @@ def _ids(values):
     return [repr(v).encode("ascii", "backslashreplace").decode() for v in values]
 
 
-def _run(data: bytes, argv: list[str], case: str, known_bug: str | None = None):
+def _run(data: bytes, argv: list[str], case: str):
     with Sandbox() as sb:
         rec = sb.add("rec.edf", data)
-        outcome = run_cli(sb, [argv[0], rec, *argv[1:]], case=case, known_bug=known_bug)
+        outcome = run_cli(sb, [argv[0], rec, *argv[1:]], case=case)
         results = {p.relative_to(sb.work / "out").as_posix(): json.loads(p.read_text())
                    for p in (sb.work / "out").rglob("result.json")} if outcome.ok else {}
     assert outcome.ok, outcome.describe()

@@ -148,25 +148,17 @@ def run_closed_loop(
     k_scalar = float(K[0, 0]) if np.allclose(K, K[0, 0] * np.eye(n_dim)) else None
     KT = K.T
     # feature buffer z = [X_i, X_{i-1}, quadratic, cubic, O_n, Xdes_{i+1} + K e_i]
-    n_lin = 2 * n_dim
-    n_q, n_c = feat.qa.size, feat.cq.size
-    nsf = n_lin + n_q + n_c
+    nsf = feat.n_features
     z = np.zeros((n_paths, nsf + 2 * n_dim))
-    lin = z[:, :n_lin]
-    quad = z[:, n_lin : n_lin + n_q]
-    cub = z[:, n_lin + n_q : nsf]
+    state = z[:, :nsf]
     on = z[:, nsf : nsf + n_dim]
     tgt = z[:, nsf + n_dim :]
-    qa, qb, cq, cl = feat.qa, feat.qb, feat.cq, feat.cl
     all_alive = bool(alive.all())
     with np.errstate(over="ignore", invalid="ignore"):
         for i in range(n_steps):
             e = x - xd[i]
             eta = system.diffusion(x) * dw[i]
-            lin[:, :n_dim] = x
-            lin[:, n_dim:] = xp
-            np.multiply(lin[:, qa], lin[:, qb], out=quad)
-            np.multiply(quad[:, cq], lin[:, cl], out=cub)
+            feat(x, xp, out=state)
             if oracle:
                 on[:] = eta
             if k_scalar is not None:

@@ -17,16 +17,15 @@ Noise feature at control time (``noise_mode``, named in every result):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from itertools import combinations_with_replacement
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from eegctl.errors import ConfigError, ModelError
+from eegctl.model.features import StateFeatureMap
 from eegctl.options import NOISE_MODES
 
 __all__ = ["InverseController", "NOISE_MODES", "check_gain"]
-
 
 
 def check_gain(gain, n_dim: int) -> np.ndarray:
@@ -48,26 +47,6 @@ def check_gain(gain, n_dim: int) -> np.ndarray:
             f"(e_(i+1) = K e_i), got spectral radius {rho:.4g} (gain {gain!r}); use e.g. --gain 0.5."
         )
     return K
-
-
-class _Featurizer:
-    """Fast state features ``[X_i, X_{i-1}, monomials of order 2 and 3]`` for (P, n) arrays."""
-
-    def __init__(self, n_dim: int) -> None:
-        m = 2 * n_dim
-        quad = list(combinations_with_replacement(range(m), 2))
-        cub = list(combinations_with_replacement(range(m), 3))
-        qpos = {q: j for j, q in enumerate(quad)}
-        self.qa = np.array([q[0] for q in quad], dtype=np.intp)
-        self.qb = np.array([q[1] for q in quad], dtype=np.intp)
-        # cubic (a, b, c) = quad(a, b) * lin[c]
-        self.cq = np.array([qpos[(c[0], c[1])] for c in cub], dtype=np.intp)
-        self.cl = np.array([c[2] for c in cub], dtype=np.intp)
-
-    def __call__(self, x_cur: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
-        lin = np.concatenate((x_cur, x_prev), axis=1)
-        quad = lin[:, self.qa] * lin[:, self.qb]
-        return np.concatenate((lin, quad, quad[:, self.cq] * lin[:, self.cl]), axis=1)
 
 
 @dataclass(frozen=True)
@@ -199,18 +178,19 @@ class InverseController:
             return self
         if self.n_paths != 1:
             raise ConfigError(f"controller has {self.n_paths} models, cannot serve {n_paths} paths.")
-        rep = {k: np.repeat(getattr(self, k), n_paths, axis=0) for k in ("W_X", "W_u", "W_n", "intercept")}
-        from dataclasses import replace
+        def rep(a: np.ndarray) -> np.ndarray:
+            return np.repeat(a, n_paths, axis=0)
 
-        return replace(self, **rep)
+        return replace(self, W_X=rep(self.W_X), W_u=rep(self.W_u), W_n=rep(self.W_n),
+                       intercept=rep(self.intercept))
 
-    def compiled(self) -> tuple[np.ndarray, np.ndarray, _Featurizer]:
+    def compiled(self) -> tuple[np.ndarray, np.ndarray, StateFeatureMap]:
         """Fused matrices for the control law.
 
-        Returns ``(M, b, featurizer)`` with ``u = M @ [O_X, O_n, Xdes_{i+1} + K e_i] - b``
+        Returns ``(M, b, features)`` (the model's state feature map, :mod:`eegctl.model.features`) with ``u = M @ [O_X, O_n, Xdes_{i+1} + K e_i] - b``
         per path; M has shape (n_paths, n_dim, n_state_features + 2 n_dim).
         """
         Winv = np.linalg.inv(self.W_u)
         M = np.concatenate((-Winv @ self.W_X, -Winv @ self.W_n, Winv), axis=2)
         b = np.einsum("pij,pj->pi", Winv, self.intercept)
-        return M, b, _Featurizer(self.n_dim)
+        return M, b, StateFeatureMap(self.n_dim)

@@ -23,7 +23,10 @@ from math import comb
 
 import numpy as np
 
-__all__ = ["n_state_features", "n_features", "monomial_index", "state_features", "feature_names"]
+__all__ = [
+    "n_state_features", "n_features", "monomial_index", "StateFeatureMap", "state_features",
+    "feature_names",
+]
 
 
 def n_state_features(n_dim: int) -> int:
@@ -45,8 +48,59 @@ def monomial_index(n_dim: int) -> tuple[np.ndarray, np.ndarray]:
     return quad, cub
 
 
+class StateFeatureMap:
+    """The state part ``[O_lin, O_nonlin]`` of the feature vector for state dimension ``n_dim``.
+
+    The monomial index arrays are built once, so a control loop can call the map every step
+    (into a buffer it reuses). An order-3 monomial ``(a, b, c)`` is computed as the order-2
+    monomial ``(a, b)`` times ``O_lin[c]``: the same product as ``O_lin[a] O_lin[b] O_lin[c]``.
+
+    Attributes
+    ----------
+    n_dim : int
+    n_features : int
+        ``n_state_features(n_dim)``.
+    """
+
+    def __init__(self, n_dim: int) -> None:
+        quad, cub = monomial_index(n_dim)
+        position = {(int(a), int(b)): j for j, (a, b) in enumerate(quad)}
+        self.n_dim = n_dim
+        self.n_features = n_state_features(n_dim)
+        self._qa, self._qb = quad[:, 0], quad[:, 1]
+        self._cq = np.array([position[(int(a), int(b))] for a, b, _ in cub], dtype=np.intp)
+        self._cl = cub[:, 2]
+
+    def __call__(
+        self, x_cur: np.ndarray, x_prev: np.ndarray, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Features of ``X_i = x_cur`` and ``X_{i-1} = x_prev``.
+
+        Parameters
+        ----------
+        x_cur, x_prev : ndarray, shape (..., n_dim)
+            Any leading shape (samples, paths).
+        out : ndarray, shape (..., n_features), optional
+            Buffer to write into (a view works), else a new array.
+
+        Returns
+        -------
+        ndarray, shape (..., n_features)
+        """
+        n, m = self.n_dim, 2 * self.n_dim
+        if out is None:
+            out = np.empty((*np.broadcast_shapes(x_cur.shape, x_prev.shape)[:-1], self.n_features))
+        out[..., :n] = x_cur
+        out[..., n:m] = x_prev
+        lin = out[..., :m]
+        quad = out[..., m : m + self._qa.size]
+        np.multiply(lin[..., self._qa], lin[..., self._qb], out=quad)
+        np.multiply(quad[..., self._cq], lin[..., self._cl], out=out[..., m + self._qa.size :])
+        return out
+
+
 def state_features(x_cur: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
-    """State part ``[O_lin, O_nonlin]`` of the feature vector.
+    """State part ``[O_lin, O_nonlin]`` of the feature vector (see :class:`StateFeatureMap`).
 
     Parameters
     ----------
@@ -57,11 +111,7 @@ def state_features(x_cur: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (..., n_state_features(n_dim))
     """
-    lin = np.concatenate([x_cur, x_prev], axis=-1)
-    quad_idx, cub_idx = monomial_index(x_cur.shape[-1])
-    quad = lin[..., quad_idx[:, 0]] * lin[..., quad_idx[:, 1]]
-    cub = lin[..., cub_idx[:, 0]] * lin[..., cub_idx[:, 1]] * lin[..., cub_idx[:, 2]]
-    return np.concatenate([lin, quad, cub], axis=-1)
+    return StateFeatureMap(x_cur.shape[-1])(x_cur, x_prev)
 
 
 def feature_names(

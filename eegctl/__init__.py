@@ -1,50 +1,15 @@
 """eegctl: stochastic models and closed-loop control of seizure EEG.
 
 The public Python API. The CLI (``eegctl ...``) is a thin layer over these functions.
+
+Names load lazily (scientific-python SPEC 1, with ``lazy_loader`` as MNE does): ``import
+eegctl`` is fast and loads no scientific library; ``eegctl.run_identify`` (or ``from eegctl
+import run_identify``) imports its module on first use. Each public name and the module it
+comes from are listed once, in ``__init__.pyi``, which type checkers read as well.
 """
 
-from __future__ import annotations
+import lazy_loader as _lazy
 
-from importlib.metadata import PackageNotFoundError, version
+from ._version import __version__ as __version__
 
-try:
-    __version__ = version("eegctl")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
-
-from .control import InverseController, run_closed_loop
-from .errors import ConfigError, EegctlError, InputError, ModelError
-from .evaluate import causal_floor, kde_overlap, rmse, wasserstein_1
-from .identify import KramersMoyal, diagnose, identify_series
-from .io import (
-    describe_recording,
-    find_seizures,
-    parse_chbmit_summary,
-    read_info,
-    read_recording,
-)
-from .io.sample import write_sample_recording
-from .model import NGRC
-from .pipeline.control import run_control
-from .pipeline.identify import load_eeg_config, run_identify
-from .preprocess import block_average, normalize, prepare_recording
-from .report.render import render_result
-from .simulate import PolynomialSDE, VanDerPol, euler_maruyama
-
-__all__ = [
-    "__version__",
-    # errors
-    "EegctlError", "InputError", "ConfigError", "ModelError",
-    # loading and preprocessing
-    "read_info", "read_recording", "describe_recording", "find_seizures", "parse_chbmit_summary",
-    "prepare_recording", "normalize", "block_average", "write_sample_recording",
-    # simulation
-    "euler_maruyama", "PolynomialSDE", "VanDerPol",
-    # identification
-    "KramersMoyal", "identify_series", "diagnose",
-    # model and control
-    "NGRC", "InverseController", "run_closed_loop",
-    "rmse", "causal_floor", "wasserstein_1", "kde_overlap",
-    # pipelines and reports
-    "load_eeg_config", "run_identify", "run_control", "render_result",
-]
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

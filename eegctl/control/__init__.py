@@ -1,6 +1,6 @@
 """Inverse control of stochastic plants with NG-RC / S-NGRC models (METHOD.md section 4)."""
 
-from .closed_loop import ControlResult, run_closed_loop
-from .inverse import NOISE_MODES, InverseController, check_gain
+import lazy_loader as _lazy
 
-__all__ = ["ControlResult", "InverseController", "NOISE_MODES", "check_gain", "run_closed_loop"]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -1,19 +1,6 @@
 """Metrics of control quality: RMSE, causal floor, distribution distances (generic n_dim)."""
 
-from .metrics import (
-    amplitude_ratio,
-    causal_floor,
-    causal_floor_additive,
-    kde_overlap,
-    rmse,
-    wasserstein_1,
-)
+import lazy_loader as _lazy
 
-__all__ = [
-    "amplitude_ratio",
-    "causal_floor",
-    "causal_floor_additive",
-    "kde_overlap",
-    "rmse",
-    "wasserstein_1",
-]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

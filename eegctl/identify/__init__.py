@@ -1,40 +1,7 @@
 """Kramers-Moyal identification of 1-D SDEs ``dX = f(X) dt + g(X) dW`` (METHOD.md section 2;
 Cheng, Gao, Duan 2025, arXiv 2505.09327)."""
 
-from .basis import basis_names, format_polynomial, monomials, polyval
-from .corrections import ou_variance_factor
-from .diagnostics import (
-    VERDICTS,
-    Diagnostics,
-    default_horizon,
-    diagnose,
-    diagnose_many,
-    negative_intervals,
-)
-from .kramers_moyal import DEFAULT_THRESHOLD, ESTIMATORS, MIN_SAMPLES, KMTargets, KramersMoyal
-from .lasso_cv import LassoCVResult, lasso_cv
-from .series import ChannelIdentification, identify_many, identify_series
+import lazy_loader as _lazy
 
-__all__ = [
-    "KramersMoyal",
-    "KMTargets",
-    "ESTIMATORS",
-    "MIN_SAMPLES",
-    "diagnose",
-    "diagnose_many",
-    "default_horizon",
-    "DEFAULT_THRESHOLD",
-    "Diagnostics",
-    "VERDICTS",
-    "negative_intervals",
-    "identify_series",
-    "identify_many",
-    "ChannelIdentification",
-    "basis_names",
-    "format_polynomial",
-    "monomials",
-    "polyval",
-    "ou_variance_factor",
-    "lasso_cv",
-    "LassoCVResult",
-]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -3,29 +3,7 @@
 The only layer that imports MNE (in :mod:`eegctl.io.edf`).
 """
 
-from .annotations import (
-    ChbmitSummary,
-    Seizure,
-    find_seizures,
-    find_summary,
-    parse_chbmit_summary,
-    read_wfdb_seizures,
-)
-from .atomic import write_json_atomic, write_npz_atomic, write_text_atomic
-from .describe import describe_recording
-from .edf import (
-    ChannelInfo,
-    Recording,
-    RecordingInfo,
-    read_edf_header,
-    read_info,
-    read_recording,
-    resolve_channels,
-)
+import lazy_loader as _lazy
 
-__all__ = [
-    "ChbmitSummary", "Seizure", "find_seizures", "find_summary", "parse_chbmit_summary",
-    "read_wfdb_seizures", "write_json_atomic", "write_npz_atomic", "write_text_atomic",
-    "describe_recording", "ChannelInfo", "Recording", "RecordingInfo", "read_edf_header",
-    "read_info", "read_recording", "resolve_channels",
-]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

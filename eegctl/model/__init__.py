@@ -1,15 +1,6 @@
 """NG-RC and stochastic NG-RC one-step models (Cheng, Gao, Duan 2025, arXiv 2505.09327)."""
 
-from .features import feature_names, monomial_index, n_features, n_state_features, state_features
-from .ngrc import DEFAULT_ALPHAS, NGRC, design_matrix
+import lazy_loader as _lazy
 
-__all__ = [
-    "NGRC",
-    "DEFAULT_ALPHAS",
-    "design_matrix",
-    "feature_names",
-    "monomial_index",
-    "n_features",
-    "n_state_features",
-    "state_features",
-]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -1,8 +1,6 @@
 """Preprocessing: normalization, block-average downsampling, the analysis window."""
 
-from .prepare import Prepared, prepare_recording
-from .transforms import NORMALIZATIONS, block_average, normalize
-from .window import MIN_SAMPLES, Window, choose_window
+import lazy_loader as _lazy
 
-__all__ = ["Prepared", "prepare_recording", "NORMALIZATIONS", "block_average", "normalize",
-           "MIN_SAMPLES", "Window", "choose_window"]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -9,7 +9,7 @@
 Reports format what a saved result holds; they never recompute the science.
 """
 
-from eegctl.report.html import Report, Section
-from eegctl.report.render import load_result, render_result
+import lazy_loader as _lazy
 
-__all__ = ["Report", "Section", "load_result", "render_result"]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

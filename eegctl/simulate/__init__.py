@@ -1,6 +1,6 @@
-"""Stochastic systems and their integrators (a bottom layer: imports nothing of eegctl's)."""
+"""Stochastic systems and their integrators (a bottom layer: of eegctl it imports only the options)."""
 
-from .sde import SDEPaths, SDESystem, em_step, euler_maruyama
-from .systems import PolynomialSDE, VanDerPol
+import lazy_loader as _lazy
 
-__all__ = ["SDEPaths", "SDESystem", "em_step", "euler_maruyama", "PolynomialSDE", "VanDerPol"]
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

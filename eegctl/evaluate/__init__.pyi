@@ -1,0 +1,19 @@
+# The public names of eegctl.evaluate and where each lives. __init__.py loads them lazily
+# (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
+from .metrics import (
+    amplitude_ratio,
+    causal_floor,
+    causal_floor_additive,
+    kde_overlap,
+    rmse,
+    wasserstein_1,
+)
+
+__all__ = [
+    "amplitude_ratio",
+    "causal_floor",
+    "causal_floor_additive",
+    "kde_overlap",
+    "rmse",
+    "wasserstein_1",
+]

@@ -7,7 +7,7 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "VALIDATION_CASES"]
+__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES"]
 
 ESTIMATORS = ("corrected", "paper")
 """Kramers-Moyal estimators: ``corrected`` (dt- and block-average-aware, the default) and
@@ -22,3 +22,7 @@ NORMALIZATIONS = ("minmax", "zscore", "none")
 
 VALIDATION_CASES = ("low-noise", "ngrc-vs-sngrc", "robustness", "multiplicative")
 """The stochastic Van der Pol cases of the paper (``pipelines/<case>.toml``)."""
+
+SAMPLE_SEED = 2025
+"""Default seed of the bundled synthetic recording (``eegctl sample-data --seed``; the
+generator :mod:`eegctl.simulate.eeg_model` names it ``DEFAULT_SEED``)."""

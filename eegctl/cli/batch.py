@@ -6,15 +6,8 @@ from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
+from eegctl.cli.app import console, err_console
 from eegctl.cli.common import Estimator, command_line, drop_none
 
 
@@ -42,7 +35,15 @@ def batch(
 
     Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
     """
-    from eegctl.cli.main import console, err_console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
     from eegctl.pipeline.batch import run_batch
     from eegctl.pipeline.identify import load_eeg_config
 

@@ -3,29 +3,32 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from enum import Enum, StrEnum
+from typing import TYPE_CHECKING, TypeAlias, cast
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
-
-class Estimator(StrEnum):
-    corrected = "corrected"
-    paper = "paper"
+from eegctl.cli.app import err_console
+from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
 
 
-class Normalize(StrEnum):
-    minmax = "minmax"
-    zscore = "zscore"
-    none = "none"
+def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
+    """A choice type for Typer: a ``StrEnum`` with one member per value (``-`` in the member
+    name becomes ``_``), built from an option list of :mod:`eegctl.options`."""
+    return cast("type[StrEnum]", StrEnum(name, {v.replace("-", "_"): v for v in values}))
 
 
-class NoiseMode(StrEnum):
-    causal = "causal"
-    oracle = "oracle"
+if TYPE_CHECKING:  # members are built at run time; a type checker sees a plain StrEnum
+    Estimator: TypeAlias = StrEnum
+    Normalize: TypeAlias = StrEnum
+    NoiseMode: TypeAlias = StrEnum
+else:
+    Estimator = choices("Estimator", ESTIMATORS)
+    Normalize = choices("Normalize", NORMALIZATIONS)
+    NoiseMode = choices("NoiseMode", NOISE_MODES)
 
 
 def command_line() -> list[str]:
@@ -49,7 +52,13 @@ def drop_none(d: dict) -> dict:
 @contextmanager
 def progress_bar(description: str) -> Iterator:
     """A rich progress bar on stderr; yields a ``progress(done, total)`` callback."""
-    from eegctl.cli.main import err_console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
 
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),

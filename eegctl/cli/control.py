@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli.app import console, err_console
 from eegctl.cli.common import (
     Estimator,
     NoiseMode,
@@ -56,7 +57,6 @@ def control(
 
     Example: eegctl control data/chb00_01.edf --channel FP1-F7 --noise-mode causal
     """
-    from eegctl.cli.main import console, err_console
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import load_eeg_config
 

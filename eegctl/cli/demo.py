@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli.app import console, err_console
 from eegctl.cli.common import command_line
 
 
@@ -16,7 +17,6 @@ def demo(
 
     Example: eegctl demo --out reports
     """
-    from eegctl.cli.main import console, err_console
     from eegctl.pipeline.demo import DEMO_CHANNEL, run_demo
 
     res = run_demo(out, progress=lambda msg: err_console.print(f"demo: {msg}", markup=False, highlight=False),

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli.app import console
 from eegctl.cli.common import (
     Estimator,
     Normalize,
@@ -40,7 +41,6 @@ def identify(
 
     Example: eegctl identify data/chb00_01.edf --channel FP1-F7
     """
-    from eegctl.cli.main import console
     from eegctl.pipeline.identify import load_eeg_config, run_identify
 
     data = drop_none({

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli.app import console
 from eegctl.cli.common import add_text_row, text_table
-from eegctl.io import describe_recording
 
 
 def info(
@@ -22,7 +22,7 @@ def info(
 
     Example: eegctl info data/chb00_01.edf --json
     """
-    from eegctl.cli.main import console
+    from eegctl.io.describe import describe_recording
 
     desc = describe_recording(recording, summary=summary, onset=onset, show_identifiers=show_identifiers)
     if as_json:

@@ -1,72 +1,23 @@
 """The ``eegctl`` command line: a thin layer over the library.
 
-Each command group lives in its own module with a ``register(app)`` function; this module
-builds the Typer app, installs the error handler and exposes :func:`main` (the console script).
+Each command group lives in its own module with a ``register(app)`` function; the app and
+its consoles live in :mod:`eegctl.cli.app` (which the commands import). This module
+registers the commands, installs the error handler and exposes :func:`main` (the console
+script).
 """
 
 from __future__ import annotations
 
-import logging
 import sys
 
-import typer
-from rich.console import Console
-
-from eegctl import __version__
+from eegctl.cli import batch, control, demo, identify, info, report, sample, validate
+from eegctl.cli.app import app, err_console, fail
 from eegctl.errors import EegctlError
 
-app = typer.Typer(
-    name="eegctl",
-    help=(
-        "eegctl: identify stochastic models of seizure EEG and simulate closed-loop control.\n\n"
-        "Example: eegctl demo"
-    ),
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode="rich",
-)
+__all__ = ["app", "main"]
 
-console = Console()
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-
-
-def _version_callback(value: bool) -> None:
-    if value:
-        console.print(f"eegctl {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(
-    version: bool = typer.Option(
-        False, "--version", callback=_version_callback, is_eager=True, help="Show the version and exit."
-    ),
-    verbose: bool = typer.Option(False, "--verbose", "-v", help="Log progress details to stderr."),
-) -> None:
-    """eegctl: identify stochastic models of seizure EEG and simulate closed-loop control."""
-    logging.basicConfig(
-        level=logging.INFO if verbose else logging.WARNING,
-        format="eegctl: %(levelname)s: %(message)s",
-        stream=sys.stderr,
-    )
-
-
-def fail(message: str) -> typer.Exit:
-    """Print one line ``error: ...`` on stderr and return an exit (code 2) to raise."""
-    one_line = " ".join(str(message).split())
-    err_console.print(f"error: {one_line}", markup=False)
-    return typer.Exit(code=2)
-
-
-def _register_commands() -> None:
-    from eegctl.cli import batch, control, demo, identify, info, report, sample, validate
-
-    for module in (info, sample, identify, validate, control, report, batch, demo):
-        module.register(app)
-
-
-_register_commands()
+for _module in (info, sample, identify, validate, control, report, batch, demo):
+    _module.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli.app import console
+
 
 def report(
     result: Path = typer.Argument(..., help="A saved result.json (or its folder).", show_default=False),
@@ -16,7 +18,6 @@ def report(
 
     Example: eegctl report reports/chb00_01/identify/result.json --out /tmp/identify.html
     """
-    from eegctl.cli.main import console
     from eegctl.report.render import render_result
 
     path = render_result(result, out, show_identifiers=show_identifiers)

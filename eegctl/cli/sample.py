@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from eegctl.io.sample import DEFAULT_SEED, write_sample_recording
+from eegctl.options import SAMPLE_SEED
 
 DEFAULT_OUT = Path("data")
 
@@ -21,7 +21,7 @@ def register(app: typer.Typer) -> None:
             Path, typer.Option("--out", help="Output folder (created if missing).")
         ] = DEFAULT_OUT,
         seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the generator.")] = (
-            DEFAULT_SEED
+            SAMPLE_SEED
         ),
         duration: Annotated[
             int,
@@ -36,6 +36,8 @@ def register(app: typer.Typer) -> None:
 
         Example: eegctl sample-data --out data/
         """
+        from eegctl.io.sample import write_sample_recording
+
         paths = write_sample_recording(out, seed=seed, duration_s=duration)
         typer.echo(f"wrote {paths['edf']}")
         typer.echo(f"wrote {paths['summary']}")

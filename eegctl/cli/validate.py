@@ -5,24 +5,21 @@ from __future__ import annotations
 import json
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeAlias
 
 import typer
 from rich.table import Table
 
-from eegctl.cli.common import command_line, progress_bar
+from eegctl.cli.app import console
+from eegctl.cli.common import choices, command_line, progress_bar
+from eegctl.options import NOISE_MODES, VALIDATION_CASES
 
-
-class Case(StrEnum):
-    low_noise = "low-noise"
-    ngrc_vs_sngrc = "ngrc-vs-sngrc"
-    robustness = "robustness"
-    multiplicative = "multiplicative"
-
-
-class ValidateNoiseMode(StrEnum):
-    oracle = "oracle"
-    causal = "causal"
-    both = "both"
+if TYPE_CHECKING:  # members are built at run time (see eegctl.cli.common.choices)
+    Case: TypeAlias = StrEnum
+    ValidateNoiseMode: TypeAlias = StrEnum
+else:
+    Case = choices("Case", VALIDATION_CASES)
+    ValidateNoiseMode = choices("ValidateNoiseMode", (*NOISE_MODES, "both"))
 
 
 def _fmt(v, spec: str = ".4g") -> str:
@@ -30,8 +27,6 @@ def _fmt(v, spec: str = ".4g") -> str:
 
 
 def _print_summary(result_json: Path) -> None:
-    from eegctl.cli.main import console
-
     result = json.loads(result_json.read_text(encoding="utf-8"))
     table = Table(title="Van der Pol validation (RMSE over the controlled states, mean ± std over seeds)")
     for col in ("case", "setting", "model", "mode", "RMSE", "causal floor", "paper", "diverged"):
@@ -63,7 +58,7 @@ def validate(
     cases: list[Case] | None = typer.Argument(None, help="Cases to run (default: all four).", show_default=False),
     seeds: int = typer.Option(5, "--seeds", min=1, help="Independent seeds per setting."),
     noise_mode: ValidateNoiseMode = typer.Option(
-        ValidateNoiseMode.both, "--noise-mode", help="S-NGRC noise feature at control time (NG-RC is always causal)."
+        ValidateNoiseMode("both"), "--noise-mode", help="S-NGRC noise feature at control time (NG-RC is always causal)."
     ),
     gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 (default 0: oracle control exact)."),
     dt: float | None = typer.Option(None, "--dt", help="Time step in seconds (default 0.02)."),

@@ -55,6 +55,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter
 
+from eegctl.options import SAMPLE_SEED
+
 __all__ = [
     "CHBMIT_CHANNELS",
     "DEFAULT_SEED",
@@ -65,7 +67,7 @@ __all__ = [
 ]
 
 #: Default seed of the bundled sample recording (chosen before looking at any output).
-DEFAULT_SEED = 2025
+DEFAULT_SEED = SAMPLE_SEED
 
 #: The 23 CHB-MIT bipolar channels in file order (METHOD.md section 1); T8-P8 appears twice.
 CHBMIT_CHANNELS: tuple[str, ...] = (

@@ -13,6 +13,7 @@ import pytest
 from eegctl.identify import KramersMoyal, diagnose, identify_many
 from eegctl.identify.corrections import cragg_donald, map_factor_problem
 from eegctl.identify.simulation import stable_substeps
+from eegctl.options import ESTIMATORS
 from eegctl.pipeline.identify import load_eeg_config
 from eegctl.preprocess import prepare_recording
 
@@ -36,7 +37,7 @@ def sample_fits():
         cv=ic.cv, test_size=ic.test_size, n_paths=ic.diagnostic_paths,
     )
     out = {est: identify_many(series, prep.dt, estimator=est, random_state=cfg.seed, **kw)
-           for est in ("corrected", "paper")}
+           for est in ESTIMATORS}
     return out
 
 

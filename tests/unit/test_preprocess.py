@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from eegctl.errors import ConfigError, InputError
+from eegctl.options import NORMALIZATIONS
 from eegctl.preprocess import block_average, choose_window, normalize, prepare_recording
 
 
@@ -73,7 +74,7 @@ def test_average_then_normalize_equals_normalize_then_average():
 
     rng = np.random.default_rng(5)
     x = np.asfortranarray(rng.normal(size=(1600, 3)) * [10, 50, 1])  # samples-first view, like the loader's
-    for method in ("minmax", "zscore", "none"):
+    for method in NORMALIZATIONS:
         direct = block_average(normalize(x, method)[0], 16)
         c, s, flat = normalization_params(x, method)
         np.testing.assert_allclose(apply_normalization(block_average(x, 16), c, s, flat), direct, atol=1e-12)

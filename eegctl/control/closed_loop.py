@@ -143,8 +143,7 @@ def run_closed_loop(
     xp = np.where(alive[:, None], xp, 0.0)
     u_held = np.zeros((n_paths, n_dim))
     shared_M = bool(np.all(M == M[:1]))
-    M0 = M[0].T if shared_M else None
-    Mt = None if shared_M else np.swapaxes(M, 1, 2)
+    M0, Mt = M[0].T, np.swapaxes(M, 1, 2)  # views: one shared model, or one per path
     k_scalar = float(K[0, 0]) if np.allclose(K, K[0, 0] * np.eye(n_dim)) else None
     KT = K.T
     # feature buffer z = [X_i, X_{i-1}, quadratic, cubic, O_n, Xdes_{i+1} + K e_i]

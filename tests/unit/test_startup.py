@@ -10,6 +10,7 @@ import importlib
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -44,6 +45,13 @@ def test_eegctl_help_loads_no_heavy_library():
 @pytest.mark.parametrize("command", COMMANDS)
 def test_command_help_loads_no_heavy_library(command):
     assert _loaded_after(f"from eegctl.cli.main import main; main([{command!r}, '--help'])") == []
+
+
+def test_info_loads_only_what_reading_a_header_needs():
+    """``eegctl info`` needs the EDF reader (MNE, which brings scipy), nothing of the science."""
+    sample = Path(__file__).resolve().parents[2] / "data" / "chb00_01.edf"
+    loaded = _loaded_after(f"from eegctl.cli.main import main; main(['info', {str(sample)!r}])")
+    assert set(loaded) <= {"mne", "scipy"}, loaded
 
 
 def test_the_check_sees_a_heavy_import():

@@ -118,6 +118,9 @@ def violations(path: Path, own: str, module: str | None = None) -> list[str]:
         if (RANK[own] == 0 and top != "eegctl" and top not in sys.stdlib_module_names
                 and top not in BASE_THIRD_PARTY):
             found.append(f"{path.name} ({own}) imports {top}: a base layer uses only the stdlib and numpy")
+        if mod == "eegctl.cli.main":  # the entry point: commands use eegctl.cli.app
+            found.append(f"{path} ({own}) imports the console script eegctl.cli.main")
+            continue
         if mod == "eegctl":
             if RANK[own] < RANK["pipeline"]:
                 found.append(f"{path} ({own}) imports through eegctl/__init__: import the module itself")
@@ -154,7 +157,8 @@ def test_stubs_name_the_lazy_modules():
 # --- the test of the test: one probe per form of import --------------------------------------
 
 PROBES = {  # source -> what the probe (a module of eegctl.identify) must be caught for
-    "from eegctl.cli.main import app": "eegctl.cli.main (cli)",
+    "from eegctl.cli.main import app": "the console script eegctl.cli.main",
+    "from eegctl.cli.app import app": "eegctl.cli.app (cli)",
     "import mne": "MNE outside eegctl/io",
     "from eegctl.model import NGRC": "eegctl.model (model)",
     "import rich": "rich outside eegctl/cli",
@@ -202,6 +206,9 @@ def test_allowed_imports_pass(tmp_path):
     top = tmp_path / "top.py"
     top.write_text("import eegctl\nfrom eegctl import __version__\n")
     assert violations(top, "pipeline", module="eegctl.pipeline.top") == []  # pipeline and cli may
+    cli = tmp_path / "cmd.py"
+    cli.write_text("from eegctl.cli.app import console\nfrom eegctl.cli.main import main\n")
+    assert len(violations(cli, "cli", module="eegctl.cli.cmd")) == 1  # no cycle with the entry point
 
 
 def test_base_layers_use_only_the_stdlib_and_numpy(tmp_path):

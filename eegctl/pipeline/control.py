@@ -49,20 +49,21 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from eegctl import __version__
-from eegctl.control import InverseController, run_closed_loop
+from eegctl.control import InverseController, run_closed_loop, train_ngrc
 from eegctl.errors import InputError, ModelError, suggest
-from eegctl.evaluate import amplitude_ratio, causal_floor, kde_overlap, rmse, wasserstein_1
+from eegctl.evaluate import clipped_fraction, control_metrics
 from eegctl.identify import format_polynomial
 from eegctl.io import read_info, resolve_channels, write_json_atomic, write_npz_atomic
 from eegctl.io.paths import output_dir
-from eegctl.model import NGRC
 from eegctl.preprocess import prepare_recording
 from eegctl.report.render import read_result_json
+from eegctl.seeds import spawn
 from eegctl.simulate import PolynomialSDE, euler_maruyama
 
 from .config import config_to_dict
@@ -186,92 +187,6 @@ def _load_model(path, channel: str, dt: float, sha: str) -> tuple[dict, list[str
     return entry, warn
 
 
-def _perturbation(law: str, amplitude: float, n: int, rng) -> np.ndarray:
-    if law == "uniform":
-        return rng.uniform(-amplitude, amplitude, (n, 1))
-    return rng.normal(0.0, amplitude, (n, 1))
-
-
-def _train(system, x0, dt, cc, ph, rng_u, rng_w) -> tuple[NGRC, dict, dict]:
-    T, V = ph["train_steps"], ph["validate_steps"]
-    u = _perturbation(cc.perturbation_law, cc.perturbation_amplitude, T + V, rng_u)
-    paths = euler_maruyama(system, np.array([x0]), dt, T + V, u=u, rng=rng_w, bound=BOUND)
-    if paths.diverged_at[0] >= 0:
-        raise ModelError(
-            f"the identified SDE diverged at step {paths.diverged_at[0]} of the perturbed training trajectory "
-            f"(|x| > {BOUND:g}), so no S-NGRC can be trained on it. Identify the channel with another estimator "
-            "or window, or lower --perturbation-amplitude."
-        )
-    X, noise = paths.x[:, 0, :], paths.noise[:, 0, :]
-    model = NGRC(noise_feature=True, constant=True).fit(X[: T + 1], u[: T + 1], noise[: T + 1])
-    seg = slice(T - 1, T + V + 1)
-    pred = model.predict(X[seg], u[seg], noise[seg])[:, 0]
-    pred_c = model.predict(X[seg], u[seg], np.zeros_like(noise[seg]))[:, 0]
-    truth = X[T + 1 :, 0]
-    ngrc = {
-        "ridge_alpha": model.alpha_,
-        "one_step_rmse": float(np.sqrt(np.mean((pred - truth) ** 2))),
-        "one_step_rmse_causal": float(np.sqrt(np.mean((pred_c - truth) ** 2))),
-        "validation_rmse": model.val_rmse_, "train_rmse": model.train_rmse_,
-        "alpha_grid": [float(model.alphas_.min()), float(model.alphas_.max()), int(model.alphas_.size)],
-        "alpha_at_grid_bottom": bool(model.alpha_ == model.alphas_.min()),
-        "W_u": float(model.W_u_[0, 0]), "W_u_exact": dt, "W_n": float(model.W_n_[0, 0]), "W_n_exact": 1.0,
-        "n_features": int(model.n_features_), "features": model.feature_names(["x"]),
-        "train_steps": T, "validate_steps": V,
-    }
-    arrays = {"train_x": X[:, 0], "train_u": u[:, 0], "train_noise": noise[:, 0], "pred_b": pred, "pred_b_causal": pred_c}
-    return model, ngrc, arrays
-
-
-def _finite_len(x: np.ndarray, diverged_at: int) -> int:
-    return x.shape[0] if diverged_at < 0 else int(diverged_at)
-
-
-def _control_metrics(res, unc, x_des, cc) -> tuple[dict, dict]:
-    x, u, e = res.x[:, 0, 0], res.u[:, 0, 0], res.e[:, 0, 0]
-    xu = unc.x[:, 0, 0]
-    d_at, du_at = int(res.diverged_at[0]), int(unc.diverged_at[0])
-    n = _finite_len(x, d_at)
-    nu = _finite_len(xu, du_at)
-    m = min(n, nu)
-    if n < 2:
-        raise ModelError(f"the controlled plant diverged at the first step of Phase C (|x| > {BOUND:g}); no metric "
-                         "can be computed. Lower --gain, set --u-max, or use another model.")
-    floor = float(causal_floor(res.noise[: n - 1, 0, :], cc.gain)["total"])
-    ctl_rmse = float(rmse(e[:n, None])["total"])
-    ov, bw = kde_overlap(x[1:n], x_des[1:n])
-    ov_u, _ = kde_overlap(xu[1:nu], x_des[1:nu])
-    uu = u[: n - 1]
-    metrics = {
-        "rmse": ctl_rmse,
-        "uncontrolled_rmse": float(rmse((xu[:nu] - x_des[:nu])[:, None])["total"]),
-        "causal_floor": floor if cc.noise_mode == "causal" else None,
-        "causal_floor_reference": floor,
-        "rmse_over_floor": ctl_rmse / floor if floor > 0 else None,
-        "amplitude_ratio": float(amplitude_ratio(x[1:m, None], xu[1:m, None])[0]),
-        "std_controlled": float(np.std(x[1:n])), "std_uncontrolled": float(np.std(xu[1:nu])),
-        "std_target": float(np.std(x_des[1:])),
-        "wasserstein": wasserstein_1(x[1:n], x_des[1:n]),
-        "kde_overlap": ov, "kde_bandwidth": bw,
-        "uncontrolled_wasserstein": wasserstein_1(xu[1:nu], x_des[1:nu]), "uncontrolled_kde_overlap": ov_u,
-        "max_abs_u": float(np.max(np.abs(uu))), "rms_u": float(np.sqrt(np.mean(uu**2))),
-        "u_max": cc.u_max, "saturated": int(res.n_saturated[0]), "n_updates": int(res.n_updates[0]),
-        "n_steps": int(res.u.shape[0]), "steps_evaluated": n - 1,
-        "diverged": d_at >= 0, "diverged_at": d_at if d_at >= 0 else None,
-        "uncontrolled_diverged_at": du_at if du_at >= 0 else None,
-        "gain": cc.gain, "trigger": cc.trigger,
-    }
-    arrays = {"ctrl_x": x[:n], "ctrl_u": uu, "ctrl_e": e[:n], "ctrl_noise": res.noise[: n - 1, 0, 0],
-              "unc_x": xu[:nu], "x_des": x_des}
-    return metrics, arrays
-
-
-def _clipped_fraction(system: PolynomialSDE, *series) -> float:
-    allx = np.concatenate([np.ravel(s) for s in series])
-    allx = allx[np.isfinite(allx)]
-    return float(np.mean(system.clipped(allx))) if allx.size else 0.0
-
-
 def run_control(
     recording: str | os.PathLike,
     channel: str,
@@ -344,7 +259,7 @@ def run_control(
         raise InputError(f"channel {name} is {'flat' if prep.flat[name] else 'not finite'} in the analysis window: "
                          "nothing to control. Pick another channel.")
     sha = file_sha256(info.path)
-    seeds = np.random.SeedSequence(cfg.seed).spawn(4)
+    rngs = spawn(cfg.seed, 4)
     warnings: list[str] = []
     if model is not None:
         entry, w = _load_model(model, name, dt, sha)
@@ -366,21 +281,27 @@ def run_control(
     system = PolynomialSDE(entry["drift"]["coef"], entry["diffusion"]["coef"])
     L = ph["target_samples"]
     rest, data = x[:L], x[L:]
-    ngrc_model, ngrc, arrays = _train(system, data[0], dt, cc, ph, np.random.default_rng(seeds[1]), np.random.default_rng(seeds[2]))
-    controller = InverseController.from_models(ngrc_model, gain=cc.gain, noise_mode=cc.noise_mode,
+    trained = train_ngrc(system, data[0], dt, train_steps=ph["train_steps"], validate_steps=ph["validate_steps"],
+                         law=cc.perturbation_law, amplitude=cc.perturbation_amplitude, rng_u=rngs[1], rng_w=rngs[2],
+                         bound=BOUND)
+    ngrc = asdict(trained.summary)
+    arrays = {"train_x": trained.x, "train_u": trained.u, "train_noise": trained.noise, "pred_b": trained.pred,
+              "pred_b_causal": trained.pred_causal}
+    controller = InverseController.from_models(trained.model, gain=cc.gain, noise_mode=cc.noise_mode,
                                                trigger=cc.trigger, u_max=cc.u_max)
     if progress:
         progress(2, 4)
     t0, n = ph["control_start"], ph["control_steps"]
     x_des = rest[(t0 + np.arange(n + 1)) % L]
-    dw = np.random.default_rng(seeds[3]).standard_normal((n, 1, 1)) * np.sqrt(dt)
+    dw = rngs[3].standard_normal((n, 1, 1)) * np.sqrt(dt)
     res = run_closed_loop(controller, system, data[t0 : t0 + 1, None], data[t0 - 1 : t0, None], x_des[:, None], dt, dw, bound=BOUND)
     unc = euler_maruyama(system, data[t0 : t0 + 1], dt, n, dw=dw, bound=BOUND)
-    metrics, ctrl_arrays = _control_metrics(res, unc, x_des, cc)
-    arrays.update(ctrl_arrays)
+    evaluation = control_metrics(res, unc, x_des, gain=cc.gain, trigger=cc.trigger, u_max=cc.u_max, bound=BOUND)
+    metrics = asdict(evaluation.metrics)
+    arrays.update(evaluation.series)
     if progress:
         progress(3, 4)
-    clipped = _clipped_fraction(system, arrays["train_x"], arrays["ctrl_x"], arrays["unc_x"])
+    clipped = clipped_fraction(system, arrays["train_x"], arrays["ctrl_x"], arrays["unc_x"])
     if cc.noise_mode == "oracle":
         warnings.append("Oracle mode: the controller was given the exact noise the plant was about to apply. This is an "
                         "idealization possible only in simulation; no device can run it. Use --noise-mode causal for "

@@ -149,3 +149,56 @@ def test_one_dimensional_plant():
     res = run_closed_loop(InverseController.from_models(model, noise_mode="oracle"), system, start, start, x_des, DT, dw)
     assert res.x.shape == (301, 4, 1)
     assert np.max(np.abs(res.e[1:])) < 1e-9
+
+
+@pytest.mark.parametrize("law", ["uniform", "gaussian"])
+@pytest.mark.parametrize(("n", "hold", "n_dim"), [(7, 1, 1), (10, 3, 2), (9, 3, 2)])
+def test_perturbation_draws_once_per_hold(law, n, hold, n_dim):
+    from eegctl.control import perturbation
+
+    u = perturbation(law, 2.0, n, np.random.default_rng(4), n_dim=n_dim, hold=hold)
+    rng = np.random.default_rng(4)
+    n_draw = -(-n // hold)
+    v = rng.uniform(-2.0, 2.0, (n_draw, n_dim)) if law == "uniform" else rng.normal(0.0, 2.0, (n_draw, n_dim))
+    assert u.shape == (n, n_dim)
+    np.testing.assert_array_equal(u, np.repeat(v, hold, axis=0)[:n])
+    if law == "uniform":
+        assert np.all(np.abs(u) <= 2.0)
+    with pytest.raises(ValueError, match="law"):
+        perturbation("cauchy", 1.0, n, np.random.default_rng(0))
+
+
+def test_train_ngrc_is_exact_on_a_polynomial_plant():
+    from eegctl.control import train_ngrc
+
+    system = PolynomialSDE((0.1, -3.0, 0.0, -1.0), (0.02,))
+    tr = train_ngrc(system, 0.2, DT, train_steps=200, validate_steps=50, law="uniform", amplitude=2.0,
+                    rng_u=np.random.default_rng(1), rng_w=np.random.default_rng(2), bound=1e3)
+    s = tr.summary
+    assert tr.x.shape == (251,) and tr.u.shape == tr.noise.shape == (250,) and tr.pred.shape == (50,)
+    assert s.one_step_rmse <= 1e-8 < s.one_step_rmse_causal  # the true noise feature makes it exact
+    assert s.W_u == pytest.approx(s.W_u_exact, rel=1e-6) and s.W_n == pytest.approx(1.0, rel=1e-6)
+    assert s.n_features == NGRC.expected_n_features(1, constant=True) == len(s.features)
+    with pytest.raises(ModelError, match="diverged at step"):
+        train_ngrc(PolynomialSDE((0.0, 50.0), (0.02,)), 0.5, DT, train_steps=200, validate_steps=50, law="uniform",
+                   amplitude=1.0, rng_u=np.random.default_rng(1), rng_w=np.random.default_rng(2), bound=1e3)
+
+
+def test_control_metrics_oracle():
+    from eegctl.evaluate import control_metrics
+
+    system = PolynomialSDE((0.0, -3.0, 0.0, -1.0), (0.02,))
+    model = _fit(system, amp=2.0)
+    rng = np.random.default_rng(2)
+    dw = rng.standard_normal((300, 1, 1)) * np.sqrt(DT)
+    x_des = 0.3 * np.sin(np.arange(301) * DT * 3)
+    start = np.full((1, 1), 0.2)
+    res = run_closed_loop(InverseController.from_models(model, noise_mode="oracle"), system, start, start,
+                          x_des[:, None, None].reshape(301, 1), DT, dw)
+    unc = euler_maruyama(system, start[0], DT, 300, dw=dw)
+    ev = control_metrics(res, unc, x_des, gain=0.0, trigger=0.0, u_max=np.inf, bound=1e3)
+    m = ev.metrics
+    assert m.noise_mode == "oracle" and m.causal_floor is None and m.causal_floor_reference > 0
+    assert m.rmse < 1e-9 < m.uncontrolled_rmse and m.u_max is None and not m.diverged
+    assert m.n_steps == m.steps_evaluated == m.n_updates == 300
+    assert ev.series["ctrl_x"].shape == (301,) and ev.series["ctrl_u"].shape == (300,)

@@ -319,9 +319,7 @@ def from_json(cls: type[T], data: Any, where: str = "") -> T:
         text = f"{exc.path or 'the result'} {exc.message}"
         prefix = f"{where}: " if where else ""
         end = "" if text.endswith((".", "?")) else "."
-        raise InputError(
-            f"{prefix}{text}{end} The file may be damaged or edited by hand; re-run the command that wrote it."
-        ) from None
+        raise InputError(f"{prefix}{text}{end}") from None
 
 
 # --------------------------------------------------------------------------- registry
@@ -426,7 +424,10 @@ def load(path: str | os.PathLike[str]) -> Any:
             f"(it reads {'1 and ' if upgrade_v1 else ''}{SCHEMA_VERSION}); "
             "re-run the command with this eegctl, or use the eegctl that wrote it."
         )
-    return from_json(cls, data, where=str(p))
+    try:
+        return from_json(cls, data, where=str(p))
+    except InputError as exc:
+        raise InputError(f"{exc} The file may be damaged or edited by hand; re-run the command that wrote it.") from None
 
 
 def load_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:

@@ -1,0 +1,194 @@
+"""The three phases of a control run laid out on an analysis window (METHOD.md section 6).
+
+The window (paper: 1500 samples, onset at 600) is split into the *resting block*
+``window[:target_samples]`` (paper: 500), the target, and the *seizure-state data*
+``D = window[target_samples:]``, on whose sample index j the phases lie: Phase A
+``[0, train_steps)``, Phase B ``[train_steps, train_steps + validate_steps)``, Phase C
+``[control_start, control_start + control_steps]``. When the window cannot hold them, every
+length is scaled by one factor (with a warning); below :data:`MIN_STEPS` the recording is too
+short.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+import numpy as np
+
+from eegctl.errors import InputError
+from eegctl.model import NGRC
+from eegctl.simulate import PolynomialSDE, SDEPaths, euler_maruyama
+
+from .closed_loop import ControlResult, run_closed_loop
+from .inverse import InverseController
+
+__all__ = ["MIN_STEPS", "PhaseC", "PhasePlan", "PhaseSettings", "plan_phases", "run_phase_c"]
+
+MIN_STEPS = {"train_steps": 40, "validate_steps": 20, "control_steps": 20, "target_samples": 40}
+"""Shortest phases after scaling; below these a recording is too short (InputError)."""
+
+
+class PhaseSettings(Protocol):
+    """The configured phase lengths (:class:`eegctl.pipeline.eeg_config.ControlConfig`)."""
+
+    @property
+    def target_samples(self) -> int: ...
+    @property
+    def train_steps(self) -> int: ...
+    @property
+    def validate_steps(self) -> int: ...
+    @property
+    def control_start(self) -> int: ...
+    @property
+    def control_steps(self) -> int: ...
+
+
+@dataclass(frozen=True)
+class PhasePlan:
+    """Phase lengths in samples / steps (possibly scaled to fit the window).
+
+    Attributes
+    ----------
+    target_samples : int
+        Resting block at the start of the window (the target).
+    train_steps, validate_steps : int
+        Phase A and Phase B lengths.
+    control_start : int
+        First Phase C sample of the seizure-state data.
+    control_steps : int
+        Phase C length (never 0 here: "to the end of the seizure" is resolved).
+    scale : float
+        Factor applied to every configured length (1: as configured).
+    """
+
+    target_samples: int
+    train_steps: int
+    validate_steps: int
+    control_start: int
+    control_steps: int
+    scale: float
+
+
+def plan_phases(
+    cc: PhaseSettings, n_window: int, onset: int, seizure_stop: int | None
+) -> tuple[PhasePlan, list[str]]:
+    """Phase lengths for a window of ``n_window`` samples with the onset at sample ``onset``.
+
+    ``seizure_stop`` is the window sample where the seizure ends (None: unknown), used when
+    ``cc.control_steps`` is 0 (control to the end of the seizure). Returns the plan and the
+    warnings to show.
+
+    Raises
+    ------
+    InputError
+        A phase would be shorter than :data:`MIN_STEPS`.
+    """
+    steps = cc.control_steps if cc.control_steps > 0 else MIN_STEPS["control_steps"]
+    need = cc.target_samples + cc.control_start + steps + 1
+    scale = min(1.0, onset / cc.target_samples, n_window / need)
+    warnings: list[str] = []
+    plan = PhasePlan(cc.target_samples, cc.train_steps, cc.validate_steps, cc.control_start, cc.control_steps, scale)
+    if scale < 1.0:
+        plan = PhasePlan(*(int(np.floor(v * scale)) for v in (cc.target_samples, cc.train_steps, cc.validate_steps,
+                                                                cc.control_start, cc.control_steps)), scale=scale)
+        if cc.control_steps == 0:
+            plan = replace(plan, control_steps=0)
+        warnings.append(
+            f"The window holds {n_window} samples with the onset at sample {onset}; the configured phases "
+            f"(resting block {cc.target_samples}, Phase C from {cc.control_start} + {steps} steps of the seizure-state "
+            f"data) do not fit, so every phase was scaled by {scale:.3f}: resting block {plan.target_samples}, "
+            f"Phase A {plan.train_steps}, Phase B {plan.validate_steps}, Phase C from "
+            f"{plan.control_start} for {plan.control_steps or 'the rest of the'} steps."
+        )
+    d_len = n_window - plan.target_samples
+    n_steps = plan.control_steps
+    if n_steps == 0:
+        stop = seizure_stop if seizure_stop is not None else n_window - 1
+        n_steps = min(stop, n_window - 1) - plan.target_samples - plan.control_start
+    plan = replace(plan, control_steps=min(n_steps, d_len - 1 - plan.control_start))
+    for key, low in MIN_STEPS.items():
+        if getattr(plan, key) < low:
+            raise InputError(
+                f"the recording is too short for the control phases: {key} would be {getattr(plan, key)} "
+                f"(window of {n_window} samples, onset at sample {onset}); at least {low} are needed "
+                f"(minimums: {', '.join(f'{k} {v}' for k, v in MIN_STEPS.items())}). Use a longer recording, "
+                "a later --onset, or shorter phases (--control-steps, pipeline [control] settings)."
+            )
+    start_w = plan.target_samples + plan.control_start
+    if start_w < onset:
+        warnings.append(f"Phase C starts at window sample {start_w}, before the seizure onset (sample {onset}): "
+                        "it starts from pre-ictal data.")
+    if seizure_stop is not None and start_w + plan.control_steps > seizure_stop:
+        warnings.append(f"Phase C runs past the end of the seizure (window sample {seizure_stop}).")
+    return plan, warnings
+
+
+@dataclass(frozen=True)
+class PhaseC:
+    """Phase C: the controlled run, the uncontrolled baseline and the target.
+
+    Attributes
+    ----------
+    controlled : eegctl.control.ControlResult
+        The closed-loop run (one path).
+    uncontrolled : SDEPaths
+        The same plant from the same start with the same Wiener increments, no control.
+    x_des : ndarray, shape (control_steps + 1,)
+        The desired states (from the resting block).
+    """
+
+    controlled: ControlResult
+    uncontrolled: SDEPaths
+    x_des: np.ndarray
+
+
+def run_phase_c(
+    model: NGRC,
+    system: PolynomialSDE,
+    window: np.ndarray,
+    plan: PhasePlan,
+    dt: float,
+    *,
+    gain: float,
+    noise_mode: str,
+    trigger: float,
+    u_max: float,
+    rng: np.random.Generator,
+    bound: float,
+) -> PhaseC:
+    """Control the plant from the seizure state toward the resting block (module docstring).
+
+    Parameters
+    ----------
+    model : NGRC
+        The trained S-NGRC (:func:`eegctl.control.train_ngrc`).
+    system : PolynomialSDE
+        The plant.
+    window : ndarray, shape (n_window,)
+        The analysis window: resting block ``window[:plan.target_samples]``, then the
+        seizure-state data.
+    plan : PhasePlan
+    dt : float
+        Time step, s.
+    gain, noise_mode, trigger, u_max
+        The controller (:meth:`InverseController.from_models`).
+    rng : numpy.random.Generator
+        Source of the Wiener increments, shared by both runs.
+    bound : float
+        ``|x|`` beyond this counts as divergence.
+
+    Raises
+    ------
+    ModelError
+        Ill-conditioned W_u (training perturbation too weak).
+    """
+    L, t0, n = plan.target_samples, plan.control_start, plan.control_steps
+    rest, data = window[:L], window[L:]
+    controller = InverseController.from_models(model, gain=gain, noise_mode=noise_mode, trigger=trigger, u_max=u_max)
+    x_des = rest[(t0 + np.arange(n + 1)) % L]
+    dw = rng.standard_normal((n, 1, 1)) * np.sqrt(dt)
+    res = run_closed_loop(controller, system, data[t0 : t0 + 1, None], data[t0 - 1 : t0, None], x_des[:, None], dt, dw,
+                          bound=bound)
+    unc = euler_maruyama(system, data[t0 : t0 + 1], dt, n, dw=dw, bound=bound)
+    return PhaseC(controlled=res, uncontrolled=unc, x_des=x_des)

@@ -1,0 +1,168 @@
+"""The typed result of ``eegctl control`` (one channel: identified SDE -> S-NGRC -> control).
+
+``ControlResult`` holds the model used (:class:`ModelUsed`), the S-NGRC training
+(:class:`eegctl.control.NGRCTraining`), the control metrics with the noise mode and the causal
+floor (:class:`eegctl.evaluate.ControlMetrics`), the phase layout (:class:`Phases`), the
+warnings, and the paper's reported figures kept apart (:class:`PaperFigures`, for comparison
+only, never results of the run). Saved and loaded by :mod:`eegctl.results.base`; version-1
+files (eegctl 0.1 dicts) are read through :func:`upgrade_v1`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from eegctl.control import NGRCTraining
+from eegctl.control.phases import PhasePlan
+from eegctl.evaluate import ControlMetrics
+from eegctl.io import Seizure
+from eegctl.preprocess import Window
+from eegctl.simulate import PolynomialSDE
+
+from .base import SCHEMA_VERSION, InputInfo, Provenance, register
+
+__all__ = ["ControlResult", "ModelUsed", "PaperFigures", "Phases", "PAPER_FIGURES", "upgrade_v1"]
+
+
+@dataclass(frozen=True)
+class ModelUsed:
+    """The plant of a control run: the identified SDE ``dX = f(X) dt + g(X) dW``.
+
+    Attributes
+    ----------
+    source : str
+        Where it came from (the identify result.json, or "identified in this run ...").
+    drift_coef, diffusion_coef : list of float
+        Polynomial coefficients of f and g^2 in ``basis`` order (constant first).
+    basis : list of str or None
+        Names of the polynomial terms.
+    equations : list of str
+        f(x) and g^2(x) written out.
+    estimator : str or None
+        The Kramers-Moyal estimator that fitted it.
+    verdict : str or None
+        Its diagnostics' verdict ("usable", "collapses", "blows up", ...);
+        ``diagnostics_messages`` the messages behind it.
+    clipped_fraction : float
+        Fraction of the simulated states at which g^2 < 0 was clipped to 0.
+    """
+
+    source: str
+    drift_coef: list[float]
+    diffusion_coef: list[float]
+    basis: list[str] | None
+    equations: list[str]
+    estimator: str | None
+    verdict: str | None
+    diagnostics_messages: list[str]
+    clipped_fraction: float
+
+    def sde(self) -> PolynomialSDE:
+        """The plant as a simulatable system (g^2 clipped at 0)."""
+        return PolynomialSDE(self.drift_coef, self.diffusion_coef)
+
+
+@dataclass(frozen=True)
+class Phases(PhasePlan):
+    """The phase layout (:class:`PhasePlan`) on the analysis window, and the window itself.
+
+    Attributes
+    ----------
+    dt : float
+        Time step, s.
+    window_samples : int
+        Samples in the analysis window; ``onset_index`` the seizure onset's sample in it,
+        ``seizure_stop_index`` the seizure end's (None: unknown).
+    data_offset : int
+        Window sample of the seizure-state data's sample 0 (= ``target_samples``).
+    window_start_s : float
+        Start of the window in the recording, s; ``window`` the window, ``seizures`` the
+        known seizures of the recording.
+    """
+
+    dt: float
+    window_samples: int
+    onset_index: int
+    seizure_stop_index: int | None
+    data_offset: int
+    window_start_s: float
+    window: Window
+    seizures: list[Seizure]
+
+
+@dataclass(frozen=True)
+class PaperFigures:
+    """What Cheng, Gao, Duan 2025 report for their EEG channel (comparison only)."""
+
+    ridge_alpha: float
+    one_step_rmse: float
+    control_rmse: float
+    note: str
+
+
+PAPER_FIGURES = PaperFigures(
+    ridge_alpha=0.1931, one_step_rmse=0.1331, control_rmse=0.0752,
+    note="reported by Cheng, Gao, Duan 2025 (arXiv 2505.09327) for their EEG channel; for comparison "
+         "only, never used as results of this run",
+)
+
+
+@dataclass(frozen=True)
+class ControlResult:
+    """Simulated closed-loop seizure suppression on one channel (``eegctl control``).
+
+    Attributes
+    ----------
+    channel : str
+        The controlled channel.
+    model : ModelUsed
+        The plant.
+    ngrc : NGRCTraining
+        S-NGRC training on the perturbed trajectory (Phase A) and its one-step test (Phase B).
+    control : ControlMetrics
+        Phase C metrics (with the noise mode and the causal floor).
+    phases : Phases
+        The phase layout on the analysis window.
+    warnings : list of str
+        What the reader must know about this run.
+    paper : PaperFigures
+        The paper's reported figures, for comparison only.
+    """
+
+    KIND: ClassVar[str] = "control"
+    schema_version: int
+    eegctl_version: str
+    config: dict[str, Any]
+    input: InputInfo | None
+    provenance: Provenance
+    channel: str
+    model: ModelUsed
+    ngrc: NGRCTraining
+    control: ControlMetrics
+    phases: Phases
+    warnings: list[str] = field(default_factory=list)
+    paper: PaperFigures = PAPER_FIGURES
+
+    @property
+    def noise_mode(self) -> str:
+        """"causal" or "oracle" (the controller's knowledge of the coming noise)."""
+        return self.control.noise_mode
+
+
+def upgrade_v1(data: dict[str, Any]) -> dict[str, Any]:
+    """A version-1 control ``result.json`` (eegctl 0.1) in the version-2 layout.
+
+    Version 1 kept ``noise_mode`` at the top (now in ``control``) and the ridge grid as
+    ``ngrc.alpha_grid = [min, max, size]`` (now ``alpha_min``, ``alpha_max``, ``n_alphas``).
+    """
+    out = dict(data)
+    out["schema_version"] = SCHEMA_VERSION
+    out["control"] = {"noise_mode": out.pop("noise_mode"), **data["control"]}
+    ngrc = dict(data["ngrc"])
+    lo, hi, n = ngrc.pop("alpha_grid")
+    out["ngrc"] = {**ngrc, "alpha_min": lo, "alpha_max": hi, "n_alphas": n}
+    return out
+
+
+register(ControlResult, upgrade_v1)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
-import json
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.table import Table
 
 from eegctl.cli.common import command_line, progress_bar
+
+if TYPE_CHECKING:
+    from eegctl.pipeline.validate import ValidateRun
 
 
 class Case(StrEnum):
@@ -25,38 +28,35 @@ class ValidateNoiseMode(StrEnum):
     both = "both"
 
 
-def _fmt(v, spec: str = ".4g") -> str:
+def _fmt(v: float | None, spec: str = ".4g") -> str:
     return "-" if v is None else format(v, spec)
 
 
-def _print_summary(result_json: Path) -> None:
+def _print_summary(run: ValidateRun) -> None:
     from eegctl.cli.main import console
 
-    result = json.loads(result_json.read_text(encoding="utf-8"))
     table = Table(title="Van der Pol validation (RMSE over the controlled states, mean ± std over seeds)")
     for col in ("case", "setting", "model", "mode", "RMSE", "causal floor", "paper", "diverged"):
         table.add_column(col, justify="right" if col in ("RMSE", "causal floor", "paper", "diverged") else "left")
-    for case, entries in result["cases"].items():
-        for e in entries:
-            p = e["params"]
-            setting = f"s1={p['s1']:g} s2={p['s2']:g} eps={p['eps']:g}"
-            for model, modes in e["models"].items():
-                for mode, st in modes.items():
-                    r = st["rmse"]["total"]
-                    rm = "-" if r["mean"] is None else f"{r['mean']:.4g} ± {r['std']:.2g}"
-                    floor = _fmt(e["causal_floor"]) if mode == "causal" else "-"
-                    paper = _fmt(e.get("paper")) if model == "sngrc" else "-"
-                    div = f"{st['diverged']}/{p['n_seeds']}"
-                    if st["diverged_at"]:
-                        div += f" (steps {', '.join(map(str, st['diverged_at']))})"
-                    label = "S-NGRC" if model == "sngrc" else "NG-RC"
-                    table.add_row(case, setting, label, mode, rm, floor, paper, div)
+    for case, e in run.result.settings():
+        p = e.params
+        setting = f"s1={p.s1:g} s2={p.s2:g} eps={p.eps:g}"
+        for model, modes in e.models.items():
+            for mode, st in modes.items():
+                r = st.rmse.total
+                rm = "-" if r.mean is None else f"{r.mean:.4g} ± {r.std:.2g}"
+                floor = _fmt(e.causal_floor) if mode == "causal" else "-"
+                paper = _fmt(e.paper_rmse) if model == "sngrc" else "-"
+                div = f"{st.diverged}/{p.n_seeds}"
+                if st.diverged_at:
+                    div += f" (steps {', '.join(map(str, st.diverged_at))})"
+                label = "S-NGRC" if model == "sngrc" else "NG-RC"
+                table.add_row(case, setting, label, mode, rm, floor, paper, div)
     console.print(table)
     console.print("'paper' = the value the paper reports (not our result).", highlight=False)
-    report = result_json.parent / "report.html"
-    console.print(f"result: {result_json}", highlight=False)
-    if report.exists():
-        console.print(f"report: {report}", highlight=False)
+    console.print(f"result: {run.result_path}", highlight=False)
+    if run.report_path is not None:
+        console.print(f"report: {run.report_path}", highlight=False)
 
 
 def validate(
@@ -80,11 +80,11 @@ def validate(
 
     names = [c.value for c in cases] if cases else None
     with progress_bar("validating") as update:
-        path = run_validate(
+        run = run_validate(
             names, seeds=seeds, noise_mode=noise_mode.value, gain=gain, dt=dt, out_dir=out,
             progress=update, command_line=command_line(), workers=workers,
         )
-    _print_summary(path)
+    _print_summary(run)
 
 
 def run(
@@ -101,9 +101,9 @@ def run(
     from eegctl.pipeline.validate import run_pipeline
 
     with progress_bar("running pipeline") as update:
-        path = run_pipeline(pipeline, list(set_ or []), out_dir=out, progress=update,
+        run_ = run_pipeline(pipeline, list(set_ or []), out_dir=out, progress=update,
                             command_line=command_line())
-    _print_summary(path)
+    _print_summary(run_)
 
 
 def register(app: typer.Typer) -> None:

@@ -1,7 +1,8 @@
-"""Configuration of the Van der Pol validation pipeline (METHOD.md section 5).
+"""Settings of the Van der Pol validation of S-NGRC control (METHOD.md section 5).
 
-Frozen dataclasses holding every setting with its default (documented in ``pipelines/vdp.toml``),
-the case names, and the paper's reported values (labelled as such, never used as results).
+Frozen dataclasses holding every science setting with its default (documented in
+``pipelines/vdp.toml``); :mod:`eegctl.pipeline.validate_config` adds the case names, the
+execution settings and the paper's reported values.
 """
 
 from __future__ import annotations
@@ -9,13 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
-import numpy as np
-
-from eegctl.options import VALIDATION_CASES
-
 __all__ = [
-    "CASES",
-    "PAPER",
     "SystemSection",
     "SweepSection",
     "DataSection",
@@ -23,28 +18,7 @@ __all__ = [
     "ModelSection",
     "ControlSection",
     "VdPConfig",
-    "ExecutionConfig",
-    "seed_sequences",
 ]
-
-CASES = VALIDATION_CASES
-
-#: The paper's reported values (Cheng, Gao, Duan 2025), labelled as such, never results.
-PAPER: dict[str, dict] = {
-    "low-noise": {
-        "rmse": 0.1654,
-        "ridge_alpha": 7.7426e-7,
-        "one_step_rmse": 2.2412e-6,
-        "note": "u at the three switches (12.82, 25.77), (-45.54, 77.73), (59.33, 24.76)",
-    },
-    "ngrc-vs-sngrc": {
-        "rmse": 0.3632,
-        "ngrc_diverged_at": 302,
-        "note": "NG-RC diverges at control step 302; S-NGRC u within [-160, 160]",
-    },
-    "robustness": {"rmse": None, "note": "heatmaps only; at eps = 0.1, sigma = 2 the y RMSE > 1.0"},
-    "multiplicative": {"rmse": 0.2359, "note": "worst on the 1.2x segment [700, 1100]"},
-}
 
 
 @dataclass(frozen=True)
@@ -123,7 +97,8 @@ class VdPConfig:
     """One Van der Pol validation case (science settings only).
 
     ``dt`` in seconds; ``seed`` is the base seed (seed j of ``n_seeds`` is
-    ``numpy.random.SeedSequence(seed).spawn(n_seeds)[j]``, fixed before any result was seen).
+    ``eegctl.seeds.spawn(seed, n_seeds)[j]``, i.e. ``SeedSequence(seed).spawn(n_seeds)[j]``,
+    fixed before any result was seen).
     """
 
     name: str = "vdp"
@@ -163,7 +138,7 @@ class VdPConfig:
             )
         if not c.noise_modes:
             raise ConfigError("control.noise_modes must name at least one of 'oracle', 'causal'.")
-        from eegctl.control import check_gain
+        from .inverse import check_gain
 
         check_gain(c.gain, 2)
         if not (c.u_max > 0) or not (c.trigger >= 0) or not (c.bound > 0):
@@ -186,16 +161,3 @@ class VdPConfig:
                 replace(self.system, s1=s, s2=s, eps=e) for s in self.sweep.sigma for e in self.sweep.eps
             ]
         return [self.system]
-
-
-@dataclass(frozen=True)
-class ExecutionConfig:
-    """Execution settings (do not change results): output folder, worker count."""
-
-    out_dir: str = "reports"
-    workers: int = 1
-
-
-def seed_sequences(cfg: VdPConfig) -> list[np.random.SeedSequence]:
-    """Seed j of the case: ``SeedSequence(cfg.seed).spawn(cfg.n_seeds)[j]``."""
-    return np.random.SeedSequence(cfg.seed).spawn(cfg.n_seeds)

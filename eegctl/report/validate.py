@@ -1,15 +1,22 @@
-"""Report of ``eegctl validate`` / ``eegctl run``: rendered from result.json + arrays.npz only."""
+"""Report of ``eegctl validate`` / ``eegctl run``: rendered from the saved result alone.
+
+The result is a :class:`~eegctl.results.validate.ValidateResult` (from the run, or loaded
+from ``result.json``, version 1 or 2) and its ``arrays.npz``.
+"""
 
 from __future__ import annotations
 
-import json
+import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-import pandas as pd
 
+from eegctl.evaluate.vdp import ModeStats
 from eegctl.report.html import Report
 from eegctl.report.style import PALETTE, figure
+from eegctl.results.validate import SettingParams, SettingResult, ValidateResult
 
 __all__ = ["render_validate"]
 
@@ -23,12 +30,8 @@ def _finite_rows(a: np.ndarray) -> np.ndarray:
     return a[: int(np.argmax(bad))] if bad.any() else a
 
 
-def _mean(st: dict, key: str = "total"):
-    return st["rmse"][key]["mean"]
-
-
-def _fmt(v, spec=".4g") -> str:
-    return "n/a" if v is None else format(v, spec)
+def _mean(st: ModeStats | None, key: str = "total") -> float | None:
+    return None if st is None else getattr(st.rmse, key).mean
 
 
 def _phase(sec, arr, case, dt):
@@ -71,13 +74,13 @@ def _onestep(sec, arr, case):
                caption="Floored at 1e-17 for the log scale; S-NGRC with the exact noise feature is exact to rounding.")
 
 
-def _control(sec, arr, case, dt, params, mode):
+def _control(sec, arr, case, dt, params: SettingParams, mode):
     key = f"{case}__ctrl_sngrc_{mode}"
     if f"{key}_x" not in arr:
         return
     x, u, e = arr[f"{key}_x"], arr[f"{key}_u"], arr[f"{key}_e"]
     des = arr[f"{case}__x_des"]
-    t0 = params["control_start"]
+    t0 = params.control_start
     n = _finite_rows(x).shape[0]
     t = (t0 + np.arange(x.shape[0])) * dt
     fig, ax = figure(4, 1, sharex=True, figsize=(9.0, 8.0))
@@ -94,15 +97,15 @@ def _control(sec, arr, case, dt, params, mode):
     ax[2].legend(fontsize=7)
     ax[3].legend(fontsize=7)
     for a in ax:
-        for s in params["switches"]:
+        for s in params.switches:
             a.axvline(s * dt, color="grey", ls="--", lw=0.8)
-    ax[0].set_title(f"Control of case {case}: S-NGRC, noise mode {mode}, k = {params['gain']}")
+    ax[0].set_title(f"Control of case {case}: S-NGRC, noise mode {mode}, k = {params.gain}")
     sec.figure(fig, alt=f"Time series of x, y, control u and error e under S-NGRC {mode} control "
                f"for case {case}; dashed lines mark the switch times.",
                caption="Dashed vertical lines: desired-trajectory switches (unknown to the controller).")
 
 
-def _divergence(sec, arr, case, dt, params):
+def _divergence(sec, arr, case, dt):
     if f"{case}__ngrc_div_x" not in arr:
         sec.text("NG-RC did not diverge in any seed of this setting.")
         return
@@ -131,15 +134,16 @@ def _divergence(sec, arr, case, dt, params):
                caption="Dotted line: the step at which NG-RC left the divergence bound.")
 
 
-def _robustness(rep, entries):
+def _robustness(rep, entries: list[SettingResult]) -> None:
+    import pandas as pd
+
     rows = []
     for e in entries:
-        st = e["models"]["sngrc"].get("causal")
+        st = e.models["sngrc"].get("causal")
         if st is None:
             return
-        p = e["params"]
-        rows.append({"sigma": p["s1"], "eps": p["eps"], "total": _mean(st), "x": _mean(st, "x"),
-                     "y": _mean(st, "y"), "floor": e["causal_floor"]})
+        rows.append({"sigma": e.params.s1, "eps": e.params.eps, "total": _mean(st), "x": _mean(st, "x"),
+                     "y": _mean(st, "y"), "floor": e.causal_floor})
     df = pd.DataFrame(rows)
     sec = rep.section("Robustness over noise level and time-scale ratio")
     sigmas, epss = sorted(df.sigma.unique()), sorted(df.eps.unique(), reverse=True)
@@ -168,44 +172,41 @@ def _robustness(rep, entries):
     sec.csv_export("robustness", df, "S-NGRC causal RMSE per (sigma, eps) cell")
 
 
-def _table_rows(result) -> list[dict]:
+def _table_rows(result: ValidateResult) -> list[dict[str, Any]]:
     rows = []
-    for case, entries in result["cases"].items():
-        for e in entries:
-            p = e["params"]
-            m = e["models"]
-            orc = m["sngrc"].get("oracle")
-            cau = m["sngrc"].get("causal")
-            ng = m["ngrc"].get("causal")
-            rows.append({
-                "case": case,
-                "s1": p["s1"], "s2": p["s2"], "eps": p["eps"], "noise": p["noise"], "k": p["gain"],
-                "paper RMSE (reported)": e.get("paper"),
-                "ours S-NGRC oracle": _mean(orc) if orc else None,
-                "ours S-NGRC causal": _mean(cau) if cau else None,
-                "causal floor": e["causal_floor"],
-                "causal / floor": (_mean(cau) / e["causal_floor"]) if cau and _mean(cau) else None,
-                "ours NG-RC causal": _mean(ng) if ng else None,
-                "NG-RC diverged": f"{ng['diverged']}/{p['n_seeds']}" if ng else "n/a",
-                "seeds excluded": len(e["seeds_excluded"]["training_diverged"]) + len(e["seeds_excluded"]["precontrol_diverged"]),
-            })
+    for case, e in result.settings():
+        p, m = e.params, e.models
+        cau, ng = m["sngrc"].get("causal"), m["ngrc"].get("causal")
+        ratio = _mean(cau)
+        rows.append({
+            "case": case,
+            "s1": p.s1, "s2": p.s2, "eps": p.eps, "noise": p.noise, "k": p.gain,
+            "paper RMSE (reported)": e.paper_rmse,
+            "ours S-NGRC oracle": _mean(m["sngrc"].get("oracle")),
+            "ours S-NGRC causal": _mean(cau),
+            "causal floor": e.causal_floor,
+            "causal / floor": ratio / e.causal_floor if ratio else None,
+            "ours NG-RC causal": _mean(ng),
+            "NG-RC diverged": f"{ng.diverged}/{p.n_seeds}" if ng else "n/a",
+            "seeds excluded": e.seeds_excluded.count,
+        })
     return rows
 
 
-def _outcome_sentence(result: dict) -> str:
+def _outcome_sentence(result: ValidateResult) -> str:
     """One plain sentence of what S-NGRC achieved in this run, over every case and setting."""
     oracle, ratios, diverged, n, gains = [], [], 0, 0, set()
-    for entries in result["cases"].values():
-        for e in entries:
-            n += 1
-            gains.add(e["params"].get("gain"))
-            sn = e["models"]["sngrc"]
-            if "oracle" in sn and sn["oracle"]["rmse"]["total"]["mean"] is not None:
-                oracle.append(sn["oracle"]["rmse"]["total"]["mean"])
-            if "causal" in sn:
-                diverged += sn["causal"]["diverged"]
-                if sn["causal"]["rmse"]["total"]["mean"] is not None and e.get("causal_floor"):
-                    ratios.append(sn["causal"]["rmse"]["total"]["mean"] / e["causal_floor"])
+    for _case, e in result.settings():
+        n += 1
+        gains.add(e.params.gain)
+        sn = e.models["sngrc"]
+        if _mean(sn.get("oracle")) is not None:
+            oracle.append(_mean(sn["oracle"]))
+        if "causal" in sn:
+            diverged += sn["causal"].diverged
+            mean = _mean(sn["causal"])
+            if mean is not None and e.causal_floor:
+                ratios.append(mean / e.causal_floor)
     parts = [f"Over {n} setting(s):"]
     if oracle:
         parts.append(f"oracle control reached an RMSE of at most {max(oracle):.2g} (gain k = "
@@ -216,18 +217,47 @@ def _outcome_sentence(result: dict) -> str:
     return " ".join(parts)
 
 
-def render_validate(result_dir: Path, *, out: Path | None = None, show_identifiers: bool = False) -> Path:
-    """Render ``report.html`` from ``result_dir/result.json`` and ``arrays.npz``.
+def render_validate(
+    source: ValidateResult | str | os.PathLike[str],
+    arrays: Mapping[str, np.ndarray] | None = None,
+    out: str | os.PathLike[str] | None = None,
+    *,
+    show_identifiers: bool = False,
+) -> Path:
+    """Render ``report.html`` of a validation result.
 
-    Returns the path of the written report.
+    Parameters
+    ----------
+    source : ValidateResult or path
+        The result, or its ``result.json`` (or folder), read with :func:`eegctl.results.load`
+        (version 1 files are upgraded).
+    arrays : mapping of str to ndarray, optional
+        Its arrays (default: ``arrays.npz`` beside a ``source`` path; none for a result object).
+    out : path, optional
+        The report file; default ``report.html`` beside a ``source`` path (required with a
+        result object).
+    show_identifiers : bool
+        Unused (a validation has no EDF identifiers); kept for the renderer interface.
+
+    Returns
+    -------
+    Path
+        The written report.
     """
-    result_dir = Path(result_dir)
-    result = json.loads((result_dir / "result.json").read_text(encoding="utf-8"))
-    npz = result_dir / "arrays.npz"
-    arr = {}
-    if npz.exists():
-        with np.load(npz, allow_pickle=False) as data:
-            arr = {k: data[k] for k in data.files}
+    from eegctl.results.base import load, load_arrays, result_file
+
+    if isinstance(source, ValidateResult):
+        if out is None:
+            raise ValueError("render_validate(result) needs out= (the report file to write)")
+        result, arr = source, dict(arrays or {})
+    else:
+        result = load(source)
+        if not isinstance(result, ValidateResult):
+            raise TypeError(f"{source} holds a {result.KIND} result, not a validation")
+        arr = dict(arrays) if arrays is not None else load_arrays(source)
+        out = out if out is not None else result_file(source).parent / "report.html"
+    import pandas as pd
+
     rep = Report("Van der Pol validation of S-NGRC control", "validate", result,
                  show_identifiers=show_identifiers)
     rows = _table_rows(result)
@@ -257,22 +287,24 @@ def render_validate(result_dir: Path, *, out: Path | None = None, show_identifie
              "the paper reports, not a result of this run.")
     sec.table(rows, caption="Paper vs ours (oracle) vs ours (causal) vs causal floor")
     sec.csv_export("summary", pd.DataFrame(rows), "one row per case and setting")
-    for case, entries in result["cases"].items():
+    for case, c in result.cases.items():
+        entries = c.settings
         if not entries:
             continue
-        cfg = result.get("config", {}).get("cases", {}).get(case, {})
-        dt = entries[0]["params"]["dt"]
+        cfg = result.config.get("cases", {}).get(case, {})
+        p = entries[0].params
+        dt = p.dt
         csec = rep.section(f"Case {case}")
-        csec.text(f"Setting shown: s1 = {entries[0]['params']['s1']}, s2 = {entries[0]['params']['s2']}, "
-                  f"eps = {entries[0]['params']['eps']}, noise {entries[0]['params']['noise']}, "
-                  f"training perturbation {entries[0]['params']['perturbation']}, base seed {cfg.get('seed')}.")
+        pert = {"law": p.perturbation.law, "amplitude": p.perturbation.amplitude, "hold": p.perturbation.hold}
+        csec.text(f"Setting shown: s1 = {p.s1}, s2 = {p.s2}, eps = {p.eps}, noise {p.noise}, "
+                  f"training perturbation {pert}, base seed {cfg.get('seed')}.")
         if f"{case}__original" in arr:
             _phase(csec, arr, case, dt)
             _perturbation(csec, arr, case, dt)
             _onestep(csec, arr, case)
             for mode in ("causal", "oracle"):
-                _control(csec, arr, case, dt, entries[0]["params"], mode)
-            _divergence(csec, arr, case, dt, entries[0]["params"])
+                _control(csec, arr, case, dt, p, mode)
+            _divergence(csec, arr, case, dt)
         if len(entries) > 1:
             _robustness(rep, entries)
-    return rep.write(out if out is not None else result_dir / "report.html")
+    return rep.write(Path(out))

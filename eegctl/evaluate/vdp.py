@@ -1,0 +1,223 @@
+"""Scores of the Van der Pol validation runs of one setting (METHOD.md section 5).
+
+RMSE over X_{t0+1}..X_end per model and noise mode (statistics over seeds, diverged seeds
+excluded and counted), the causal floor (formula for additive noise, realized noise for
+multiplicative), its finite-window version, and the uncontrolled baseline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from eegctl.control.closed_loop import ControlResult
+from eegctl.control.vdp import VdPRuns
+
+from .metrics import causal_floor, causal_floor_additive, rmse
+
+__all__ = [
+    "MeanStd", "ComponentRMSE", "RidgeAlpha", "ModeStats", "XY", "SettingScores",
+    "causal_floor_window", "mode_stats", "score_setting",
+]
+
+
+@dataclass(frozen=True)
+class MeanStd:
+    """Mean and standard deviation over seeds (None when no seed counts)."""
+
+    mean: float | None
+    std: float | None
+
+
+@dataclass(frozen=True)
+class ComponentRMSE:
+    """Tracking RMSE statistics over seeds: total (both components) and per component."""
+
+    total: MeanStd
+    x: MeanStd
+    y: MeanStd
+
+
+@dataclass(frozen=True)
+class RidgeAlpha:
+    """Ridge alpha chosen on the validation tail: median over seeds and each seed's."""
+
+    median: float
+    per_seed: list[float]
+
+
+@dataclass(frozen=True)
+class XY:
+    """One value per state component."""
+
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class ModeStats:
+    """One model controlled in one noise mode, over the seeds of a setting.
+
+    Attributes
+    ----------
+    rmse : ComponentRMSE
+        Tracking RMSE (state units) over the non-diverged seeds.
+    rmse_per_seed : list of float or None
+        Total RMSE of each used seed (None: diverged).
+    diverged : int
+        Seeds that diverged; ``diverged_at`` their control steps, ``diverged_seeds`` their
+        seed indices.
+    max_abs_u : float or None
+        Largest |u| applied over the non-diverged seeds.
+    n_updates : float or None
+        Mean control recomputations per seed (event trigger); ``n_saturated`` the steps
+        clipped at u_max, summed over seeds.
+    one_step_rmse : MeanStd
+        One-step prediction RMSE on the test samples.
+    ridge_alpha : RidgeAlpha
+    noise_mode : str
+        "oracle" or "causal".
+    causal_floor : float or None
+        Causal floor of the total RMSE (causal mode only).
+    """
+
+    rmse: ComponentRMSE
+    rmse_per_seed: list[float | None]
+    diverged: int
+    diverged_at: list[int]
+    diverged_seeds: list[int]
+    max_abs_u: float | None
+    n_updates: float | None
+    n_saturated: int
+    one_step_rmse: MeanStd
+    ridge_alpha: RidgeAlpha
+    noise_mode: str
+    causal_floor: float | None = None
+
+
+@dataclass(frozen=True)
+class SettingScores:
+    """Floors, baseline and per model/mode statistics of one setting.
+
+    Attributes
+    ----------
+    causal_floor : float
+        Stationary causal floor of the total RMSE; ``causal_floor_per_component`` per state.
+    causal_floor_window : float or None
+        The ideal causal controller's expected RMSE over this finite window from the realized
+        initial error (:func:`causal_floor_window`; None in results of eegctl <= 0.1 that lack it).
+    uncontrolled_rmse : float or None
+        Mean RMSE of the uncontrolled baseline against the desired trajectory (finite seeds);
+        ``uncontrolled_diverged`` the baseline seeds that diverged.
+    models : dict of model -> dict of noise mode -> ModeStats
+    """
+
+    causal_floor: float
+    causal_floor_per_component: XY
+    causal_floor_window: float | None
+    uncontrolled_rmse: float | None
+    uncontrolled_diverged: int
+    models: dict[str, dict[str, ModeStats]]
+
+
+def _finite_mean(v: np.ndarray) -> float | None:
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(np.mean(v)) if v.size else None
+
+
+def _mean_std(v: np.ndarray) -> MeanStd:
+    v = np.asarray(v, dtype=float)
+    return MeanStd(float(np.mean(v)) if v.size else None, float(np.std(v)) if v.size else None)
+
+
+def causal_floor_window(gain: float, e0: np.ndarray, floor_sq: np.ndarray, n_steps: int) -> float:
+    """Expected RMSE of the ideal causal controller (exact model) over a finite window.
+
+    From the realized initial error e0, ``E mean_j e_j^2 = mean_j [k^2j e0^2 + c^2 (1 - k^2j)]``
+    for j = 1..N, with c^2 = s^2 dt / (1 - k^2) the squared stationary floor per component.
+
+    Parameters
+    ----------
+    gain : float
+        k of K = k I.
+    e0 : ndarray, shape (n_paths, n_dim)
+        Tracking error at the control start.
+    floor_sq : ndarray, shape (n_dim,)
+        Squared stationary causal floor per component.
+    n_steps : int
+        Controlled steps N.
+
+    Returns
+    -------
+    float
+        Mean over paths of sqrt(mean over components of the expected mean square error).
+    """
+    k2j = float(gain) ** (2 * np.arange(1, n_steps + 1))
+    window_ms = np.mean(k2j) * np.asarray(e0) ** 2 + np.asarray(floor_sq)[None, :] * np.mean(1.0 - k2j)
+    return float(np.mean(np.sqrt(np.mean(window_ms, axis=1))))
+
+
+def mode_stats(
+    res: ControlResult, one_step: np.ndarray, alphas: np.ndarray, floor_total: np.ndarray | None, used: np.ndarray
+) -> ModeStats:
+    """Statistics over seeds of one closed-loop run (diverged seeds excluded and counted).
+
+    ``one_step``: one-step RMSE per seed; ``alphas``: ridge alpha per seed; ``floor_total``:
+    causal floor of the total RMSE per seed (causal mode) or None; ``used``: seed indices.
+    """
+    ok = ~res.diverged
+    t_rmse = rmse(res.e)
+    tot, per = t_rmse["total"], t_rmse["per_component"]
+    u_ok = res.u[:, ok] if ok.any() else np.zeros((0, 0, 2))
+    return ModeStats(
+        rmse=ComponentRMSE(_mean_std(tot[ok]), _mean_std(per[ok, 0]), _mean_std(per[ok, 1])),
+        rmse_per_seed=[float(v) if o else None for v, o in zip(tot, ok, strict=True)],
+        diverged=int((~ok).sum()),
+        diverged_at=[int(s) for s in res.diverged_at if s >= 0],
+        diverged_seeds=[int(used[j]) for j in np.flatnonzero(~ok)],
+        max_abs_u=float(np.nanmax(np.abs(u_ok))) if u_ok.size else None,
+        n_updates=float(np.mean(res.n_updates[ok])) if ok.any() else None,
+        n_saturated=int(res.n_saturated[ok].sum()),
+        one_step_rmse=MeanStd(float(np.mean(one_step)), float(np.std(one_step))),
+        ridge_alpha=RidgeAlpha(float(np.median(alphas)), [float(a) for a in alphas]),
+        noise_mode=res.noise_mode,
+        causal_floor=None if floor_total is None else (float(np.mean(floor_total[ok])) if ok.any() else None),
+    )
+
+
+def score_setting(runs: VdPRuns) -> SettingScores:
+    """Floors, baseline RMSE and per model/mode statistics of one setting's runs."""
+    k, system, P = runs.gain, runs.system, runs.used.size
+    if system.multiplicative:
+        ref = runs.runs.get(("sngrc", "causal")) or next(iter(runs.runs.values()))
+        fl = causal_floor(ref.noise, k)
+        floor_total_seeds = fl["total"]
+        floor = float(np.mean(floor_total_seeds))
+        floor_comp = np.mean(fl["per_component"], axis=0)
+        floor_sq = np.mean(fl["per_component"] ** 2, axis=0)
+    else:
+        floor_comp = causal_floor_additive(system.noise_scale(), runs.dt, k)
+        floor = float(np.sqrt(np.mean(floor_comp**2)))
+        floor_total_seeds = np.full(P, floor)
+        floor_sq = floor_comp**2
+    window = causal_floor_window(k, runs.x_start - runs.x_des[0], floor_sq, runs.end - runs.start)
+
+    models: dict[str, dict[str, ModeStats]] = {name: {} for name in runs.one_step_errors}
+    for (name, mode), res in runs.runs.items():
+        one = np.array([np.sqrt(np.mean(e**2)) for e in runs.one_step_errors[name]])
+        if mode == "causal":
+            fts = causal_floor(res.noise, k)["total"] if system.multiplicative else floor_total_seeds
+        else:
+            fts = None
+        models[name][mode] = mode_stats(res, one, runs.ridge_alphas[name], fts, runs.used)
+    u_base = rmse(runs.baseline.x[runs.start : runs.end + 1, runs.used] - runs.x_des)["total"]
+    return SettingScores(
+        causal_floor=floor,
+        causal_floor_per_component=XY(float(floor_comp[0]), float(floor_comp[1])),
+        causal_floor_window=window,
+        uncontrolled_rmse=_finite_mean(u_base),
+        uncontrolled_diverged=int(np.sum(~np.isfinite(u_base))),
+        models=models,
+    )

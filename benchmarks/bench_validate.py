@@ -19,7 +19,7 @@ import numpy as np
 
 from eegctl.control import InverseController, run_closed_loop
 from eegctl.model import NGRC, design_matrix
-from eegctl.pipeline.validate import load_case, run_case
+from eegctl.pipeline.validate import _run_tasks, load_case, run_setting
 from eegctl.pipeline.validate_config import CASES
 from eegctl.simulate import VanDerPol, euler_maruyama
 
@@ -49,10 +49,8 @@ def main() -> None:
 
     # 1. the whole validate suite (report excluded)
     configs = [load_case(c) for c in CASES]
-    t_suite = median_time(lambda: [run_case(c) for c in configs], args.repeats)
+    t_suite = median_time(lambda: [run_setting(c, s) for c in configs for s in c.settings()], args.repeats)
     rows.append(("validate suite: 4 cases x 5 seeds, both models/modes", t_suite, "s", "<= 60 s"))
-    from eegctl.pipeline.validate import _run_tasks
-
     tasks = [(c.name, i, c, s) for c in configs for i, s in enumerate(c.settings())]
     t_par = median_time(lambda: _run_tasks(tasks, 2, None), args.repeats)
     rows.append(("validate suite, 2 worker processes", t_par, "s", "<= 60 s"))

@@ -21,7 +21,13 @@ import numpy as np
 from eegctl.control.vdp import run_vdp_setting
 from eegctl.control.vdp_config import SystemSection, VdPConfig
 from eegctl.evaluate.vdp import score_setting
-from eegctl.results.validate import CaseResult, SettingResult, ValidateResult, setting_arrays, setting_result
+from eegctl.results.validate import (
+    CaseResult,
+    SettingResult,
+    ValidateResult,
+    setting_arrays,
+    setting_result,
+)
 from eegctl.seeds import spawn
 
 from .validate_config import CASES, PAPER, ExecutionConfig

@@ -23,7 +23,7 @@ import numpy as np
 
 from eegctl.control.vdp import VdPRuns
 from eegctl.control.vdp_config import PerturbationSection, SystemSection, VdPConfig
-from eegctl.evaluate.vdp import ModeStats, SettingScores
+from eegctl.evaluate.vdp import SettingScores
 
 from .base import InputInfo, Provenance, register
 

@@ -31,11 +31,11 @@ def reports(sample_edf, tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp("reports")
     ident = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=out)
     ctrl = run_control(sample_edf, "FP1-F7", model=ident.result_path, out=out)
-    validate_result = run_validate(["low-noise"], seeds=1, out_dir=out)  # path of result.json
+    validate_run = run_validate(["low-noise"], seeds=1, out_dir=out)
     return {
         "identify": ident.report_path,
         "control": ctrl.report_path,
-        "validate": validate_result.parent / "report.html",
+        "validate": validate_run.report_path,
         "batch": run_batch([sample_edf], channels=["FP1-F7"], out=out, n_workers=1).report_path,
     }
 

@@ -15,7 +15,7 @@ def test_validate_cli(run_cli, tmp_path):
     code, out, err = run_cli("validate", "low-noise", "--seeds", "1", "--noise-mode", "causal", "--out", tmp_path)
     assert code == 0, err
     assert "S-NGRC" in out and "causal" in out and "report.html" in out.replace("\n", "")
-    entry = json.loads((tmp_path / "validate" / "result.json").read_text())["cases"]["low-noise"][0]
+    entry = json.loads((tmp_path / "validate" / "result.json").read_text())["cases"]["low-noise"]["settings"][0]
     assert set(entry["models"]["sngrc"]) == {"causal"}
     assert entry["models"]["sngrc"]["causal"]["noise_mode"] == "causal"
 
@@ -37,7 +37,7 @@ def test_run_pipeline_with_overrides(run_cli, tmp_path):
     r = json.loads((tmp_path / "validate" / "result.json").read_text())
     assert r["config"]["cases"]["low-noise"]["control"]["gain"] == 0.0
     assert r["config"]["cases"]["low-noise"]["n_seeds"] == 1
-    assert r["cases"]["low-noise"][0]["models"]["sngrc"]["oracle"]["rmse"]["total"]["mean"] < 1e-6
+    assert r["cases"]["low-noise"]["settings"][0]["models"]["sngrc"]["oracle"]["rmse"]["total"]["mean"] < 1e-6
 
 
 def test_run_unknown_key_is_one_line_error(run_cli, tmp_path):

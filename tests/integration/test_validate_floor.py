@@ -17,10 +17,10 @@ def _check_causal(case, overrides):
     cfg = load_case(case, overrides)
     for s in cfg.settings():
         e, _ = run_setting(cfg, s)
-        st = e["models"]["sngrc"]["causal"]
-        assert st["diverged"] == 0
-        ratio = st["rmse"]["total"]["mean"] / e["causal_floor"]
-        assert abs(ratio - 1.0) <= 0.05, (e["params"], ratio)
+        st = e.models["sngrc"]["causal"]
+        assert st.diverged == 0
+        ratio = st.rmse.total.mean / e.causal_floor
+        assert abs(ratio - 1.0) <= 0.05, (e.params, ratio)
 
 
 @pytest.mark.parametrize("case", CASES)

@@ -8,6 +8,7 @@ from typing import Literal
 
 import pytest
 
+from eegctl.control.vdp_config import VdPConfig
 from eegctl.errors import ConfigError
 from eegctl.pipeline.config import (
     apply_overrides,
@@ -18,7 +19,7 @@ from eegctl.pipeline.config import (
     parse_override,
 )
 from eegctl.pipeline.validate import load_case, pipelines_dir
-from eegctl.pipeline.validate_config import CASES, VdPConfig
+from eegctl.pipeline.validate_config import CASES
 
 
 @dataclass(frozen=True)

@@ -9,16 +9,23 @@ amplitude in normalized units (the channel min-max scaled to [-0.5, 0.5] over th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from eegctl.errors import InputError
+from eegctl.results import load, load_arrays, result_file
+from eegctl.results.control import ControlResult
+
 from .html import Report
-from .render import load_result
 from .style import PALETTE, figure, kde_plot
 
-__all__ = ["render_control"]
+__all__ = ["render_control", "write_control_report"]
+
+Arrays = Mapping[str, np.ndarray]
 
 _MODE_WORDS = {
     "causal": "causal: the controller does not know the noise of the coming step, as a real device would not",
@@ -26,47 +33,50 @@ _MODE_WORDS = {
 }
 
 
-def _summary(rep: Report, res: dict) -> None:
-    c, ch, mode = res["control"], res["channel"], res["noise_mode"]
-    ph = res["phases"]
-    dur = c["steps_evaluated"] * ph["dt"]
-    ratio = c["amplitude_ratio"]
-    change = (f"reduced the seizure amplitude on {ch} by {100 * (1 - ratio):.0f} %" if ratio < 1
-              else f"did not reduce the seizure amplitude on {ch} (it was {100 * (ratio - 1):.0f} % larger)")
-    if c["u_max"] is None:
-        bound = "with no bound set (--u-max inf)"
-    elif not c["saturated"]:
-        bound = f"within the bound {c['u_max']:g}"
+def _summary(rep: Report, res: ControlResult) -> None:
+    c, ch, mode = res.control, res.channel, res.noise_mode
+    dur = c.steps_evaluated * res.phases.dt
+    ratio = c.amplitude_ratio
+    if ratio is None:
+        change = f"left no amplitude to compare on {ch}"
+    elif ratio < 1:
+        change = f"reduced the seizure amplitude on {ch} by {100 * (1 - ratio):.0f} %"
     else:
-        bound = f"at the bound {c['u_max']:g} on {c['saturated']} of {c['n_steps']} steps"
+        change = f"did not reduce the seizure amplitude on {ch} (it was {100 * (ratio - 1):.0f} % larger)"
+    if c.u_max is None:
+        bound = "with no bound set (--u-max inf)"
+    elif not c.saturated:
+        bound = f"within the bound {c.u_max:g}"
+    else:
+        bound = f"at the bound {c.u_max:g} on {c.saturated} of {c.n_steps} steps"
     paras = [
-        f"In simulation, control {change}; the control signal peaked at {c['max_abs_u']:.2g}, {bound}. "
+        f"In simulation, control {change}; the control signal peaked at {c.max_abs_u:.2g}, {bound}. "
         f"Amplitude is the standard deviation over {dur:.2f} s of control, compared with the same model left "
         "uncontrolled from the same seizure state with the same noise.",
-        f"Noise mode {_MODE_WORDS[mode]}. The tracking error to the resting-state target was {c['rmse']:.3g} "
-        f"(uncontrolled {c['uncontrolled_rmse']:.3g}); the causal floor, the least error any controller of this "
-        f"kind can reach without knowing the coming noise, is {c['causal_floor_reference']:.3g}"
-        + (f", so the controller reached {100 * c['rmse_over_floor']:.0f} % of it." if mode == "causal" and c["rmse_over_floor"] else "."),
-        f"The plant is the stochastic model identified from this channel ({'; '.join(res['model']['equations'] or [])}; "
-        f"verdict: {res['model']['verdict']}), not the patient: these numbers say what the method does on that model.",
+        f"Noise mode {_MODE_WORDS[mode]}. The tracking error to the resting-state target was {c.rmse:.3g} "
+        f"(uncontrolled {c.uncontrolled_rmse:.3g}); the causal floor, the least error any controller of this "
+        f"kind can reach without knowing the coming noise, is {c.causal_floor_reference:.3g}"
+        + (f", so the controller reached {100 * c.rmse_over_floor:.0f} % of it." if mode == "causal" and c.rmse_over_floor else "."),
+        f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
+        f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.",
     ]
-    if c["diverged"]:
-        paras.append(f"The controlled simulation diverged at step {c['diverged_at']}; figures stop there.")
-    rep.summary(paras, res.get("warnings", []))
+    if c.diverged:
+        paras.append(f"The controlled simulation diverged at step {c.diverged_at}; figures stop there.")
+    rep.summary(paras, res.warnings)
 
 
-def _axis(res: dict, arrays: dict) -> dict:
-    ph = res["phases"]
-    dt, L = ph["dt"], ph["data_offset"]
-    T, V, t0 = ph["train_steps"], ph["validate_steps"], ph["control_start"]
+def _axis(res: ControlResult, arrays: Arrays) -> dict[str, Any]:
+    ph = res.phases
+    dt, L = ph.dt, ph.data_offset
+    T, V, t0 = ph.train_steps, ph.validate_steps, ph.control_start
     tj = lambda j: (L + np.asarray(j)) * dt  # noqa: E731 - seizure-state sample index -> window time (s)
     n_c = arrays["ctrl_x"].size
     return {"dt": dt, "T": T, "V": V, "t0": t0, "tj": tj, "n_c": n_c, "n_u": arrays["unc_x"].size,
-            "end": t0 + int(ph["control_steps"])}
+            "end": t0 + int(ph.control_steps)}
 
 
-def _phase_figure(res: dict, arrays: dict, ax_: dict):
-    c = res["control"]
+def _phase_figure(res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> Any:
+    c = res.control
     T, V, t0, tj, n_c, n_u = ax_["T"], ax_["V"], ax_["t0"], ax_["tj"], ax_["n_c"], ax_["n_u"]
     data = arrays["data"]
     fig, axes = figure(3, 1, figsize=(9.0, 8.0), sharex=True)
@@ -77,7 +87,7 @@ def _phase_figure(res: dict, arrays: dict, ax_: dict):
             ax.axvspan(tj(a), tj(b), color=col, zorder=0)
     for (a, b), lab in (((0, T), "Phase A (train)"), ((T, T + V), "Phase B (one-step)"), ((t0, ax_["end"]), "Phase C (control)")):
         axes[0].text(tj((a + b) / 2), 1.02, lab, transform=axes[0].get_xaxis_transform(), ha="center", fontsize=8)
-    onset_j = res["phases"]["onset_index"] - res["phases"]["data_offset"]
+    onset_j = res.phases.onset_index - res.phases.data_offset
     for ax in axes:
         ax.axvline(tj(onset_j), color=PALETTE[3], lw=0.9, ls="-.")
     axes[0].text(tj(onset_j), 0.98, " seizure onset", transform=axes[0].get_xaxis_transform(), va="top", fontsize=7, color=PALETTE[3])
@@ -89,15 +99,15 @@ def _phase_figure(res: dict, arrays: dict, ax_: dict):
     jc = t0 + np.arange(arrays["x_des"].size)
     ax.plot(tj(jc), arrays["x_des"], color="k", lw=1.0, ls=":", label="desired (resting-state target)")
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"], color=PALETTE[3], lw=0.8, alpha=0.8, label="uncontrolled (same noise)")
-    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.2, label=f"controlled ({res['noise_mode']})")
+    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.2, label=f"controlled ({res.noise_mode})")
     ax.set(ylabel="state X (normalized)")
     ax.legend(fontsize=7, loc="lower left", ncol=3)
     ax = axes[1]
     ax.step(tj(np.arange(T + V)), arrays["train_u"], where="post", color=PALETTE[0], lw=0.6, label="training perturbation")
     ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0, label="control u")
-    if c["u_max"] is not None:
+    if c.u_max is not None:
         for s in (-1, 1):
-            ax.hlines(s * c["u_max"], tj(t0), tj(ax_["end"]), color="k", lw=0.7, ls="--")
+            ax.hlines(s * c.u_max, tj(t0), tj(ax_["end"]), color="k", lw=0.7, ls="--")
     ax.set(ylabel="u (normalized / s)")
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[2]
@@ -106,115 +116,118 @@ def _phase_figure(res: dict, arrays: dict, ax_: dict):
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"] - arrays["x_des"][:n_u], color=PALETTE[3], lw=0.7, alpha=0.8,
             label="uncontrolled error")
     ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_e"], color=PALETTE[2], lw=1.1, label="tracking error e")
-    f = c["causal_floor_reference"]
+    f = c.causal_floor_reference
     ax.hlines([-f, f], tj(t0), tj(ax_["end"]), color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g}")
     ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
     ax.legend(fontsize=7, loc="lower left", ncol=2)
     return fig
 
 
-def _metrics_rows(res: dict) -> list[dict]:
-    c, ng, p, mode = res["control"], res["ngrc"], res["paper"], res["noise_mode"]
+def _g(v: float | None) -> str:
+    return "-" if v is None else f"{v:.3g}"
+
+
+def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
+    c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
     col = f"this run ({mode})"
 
-    def row(name, ours, paper=None, note=""):
+    def row(name: str, ours: Any, paper: float | None = None, note: str = "") -> dict[str, Any]:
         return {"metric": name, col: ours, "paper (reported)": paper, "note": note}
 
     return [
-        row("ridge alpha (validation)", ng["ridge_alpha"], p["ridge_alpha"],
-            "bottom of the grid: the model is exact for a polynomial SDE with the true noise feature" if ng["alpha_at_grid_bottom"] else ""),
-        row("one-step RMSE, Phase B (true noise feature)", ng["one_step_rmse"], p["one_step_rmse"]),
-        row("one-step RMSE, Phase B (noise feature 0)", ng["one_step_rmse_causal"], None, "what a causal predictor gets"),
-        row("control RMSE vs target", c["rmse"], p["control_rmse"], f"noise mode {mode}"),
-        row("causal floor", c["causal_floor_reference"], None,
+        row("ridge alpha (validation)", ng.ridge_alpha, p.ridge_alpha,
+            "bottom of the grid: the model is exact for a polynomial SDE with the true noise feature" if ng.alpha_at_grid_bottom else ""),
+        row("one-step RMSE, Phase B (true noise feature)", ng.one_step_rmse, p.one_step_rmse),
+        row("one-step RMSE, Phase B (noise feature 0)", ng.one_step_rmse_causal, None, "what a causal predictor gets"),
+        row("control RMSE vs target", c.rmse, p.control_rmse, f"noise mode {mode}"),
+        row("causal floor", c.causal_floor_reference, None,
             "from the realized noise" + ("" if mode == "causal" else "; reference only in oracle mode")),
-        row("control RMSE / causal floor", c["rmse_over_floor"]),
-        row("uncontrolled RMSE vs target", c["uncontrolled_rmse"], None, "same start, same Wiener increments"),
-        row("amplitude ratio (std controlled / uncontrolled)", c["amplitude_ratio"]),
-        row("Wasserstein-1 controlled vs target", c["wasserstein"], None, f"uncontrolled {c['uncontrolled_wasserstein']:.3g}"),
-        row("KDE overlap controlled vs target", c["kde_overlap"], None,
-            f"bandwidth {c['kde_bandwidth']:.3g}; uncontrolled {c['uncontrolled_kde_overlap']:.3g}"),
-        row("RMS u", c["rms_u"]),
-        row("max |u|", c["max_abs_u"], None, f"bound {c['u_max']}" if c["u_max"] is not None else "no bound"),
-        row("saturated steps", c["saturated"], None, f"of {c['n_steps']}"),
-        row("control updates (event-triggered)", c["n_updates"], None, f"trigger {c['trigger']:g}"),
-        row("diverged", c["diverged"], None, f"at step {c['diverged_at']}" if c["diverged"] else ""),
+        row("control RMSE / causal floor", c.rmse_over_floor),
+        row("uncontrolled RMSE vs target", c.uncontrolled_rmse, None, "same start, same Wiener increments"),
+        row("amplitude ratio (std controlled / uncontrolled)", c.amplitude_ratio),
+        row("Wasserstein-1 controlled vs target", c.wasserstein, None, f"uncontrolled {_g(c.uncontrolled_wasserstein)}"),
+        row("KDE overlap controlled vs target", c.kde_overlap, None,
+            f"bandwidth {_g(c.kde_bandwidth)}; uncontrolled {_g(c.uncontrolled_kde_overlap)}"),
+        row("RMS u", c.rms_u),
+        row("max |u|", c.max_abs_u, None, f"bound {c.u_max}" if c.u_max is not None else "no bound"),
+        row("saturated steps", c.saturated, None, f"of {c.n_steps}"),
+        row("control updates (event-triggered)", c.n_updates, None, f"trigger {c.trigger:g}"),
+        row("diverged", c.diverged, None, f"at step {c.diverged_at}" if c.diverged else ""),
     ]
 
 
-def render_control(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:
-    """Render the control report of a saved result folder; returns the report path."""
-    result_dir = Path(result_dir)
-    res, arrays = load_result(result_dir / "result.json")
-    out = Path(out) if out is not None else result_dir / "report.html"
-    name = Path(res["input"]["path"]).name
-    mode = res["noise_mode"]
-    rep = Report(f"Simulated seizure control: {res['channel']} of {name} ({mode} mode)", "control", res,
-                 show_identifiers=show_identifiers, result_path=result_dir / "result.json")
-    _summary(rep, res)
-    ph, c = res["phases"], res["control"]
-    ax_ = _axis(res, arrays)
-    tj = ax_["tj"]
-
+def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
+    ph, c, mode, tj = res.phases, res.control, res.noise_mode, ax_["tj"]
+    cc = res.config.get("control", {})
+    off = ph.data_offset
     sec = rep.section("Three phases")
     sec.text(
-        f"The window holds {ph['window_samples']} samples (dt = {ph['dt']:g} s, onset at sample {ph['onset_index']}). "
-        f"Its first {ph['data_offset']} samples are the resting-state target; the rest is the seizure-state data on which "
-        f"the phases are laid out. Phase A: {ph['train_steps']} steps of the identified SDE under a random perturbation "
-        f"({res['config']['control']['perturbation_law']}, amplitude {res['config']['control']['perturbation_amplitude']:g}), "
-        f"from the data's first sample, train the S-NGRC. Phase B: the next {ph['validate_steps']} unseen steps test one-step "
-        f"prediction. Phase C: from seizure-state sample {ph['control_start']} for {c['n_steps']} steps the controller "
+        f"The window holds {ph.window_samples} samples (dt = {ph.dt:g} s, onset at sample {ph.onset_index}). "
+        f"Its first {off} samples are the resting-state target; the rest is the seizure-state data on which "
+        f"the phases are laid out. Phase A: {ph.train_steps} steps of the identified SDE under a random perturbation "
+        f"({cc.get('perturbation_law')}, amplitude {cc.get('perturbation_amplitude'):g}), "
+        f"from the data's first sample, train the S-NGRC. Phase B: the next {ph.validate_steps} unseen steps test one-step "
+        f"prediction. Phase C: from seizure-state sample {ph.control_start} for {c.n_steps} steps the controller "
         "drives the model, started from the seizure data, toward the resting-state target "
-        "x_des[k] = rest[(control_start + k) mod resting length]." + (f" Phases scaled by {ph['scale']:.3f} to fit the recording." if ph["scale"] < 1 else "")
+        "x_des[k] = rest[(control_start + k) mod resting length]." + (f" Phases scaled by {ph.scale:.3f} to fit the recording." if ph.scale < 1 else "")
     )
     sec.table([
-        {"phase": "resting-state target", "window samples": f"0-{ph['data_offset'] - 1}", "start (s)": 0.0, "steps": ph["data_offset"]},
-        {"phase": "A: training", "window samples": f"{ph['data_offset']}-{ph['data_offset'] + ph['train_steps']}", "start (s)": float(tj(0)), "steps": ph["train_steps"]},
-        {"phase": "B: one-step validation", "window samples": f"{ph['data_offset'] + ph['train_steps']}-{ph['data_offset'] + ph['train_steps'] + ph['validate_steps']}",
-         "start (s)": float(tj(ph["train_steps"])), "steps": ph["validate_steps"]},
-        {"phase": "C: control", "window samples": f"{ph['data_offset'] + ph['control_start']}-{ph['data_offset'] + ax_['end']}",
-         "start (s)": float(tj(ph["control_start"])), "steps": c["n_steps"]},
+        {"phase": "resting-state target", "window samples": f"0-{off - 1}", "start (s)": 0.0, "steps": off},
+        {"phase": "A: training", "window samples": f"{off}-{off + ph.train_steps}", "start (s)": float(tj(0)), "steps": ph.train_steps},
+        {"phase": "B: one-step validation", "window samples": f"{off + ph.train_steps}-{off + ph.train_steps + ph.validate_steps}",
+         "start (s)": float(tj(ph.train_steps)), "steps": ph.validate_steps},
+        {"phase": "C: control", "window samples": f"{off + ph.control_start}-{off + ax_['end']}",
+         "start (s)": float(tj(ph.control_start)), "steps": c.n_steps},
     ], caption="Phase layout on the analysis window")
     sec.figure(_phase_figure(res, arrays, ax_),
-               alt=(f"Three stacked panels over the analysis window of {res['channel']}: the state (original data, perturbed "
+               alt=(f"Three stacked panels over the analysis window of {res.channel}: the state (original data, perturbed "
                     "training trajectory, one-step predictions, desired target, controlled and uncontrolled trajectories), "
                     "the perturbation and control signal, and the prediction and tracking errors with the causal floor."),
                caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); u in normalized units / s.")
+
+
+def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
+    c, mode = res.control, res.noise_mode
     t0, n_c, n_u = ax_["t0"], ax_["n_c"], ax_["n_u"]
     data = arrays["data"]
-    orig = data[t0 + 1 : min(data.size, t0 + c["n_steps"] + 1)]
+    orig = data[t0 + 1 : min(data.size, t0 + c.n_steps + 1)]
     fig, ax = figure(figsize=(9.0, 3.6))
     bws = kde_plot(ax, {"desired (resting target)": arrays["x_des"][1:], f"controlled ({mode})": arrays["ctrl_x"][1:n_c],
                         "original (seizure data)": orig, "uncontrolled model": arrays["unc_x"][1:n_u]},
-                   xlabel="state X (normalized)", title=f"Distributions over Phase C ({c['steps_evaluated']} steps)",
+                   xlabel="state X (normalized)", title=f"Distributions over Phase C ({c.steps_evaluated} steps)",
                    colors={"desired (resting target)": "0.15", f"controlled ({mode})": PALETTE[2],
                            "original (seizure data)": "0.6", "uncontrolled model": PALETTE[3]})
     ksec = rep.section("Distributions")
     ksec.figure(fig, alt="Kernel density estimates of the desired, controlled, original and uncontrolled states over Phase C.",
                 caption="Bandwidths (Scott's rule): " + ", ".join(f"{k} h = {v:.3g}" for k, v in bws.items() if v)
-                + f". Overlap metric: pooled bandwidth {c['kde_bandwidth']:.3g}.")
+                + f". Overlap metric: pooled bandwidth {_g(c.kde_bandwidth)}.")
     msec = rep.section("Metrics")
     msec.text(f"Noise mode: {mode}. The paper's figures are its own reported values for its EEG channel, shown for comparison; "
               "they are not results of this run.")
     rows = _metrics_rows(res)
     msec.table(rows, caption=f"Metrics of this run ({mode} mode) beside the paper's reported figures")
     msec.csv_export("metrics", pd.DataFrame(rows), "the metrics table")
+
+
+def _model_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
+    m, ng, ph, tj, t0 = res.model, res.ngrc, res.phases, ax_["tj"], ax_["t0"]
+    data = arrays["data"]
     mod = rep.section("Model and S-NGRC")
-    m, ng = res["model"], res["ngrc"]
-    mod.equation("\n".join(m["equations"] or []))
-    mod.bullets([f"Source: {m['source']}.", f"Estimator: {m['estimator']}; verdict: {m['verdict']}."] + list(m["diagnostics_messages"])
-                + [f"g^2 clipped at 0 on {100 * m['clipped_fraction']:.2f} % of the simulated states."])
-    mod.table([{"weight": "W_u (control)", "learned": ng["W_u"], "exact for this plant": ng["W_u_exact"]},
-               {"weight": "W_n (noise feature)", "learned": ng["W_n"], "exact for this plant": ng["W_n_exact"]}],
-              caption=f"S-NGRC weights ({ng['n_features']} features: {', '.join(ng['features'])})")
+    mod.equation("\n".join(m.equations))
+    mod.bullets([f"Source: {m.source}.", f"Estimator: {m.estimator}; verdict: {m.verdict}.", *m.diagnostics_messages,
+                 f"g^2 clipped at 0 on {100 * m.clipped_fraction:.2f} % of the simulated states."])
+    mod.table([{"weight": "W_u (control)", "learned": ng.W_u, "exact for this plant": ng.W_u_exact},
+               {"weight": "W_n (noise feature)", "learned": ng.W_n, "exact for this plant": ng.W_n_exact}],
+              caption=f"S-NGRC weights ({ng.n_features} features: {', '.join(ng.features)})")
+    n_ab = ph.train_steps + ph.validate_steps + 1
     mod.csv_export("training-series", pd.DataFrame({
-        "time_s": tj(np.arange(ph["train_steps"] + ph["validate_steps"] + 1)), "data": data[: ph["train_steps"] + ph["validate_steps"] + 1],
+        "time_s": tj(np.arange(n_ab)), "data": data[:n_ab],
         "perturbed_x": arrays["train_x"], "u": np.append(arrays["train_u"], np.nan), "noise": np.append(arrays["train_noise"], np.nan),
-        "one_step_pred": np.concatenate([np.full(ph["train_steps"] + 1, np.nan), arrays["pred_b"]]),
+        "one_step_pred": np.concatenate([np.full(ph.train_steps + 1, np.nan), arrays["pred_b"]]),
     }), "Phases A and B: data, perturbed trajectory, perturbation, noise increments, one-step predictions")
     k = arrays["x_des"].size
 
-    def pad(a, n):
+    def pad(a: np.ndarray, n: int) -> np.ndarray:
         return np.concatenate([a, np.full(n - a.size, np.nan)])
 
     mod.csv_export("control-series", pd.DataFrame({
@@ -222,4 +235,30 @@ def render_control(result_dir: str | Path, out: str | Path | None = None, *, sho
         "uncontrolled": pad(arrays["unc_x"], k), "original": pad(data[t0 : t0 + k], k),
         "u": pad(arrays["ctrl_u"], k), "e": pad(arrays["ctrl_e"], k),
     }), "Phase C: desired, controlled, uncontrolled and original states, control and error (empty after divergence)")
-    return rep.write(out)
+
+
+def write_control_report(result: ControlResult, arrays: Arrays, result_dir: str | Path, out: str | Path | None = None,
+                         *, show_identifiers: bool = False) -> Path:
+    """Write the control report of ``result`` and its ``arrays`` (saved in ``result_dir``).
+
+    ``out`` defaults to ``result_dir/report.html``; returns the report path.
+    """
+    result_dir = Path(result_dir)
+    name = Path(result.input.path).name if result.input else "an unknown recording"
+    rep = Report(f"Simulated seizure control: {result.channel} of {name} ({result.noise_mode} mode)", "control", result,
+                 show_identifiers=show_identifiers, result_path=result_dir / "result.json")
+    _summary(rep, result)
+    ax_ = _axis(result, arrays)
+    _phases_section(rep, result, arrays, ax_)
+    _distributions_section(rep, result, arrays, ax_)
+    _model_section(rep, result, arrays, ax_)
+    return rep.write(Path(out) if out is not None else result_dir / "report.html")
+
+
+def render_control(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:
+    """Render the control report of a saved result folder (any schema version); returns the report path."""
+    folder = result_file(result_dir).parent
+    result = load(folder)
+    if not isinstance(result, ControlResult):
+        raise InputError(f"{folder}: a {result.KIND} result, not a control result.")
+    return write_control_report(result, load_arrays(folder), folder, out, show_identifiers=show_identifiers)

@@ -9,11 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from eegctl.control import plan_phases
 from eegctl.errors import ConfigError, InputError, ModelError
 from eegctl.identify import diagnose
-from eegctl.pipeline.control import plan_phases, run_control
+from eegctl.pipeline.control import run_control
 from eegctl.pipeline.eeg_config import ControlConfig
 from eegctl.pipeline.identify import load_eeg_config, run_identify
+from eegctl.results import load
+from eegctl.results.control import ControlResult
 from tests.helpers import ROOT, shared_file
 
 SAMPLE = ROOT / "data" / "chb00_01.edf"
@@ -41,7 +44,7 @@ def test_outputs_written_in_both_modes(causal, oracle):
         suffix = "" if mode == "causal" else "-oracle"  # oracle never overwrites a causal result
         assert run.out_dir.name == f"control-{CH}{suffix}" and run.out_dir.parent.name == "chb00_01"
         res = json.loads(run.result_path.read_text())
-        assert res["kind"] == "control" and res["schema_version"] == 1 and res["noise_mode"] == mode
+        assert res["kind"] == "control" and res["schema_version"] == 2 and res["control"]["noise_mode"] == mode
         for key in ("eegctl_version", "input", "config", "provenance", "channel", "model", "ngrc", "control", "paper"):
             assert key in res
         for key in ("rmse", "uncontrolled_rmse", "causal_floor", "amplitude_ratio", "wasserstein", "kde_overlap",
@@ -49,51 +52,53 @@ def test_outputs_written_in_both_modes(causal, oracle):
             assert key in res["control"]
         assert res["paper"]["control_rmse"] == 0.0752 and "never used" in res["paper"]["note"]
         assert set(res["input"]) >= {"path", "sha256", "sfreq", "n_channels", "duration_s", "identifiers"}
+        assert isinstance(run.result, ControlResult) and load(run.result_path) == run.result  # saved as returned
         html = run.report_path.read_text()
         assert f"{mode} mode" in html and "causal floor" in html and "0.1931" in html
         assert (run.out_dir / "arrays.npz").is_file() and (run.out_dir / "control-series.csv").is_file()
 
 
 def test_causal_rmse_on_causal_floor(causal):
-    c = causal.result["control"]
-    assert c["causal_floor"] is not None and c["causal_floor"] > 0
-    assert abs(c["rmse"] / c["causal_floor"] - 1) <= 0.10
+    c = causal.result.control
+    assert c.causal_floor is not None and c.causal_floor > 0
+    assert abs(c.rmse / c.causal_floor - 1) <= 0.10
 
 
 def test_control_error_below_uncontrolled(causal):
-    c = causal.result["control"]
-    assert c["rmse"] < c["uncontrolled_rmse"]
-    assert not c["diverged"] and c["n_updates"] == c["n_steps"] == 100
+    c = causal.result.control
+    assert c.rmse < c.uncontrolled_rmse
+    assert not c.diverged and c.n_updates == c.n_steps == 100
 
 
 def test_oracle_exact_for_k0(oracle):
-    c, ng = oracle.result["control"], oracle.result["ngrc"]
-    assert c["rmse"] <= 1e-6
-    assert c["causal_floor"] is None and c["causal_floor_reference"] > 0.05  # shown as reference
-    assert ng["one_step_rmse"] <= 1e-8  # S-NGRC exact for a cubic polynomial SDE with the true noise
-    assert ng["W_u"] == pytest.approx(oracle.result["phases"]["dt"], rel=1e-6)
-    assert any("no device" in w for w in oracle.result["warnings"])
+    c, ng = oracle.result.control, oracle.result.ngrc
+    assert c.rmse <= 1e-6
+    assert c.causal_floor is None and c.causal_floor_reference > 0.05  # shown as reference
+    assert ng.one_step_rmse <= 1e-8  # S-NGRC exact for a cubic polynomial SDE with the true noise
+    assert ng.W_u == pytest.approx(oracle.result.phases.dt, rel=1e-6)
+    assert any("no device" in w for w in oracle.result.warnings)
 
 
 def test_oracle_at_default_bound_saturates_and_says_so(tmp_path):
     run = run_control(SAMPLE, CH, config=_cfg(noise_mode="oracle"), out=tmp_path, report=False)
-    c = run.result["control"]
-    assert c["saturated"] > 0 and c["max_abs_u"] == pytest.approx(5.0)
-    assert any("bound" in w for w in run.result["warnings"])
+    c = run.result.control
+    assert c.saturated > 0 and c.max_abs_u == pytest.approx(5.0)
+    assert any("bound" in w for w in run.result.warnings)
 
 
 def test_gain_raises_floor_and_is_met(tmp_path):
     run = run_control(SAMPLE, CH, config=_cfg(gain=0.5, u_max=float("inf")), out=tmp_path, report=False)
-    c = run.result["control"]
-    assert abs(c["rmse"] / c["causal_floor"] - 1) <= 0.10
+    c = run.result.control
+    assert c.causal_floor is not None and abs(c.rmse / c.causal_floor - 1) <= 0.10
 
 
 def test_model_is_identify_model(tmp_path, causal):
     ident = run_identify(SAMPLE, channels=[CH], out=tmp_path, report=False)
-    ch = ident.result["channels"][CH]
-    assert causal.result["model"]["drift_coef"] == ch["drift"]["coef"]
+    ch = load(ident.result_path).channels[CH]
+    assert causal.result.model.drift_coef == list(ch.drift.coef)
     run = run_control(SAMPLE, CH, config=_cfg(), model=ident.result_path, out=tmp_path, report=False)
-    assert run.result["control"]["rmse"] == pytest.approx(causal.result["control"]["rmse"], rel=1e-12)
+    assert run.result.control.rmse == pytest.approx(causal.result.control.rmse, rel=1e-12)
+    assert run.result.model.source == str(ident.result_path.resolve())
 
 
 def _paper_model(tmp_path: Path, drift=PAPER["drift"], diffusion=PAPER["diffusion"]) -> Path:
@@ -117,9 +122,9 @@ def test_degenerate_model_refused_then_forced(tmp_path):
     msg = str(exc.value)
     assert "--force" in msg and "another channel" in msg and "of 20 simulated paths" in msg
     run = run_control(SAMPLE, CH, config=_cfg(), model=path, out=tmp_path, report=True, force=True)
-    assert run.result["model"]["verdict"] == "collapses"
-    assert any("degenerate" in w for w in run.result["warnings"])
-    assert run.result["model"]["clipped_fraction"] > 0  # g^2 < 0 for 0 < x < 0.03
+    assert run.result.model.verdict == "collapses"
+    assert any("degenerate" in w for w in run.result.warnings)
+    assert run.result.model.clipped_fraction > 0  # g^2 < 0 for 0 < x < 0.03
     assert run.report_path.is_file()
 
 
@@ -140,12 +145,12 @@ def test_unknown_channel_in_model(tmp_path):
 def test_plan_phases_paper_and_scaled():
     cc = ControlConfig()
     ph, warn = plan_phases(cc, 1500, 600, None)
-    assert (ph["target_samples"], ph["train_steps"], ph["control_start"], ph["control_steps"], ph["scale"]) == (500, 200, 400, 100, 1.0)
+    assert (ph.target_samples, ph.train_steps, ph.control_start, ph.control_steps, ph.scale) == (500, 200, 400, 100, 1.0)
     assert warn == []
     ph, warn = plan_phases(cc, 656, 320, None)
-    assert ph["scale"] == pytest.approx(0.64) and ph["target_samples"] == 320 and "scaled" in warn[0]
+    assert ph.scale == pytest.approx(0.64) and ph.target_samples == 320 and "scaled" in warn[0]
     whole, _ = plan_phases(replace(cc, control_steps=0), 1500, 600, 1400)
-    assert whole["control_steps"] == 1400 - 900
+    assert whole.control_steps == 1400 - 900
     with pytest.raises(InputError, match="too short"):
         plan_phases(cc, 200, 60, None)
 
@@ -166,6 +171,6 @@ def test_short_real_recording_scales_phases(tmp_path):
     cfg = load_eeg_config(data={"preprocess": {"onset": 20.0}})
     # 41 s cannot hold the paper's 1500-sample window: every phase is scaled by one factor
     run = run_control(rec, "T7-P7", config=cfg, out=tmp_path, report=False)
-    assert run.result["phases"]["scale"] < 1
-    assert any("scaled" in w for w in run.result["warnings"])
-    assert run.result["control"]["rmse"] < run.result["control"]["uncontrolled_rmse"]
+    assert run.result.phases.scale < 1
+    assert any("scaled" in w for w in run.result.warnings)
+    assert run.result.control.rmse < run.result.control.uncontrolled_rmse

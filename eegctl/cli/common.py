@@ -6,7 +6,10 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from enum import Enum, StrEnum
+from pathlib import Path
+from typing import Annotated
 
+import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
@@ -26,6 +29,17 @@ class Normalize(StrEnum):
 class NoiseMode(StrEnum):
     causal = "causal"
     oracle = "oracle"
+
+
+# Options shared by the recording commands (identify, control): ``name: ConfigOption = None``.
+OnsetOption = Annotated[float | None, typer.Option("--onset", help="Seizure onset in seconds (overrides annotations).")]
+SummaryOption = Annotated[Path | None, typer.Option(
+    "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording).")]
+ConfigOption = Annotated[Path | None, typer.Option("--config", help="Pipeline TOML (default: pipelines/eeg.toml).")]
+OutOption = Annotated[Path, typer.Option("--out", help="Output folder.")]
+NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
+ShowIdentifiersOption = Annotated[bool, typer.Option(
+    "--show-identifiers", help="Show EDF header identifiers in the report.")]
 
 
 def command_line() -> list[str]:

@@ -7,8 +7,14 @@ from pathlib import Path
 import typer
 
 from eegctl.cli.common import (
+    ConfigOption,
     Estimator,
     NoiseMode,
+    NoReportOption,
+    OnsetOption,
+    OutOption,
+    ShowIdentifiersOption,
+    SummaryOption,
     add_text_row,
     command_line,
     drop_none,
@@ -18,7 +24,7 @@ from eegctl.cli.common import (
 )
 
 
-def _fmt(v) -> str:
+def _fmt(v: float | int | bool | None) -> str:
     if v is None:
         return "-"
     if isinstance(v, bool):
@@ -32,8 +38,8 @@ def control(
     recording: Path = typer.Argument(..., help="EDF/EDF+ recording with a known seizure.", show_default=False),
     channel: str = typer.Option(..., "--channel", "-c", help="Channel to control, e.g. FP1-F7.", show_default=False),
     model: Path | None = typer.Option(None, "--model", help="Identify result.json holding the channel (default: identify it now)."),
-    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
-    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording)."),
+    onset: OnsetOption = None,
+    summary: SummaryOption = None,
     noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default causal]."),
     gain: float | None = typer.Option(None, "--gain", help="Error gain k, |k| < 1 (e_(i+1) = k e_i) [default 0]."),
     u_max: float | None = typer.Option(None, "--u-max", help="Bound on |u| in normalized units / s; 'inf' for none [default 5]."),
@@ -43,10 +49,10 @@ def control(
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default corrected]."),
     force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
-    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
-    out: Path = typer.Option(Path("reports"), "--out", help="Output folder."),
-    no_report: bool = typer.Option(False, "--no-report", help="Write result.json only."),
-    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers in the report."),
+    config: ConfigOption = None,
+    out: OutOption = Path("reports"),
+    no_report: NoReportOption = False,
+    show_identifiers: ShowIdentifiersOption = False,
 ) -> None:
     """Simulate closed-loop seizure suppression on one channel with an S-NGRC controller.
 
@@ -74,24 +80,24 @@ def control(
             force=force, show_identifiers=show_identifiers, progress=update, command_line=command_line(),
         )
     res = run.result
-    c, ng, mode = res["control"], res["ngrc"], res["noise_mode"]
-    for w in res["warnings"]:
+    c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
+    for w in res.warnings:
         err_console.print(f"warning: {' '.join(w.split())}", markup=False)
-    table = text_table(f"Control of {res['channel']} ({Path(res['input']['path']).name}), noise mode: {mode}",
+    table = text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
-        ("model", "; ".join(res["model"]["equations"] or []) + f" [{res['model']['verdict']}]", ""),
-        ("ridge alpha", _fmt(ng["ridge_alpha"]), _fmt(res["paper"]["ridge_alpha"])),
-        ("one-step RMSE (Phase B)", _fmt(ng["one_step_rmse"]), _fmt(res["paper"]["one_step_rmse"])),
-        ("control RMSE", _fmt(c["rmse"]), _fmt(res["paper"]["control_rmse"])),
-        (floor_label, _fmt(c["causal_floor_reference"]), ""),
-        ("uncontrolled RMSE", _fmt(c["uncontrolled_rmse"]), ""),
-        ("amplitude ratio (controlled / uncontrolled)", _fmt(c["amplitude_ratio"]), ""),
-        ("Wasserstein-1 / KDE overlap to target", f"{_fmt(c['wasserstein'])} / {_fmt(c['kde_overlap'])}", ""),
-        ("max |u| / RMS u (bound)", f"{_fmt(c['max_abs_u'])} / {_fmt(c['rms_u'])} ({_fmt(c['u_max']) if c['u_max'] is not None else 'none'})", ""),
-        ("saturated steps / updates", f"{c['saturated']} / {c['n_updates']} of {c['n_steps']}", ""),
-        ("diverged", "no" if not c["diverged"] else f"yes, at step {c['diverged_at']}", ""),
+        ("model", "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
+        ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(p.ridge_alpha)),
+        ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(p.one_step_rmse)),
+        ("control RMSE", _fmt(c.rmse), _fmt(p.control_rmse)),
+        (floor_label, _fmt(c.causal_floor_reference), ""),
+        ("uncontrolled RMSE", _fmt(c.uncontrolled_rmse), ""),
+        ("amplitude ratio (controlled / uncontrolled)", _fmt(c.amplitude_ratio), ""),
+        ("Wasserstein-1 / KDE overlap to target", f"{_fmt(c.wasserstein)} / {_fmt(c.kde_overlap)}", ""),
+        ("max |u| / RMS u (bound)", f"{_fmt(c.max_abs_u)} / {_fmt(c.rms_u)} ({_fmt(c.u_max) if c.u_max is not None else 'none'})", ""),
+        ("saturated steps / updates", f"{c.saturated} / {c.n_updates} of {c.n_steps}", ""),
+        ("diverged", "no" if not c.diverged else f"yes, at step {c.diverged_at}", ""),
     ]
     for r in rows:
         add_text_row(table, *r)

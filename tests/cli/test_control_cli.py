@@ -19,7 +19,7 @@ def test_control_causal_prints_metrics(run_cli, tmp_path):
     assert code == 0, err
     assert "noise mode: causal" in out and "causal floor" in out and "control RMSE" in out
     res = json.loads((tmp_path / "chb00_01" / "control-FP1-F7" / "result.json").read_text())
-    assert res["noise_mode"] == "causal" and "command_line" in res["provenance"]
+    assert res["control"]["noise_mode"] == "causal" and "command_line" in res["provenance"]
 
 
 def test_control_options_reach_the_config(run_cli, tmp_path):
@@ -84,6 +84,18 @@ def test_degenerate_model_exit_2_unless_force(run_cli, tmp_path):
     code, out, err = run_cli("control", SAMPLE, "-c", "FP1-F7", "--model", model, "--out", tmp_path, "--no-report", "--force")
     assert code == 0, err
     assert "warning: Run forced on a degenerate model" in err and "collapses" in err
+
+
+def test_report_renders_a_version_1_control_result(run_cli, tmp_path):
+    fixture = ROOT / "tests" / "fixtures" / "v1" / "control"
+    before = sorted(p.name for p in fixture.iterdir())
+    code, out, err = run_cli("report", fixture / "result.json", "--out", tmp_path / "report.html")
+    assert code == 0, err
+    html = (tmp_path / "report.html").read_text()
+    assert "Simulated seizure control: F8-T8 of chb00_01.edf (causal mode)" in html
+    assert "f(x) = -0.3616 - 17.2303 x" in html and "0.1931" in html and "causal floor" in html
+    assert (tmp_path / "control-series.csv").is_file()
+    assert sorted(p.name for p in fixture.iterdir()) == before  # nothing written beside the fixture
 
 
 def test_console_script_help():

@@ -90,8 +90,11 @@ def plan_phases(
     warnings: list[str] = []
     plan = PhasePlan(cc.target_samples, cc.train_steps, cc.validate_steps, cc.control_start, cc.control_steps, scale)
     if scale < 1.0:
-        plan = PhasePlan(*(int(np.floor(v * scale)) for v in (cc.target_samples, cc.train_steps, cc.validate_steps,
-                                                                cc.control_start, cc.control_steps)), scale=scale)
+        def scaled(v: int) -> int:
+            return int(np.floor(v * scale))
+
+        plan = PhasePlan(scaled(cc.target_samples), scaled(cc.train_steps), scaled(cc.validate_steps),
+                         scaled(cc.control_start), scaled(cc.control_steps), scale)
         if cc.control_steps == 0:
             plan = replace(plan, control_steps=0)
         warnings.append(

@@ -97,7 +97,7 @@ class NGRCTraining:
     W_n: float
     W_n_exact: float
     n_features: int
-    features: list[str]
+    features: tuple[str, ...]
     train_steps: int
     validate_steps: int
 
@@ -192,7 +192,7 @@ def train_ngrc(
         alpha_min=float(model.alphas_.min()), alpha_max=float(model.alphas_.max()), n_alphas=int(model.alphas_.size),
         alpha_at_grid_bottom=bool(model.alpha_ == model.alphas_.min()),
         W_u=float(model.W_u_[0, 0]), W_u_exact=dt, W_n=float(W_n[0, 0]), W_n_exact=1.0,
-        n_features=int(model.n_features_), features=model.feature_names(["x"]),
+        n_features=int(model.n_features_), features=tuple(model.feature_names(["x"])),
         train_steps=T, validate_steps=V,
     )
     return TrainedNGRC(model=model, summary=summary, x=X[:, 0], u=u[:, 0], noise=noise[:, 0], pred=pred, pred_causal=pred_c)

@@ -127,8 +127,9 @@ def _load_model(path: str | os.PathLike, channel: str, dt: float, sha: str) -> t
     if not np.isclose(fit.dt, dt, rtol=1e-9):
         raise InputError(f"the model's dt ({fit.dt:g} s) differs from this run's ({dt:g} s): identify and control "
                          "must use the same --downsample.")
-    same = res.input is None or res.input.sha256 in (None, sha)
-    return fit, [] if same else [f"The model in {os.fspath(path)} was identified on another file ({res.input.path})."]
+    if res.input is None or res.input.sha256 in (None, sha):
+        return fit, []
+    return fit, [f"The model in {os.fspath(path)} was identified on another file ({res.input.path})."]
 
 
 def _prepare(info, channel: str, cfg: EEGConfig, summary) -> Prepared:
@@ -300,13 +301,12 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
         input=InputInfo.from_recording(prep.info, sha),
         provenance=provenance(command_line, {"seed": cfg.seed, "scheme": SEED_SCHEME}),
         channel=name,
-        model=ModelUsed(source=source, drift_coef=list(fit.drift.coef), diffusion_coef=list(fit.diffusion.coef),
-                        basis=list(fit.basis), equations=list(fit.equations), estimator=fit.estimator,
-                        verdict=fit.diagnostics.verdict, diagnostics_messages=list(fit.diagnostics.messages),
-                        clipped_fraction=clipped),
+        model=ModelUsed(source=source, drift_coef=fit.drift.coef, diffusion_coef=fit.diffusion.coef, basis=fit.basis,
+                        equations=fit.equations, estimator=fit.estimator, verdict=fit.diagnostics.verdict,
+                        diagnostics_messages=fit.diagnostics.messages, clipped_fraction=clipped),
         ngrc=trained.summary, control=ev.metrics,
         phases=Phases(**vars(plan), dt=dt, window_samples=int(x.size), onset_index=onset, seizure_stop_index=seizure_stop,
-                      data_offset=L, window_start_s=prep.window.start_s, window=prep.window, seizures=list(prep.seizures)),
-        warnings=warnings + _run_warnings(ev.metrics, clipped),
+                      data_offset=L, window_start_s=prep.window.start_s, window=prep.window, seizures=prep.seizures),
+        warnings=(*warnings, *_run_warnings(ev.metrics, clipped)),
     )
     return ControlRun(result=result, arrays=arrays)

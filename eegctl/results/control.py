@@ -10,7 +10,7 @@ files (eegctl 0.1 dicts) are read through :func:`upgrade_v1`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from eegctl.control import NGRCTraining
@@ -33,11 +33,11 @@ class ModelUsed:
     ----------
     source : str
         Where it came from (the identify result.json, or "identified in this run ...").
-    drift_coef, diffusion_coef : list of float
+    drift_coef, diffusion_coef : tuple of float
         Polynomial coefficients of f and g^2 in ``basis`` order (constant first).
-    basis : list of str or None
+    basis : tuple of str or None
         Names of the polynomial terms.
-    equations : list of str
+    equations : tuple of str
         f(x) and g^2(x) written out.
     estimator : str or None
         The Kramers-Moyal estimator that fitted it.
@@ -49,13 +49,13 @@ class ModelUsed:
     """
 
     source: str
-    drift_coef: list[float]
-    diffusion_coef: list[float]
-    basis: list[str] | None
-    equations: list[str]
+    drift_coef: tuple[float, ...]
+    diffusion_coef: tuple[float, ...]
+    basis: tuple[str, ...] | None
+    equations: tuple[str, ...]
     estimator: str | None
     verdict: str | None
-    diagnostics_messages: list[str]
+    diagnostics_messages: tuple[str, ...]
     clipped_fraction: float
 
     def sde(self) -> PolynomialSDE:
@@ -88,7 +88,7 @@ class Phases(PhasePlan):
     data_offset: int
     window_start_s: float
     window: Window
-    seizures: list[Seizure]
+    seizures: tuple[Seizure, ...]
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ class ControlResult:
         Phase C metrics (with the noise mode and the causal floor).
     phases : Phases
         The phase layout on the analysis window.
-    warnings : list of str
+    warnings : tuple of str
         What the reader must know about this run.
     paper : PaperFigures
         The paper's reported figures, for comparison only.
@@ -141,7 +141,7 @@ class ControlResult:
     ngrc: NGRCTraining
     control: ControlMetrics
     phases: Phases
-    warnings: list[str] = field(default_factory=list)
+    warnings: tuple[str, ...] = ()
     paper: PaperFigures = PAPER_FIGURES
 
     @property

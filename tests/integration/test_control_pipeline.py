@@ -95,7 +95,7 @@ def test_gain_raises_floor_and_is_met(tmp_path):
 def test_model_is_identify_model(tmp_path, causal):
     ident = run_identify(SAMPLE, channels=[CH], out=tmp_path, report=False)
     ch = load(ident.result_path).channels[CH]
-    assert causal.result.model.drift_coef == list(ch.drift.coef)
+    assert causal.result.model.drift_coef == ch.drift.coef
     run = run_control(SAMPLE, CH, config=_cfg(), model=ident.result_path, out=tmp_path, report=False)
     assert run.result.control.rmse == pytest.approx(causal.result.control.rmse, rel=1e-12)
     assert run.result.model.source == str(ident.result_path.resolve())

@@ -6,8 +6,6 @@ runs go to ``control-<channel>-oracle/`` so they never overwrite a causal result
 ``result.json``, ``arrays.npz`` (every plotted series) and ``report.html``, each written
 atomically. Every number in the result (:class:`~eegctl.results.control.ControlResult`) comes
 from this run; the paper's figures are stored apart (``result.paper``) for comparison only.
-The numerics live in :mod:`eegctl.control.phases` (phase layout, Phase C),
-:mod:`eegctl.control.training` (Phases A/B) and :mod:`eegctl.evaluate.control_metrics`.
 
 Choices the paper leaves open (all configurable in ``[control]`` of ``pipelines/eeg.toml``):
 
@@ -16,28 +14,22 @@ Choices the paper leaves open (all configurable in ``[control]`` of ``pipelines/
   so the model and its diagnostics equal ``eegctl identify``'s for that channel; no identify result is overwritten. A model
   whose diagnostics say "collapses" or "blows up" stops the run with a :class:`ModelError`
   explaining why and what to change, unless ``force``.
-- **Time axis and phase alignment.** The window (paper: 1500 samples, onset at 600) is split
-  into the *resting block* ``window[:target_samples]`` (paper: 500) and the *seizure-state
-  data* ``D = window[target_samples:]``. The three phases are laid out on D's sample index j:
-  Phase A ``j in [0, train_steps)``, Phase B ``[train_steps, train_steps + validate_steps)``,
-  Phase C ``[control_start, control_start + control_steps]``. Paper defaults 200 / 200 /
-  from 400 for 100 steps (the paper's "t = 400" = 200 training + 200 validation steps), so
-  Phase C covers window samples 900-1000, 18.75 s into the seizure.
-- **Phase A/B (plant and excitation).** The identified SDE ``dX = (f(X) + u) dt + g(X) dW``
-  (:class:`PolynomialSDE`, g^2 clipped at 0) is simulated from the data's first sample D[0]
-  for ``train_steps + validate_steps`` Euler-Maruyama steps under a random perturbation drawn
-  per step and held over it: ``uniform`` U(-A, A) (default, A = 1 normalized unit / s, i.e.
+- **Time axis and phase alignment** (:mod:`eegctl.control.phases`). The window (paper: 1500
+  samples, onset at 600) is split into the resting block ``window[:target_samples]`` (paper:
+  500), the target, and the seizure-state data D on whose sample index the phases lie. Paper
+  defaults 200 / 200 / from 400 for 100 steps (the paper's "t = 400" = 200 training + 200
+  validation steps), so Phase C covers window samples 900-1000, 18.75 s into the seizure.
+- **Phase A/B** (:mod:`eegctl.control.training`). The identified SDE
+  ``dX = (f(X) + u) dt + g(X) dW`` (g^2 clipped at 0) is simulated from D[0] under a random
+  perturbation drawn per step: ``uniform`` U(-A, A) (default, A = 1 normalized unit / s, i.e.
   u dt = +-0.0625 per step, about a third of the per-step noise on the bundled sample) or
-  ``gaussian`` N(0, A^2). S-NGRC (noise feature ``g(X_i) dW_i``, plus a constant feature
-  because the identified drift has a constant term) is trained on Phase A with the ridge
-  alpha chosen on a validation tail (:class:`eegctl.model.NGRC`); Phase B scores one-step
-  prediction on the next unseen steps, with the true noise feature and causally (feature 0).
-- **Phase C (control).** Start ``X_t0 = D[control_start]`` (and ``X_t0-1``), the seizure-state
-  data. Target: the resting block, ``x_des[k] = rest[(control_start + k) mod target_samples]``
-  (the same position in the resting block; wraps around for long runs). The plant is the
-  identified SDE; the uncontrolled baseline is the same plant from the same start with the
-  same Wiener increments (common random numbers). ``control_steps = 0`` runs to the end of
-  the seizure (or of the window).
+  ``gaussian`` N(0, A^2). S-NGRC (noise feature plus a constant feature, because the
+  identified drift has a constant term) is trained on Phase A; Phase B scores one-step
+  prediction with the true noise feature and causally (feature 0).
+- **Phase C** (:func:`eegctl.control.run_phase_c`). From the seizure-state data
+  ``D[control_start]`` toward the resting block at the same position, beside the uncontrolled
+  plant with the same Wiener increments; ``control_steps = 0`` runs to the end of the seizure
+  (or of the window). Metrics: :func:`eegctl.evaluate.control_metrics`.
 - **Bound.** ``u_max`` = 5 normalized units / s by default (clinical safety: saturation is
   counted and reported). Oracle mode cancels the coming noise and needs |u| up to about
   ``3 g sqrt(dt) / dt`` (about 10 on the bundled sample), so it saturates at the default bound.

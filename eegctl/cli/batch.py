@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.progress import (
@@ -16,6 +17,9 @@ from rich.progress import (
 )
 
 from eegctl.cli.common import Estimator, command_line, drop_none
+
+if TYPE_CHECKING:
+    from eegctl.results.batch import RecordingOutcome
 
 
 class Stage(str, Enum):  # noqa: UP042 (as eegctl.cli.common)
@@ -55,7 +59,7 @@ def batch(
     ) as bar:
         task = bar.add_task("starting the cluster", total=None)
 
-        def on_outcome(o) -> None:
+        def on_outcome(o: RecordingOutcome) -> None:
             counts[o.status] += 1
             if o.status == "failed":
                 bar.console.print(f"failed: {Path(o.path).name} ({o.stage}): {o.error}", markup=False, highlight=False)
@@ -69,14 +73,14 @@ def batch(
             n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
             command_line=command_line(),
         )
-    c = res.counts
+    run, c = res.result.run, res.counts
     console.print(
-        f"batch: {c['total']} recording(s) on {res.n_workers} worker(s) ({res.scheduler}) in {res.seconds:.1f} s: "
-        f"{c['done']} done, {c['skipped']} skipped (already done), {c['failed']} failed",
+        f"batch: {c.total} recording(s) on {run.n_workers} worker(s) ({run.scheduler}) in {run.seconds:.1f} s: "
+        f"{c.done} done, {c.skipped} skipped (already done), {c.failed} failed",
         highlight=False, markup=False,
     )
     console.print(f"results: {res.results_dir}", highlight=False, markup=False)
-    if c["failed"]:
+    if c.failed:
         console.print(f"failures: {res.failures_path}", highlight=False, markup=False)
     if res.report_path:
         console.print(f"report: {res.report_path}", highlight=False, markup=False)

@@ -151,7 +151,7 @@ def _write_result(
     path = save(vdir, result, arrays)
     from eegctl.report.validate import render_validate
 
-    report = render_validate(result, arrays, vdir / "report.html")
+    report = render_validate(result, arrays, vdir / "report.html", result_path=path)
     return ValidateRun(result=result, result_path=path, report_path=report)
 
 

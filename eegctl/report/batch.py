@@ -1,4 +1,5 @@
-"""The cohort report of a batch: rendered from ``OUT/batch/result.json`` and its Parquet rows alone.
+"""The cohort report of a batch: rendered from its :class:`~eegctl.results.batch.BatchResult`
+(``OUT/batch/result.json``, version 1 or 2) and its Parquet rows alone.
 
 Shows the coefficient distributions across recordings, pre-ictal vs ictal per coefficient, the
 share of degenerate models (the simulated model collapses or blows up), the failures and the
@@ -8,13 +9,16 @@ batch's provenance. Nothing is recomputed: every number is read from the saved r
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from eegctl.results.batch import BatchResult
+
 from .html import Report
-from .render import read_result_json
 from .style import PALETTE, figure
 
 __all__ = ["render_batch", "load_rows"]
@@ -23,18 +27,18 @@ DEGENERATE = ("collapses", "blows up")
 _REGIME_COLORS = {"window": PALETTE[0], "pre-ictal": PALETTE[2], "ictal": PALETTE[3]}
 
 
-def load_rows(result_dir: str | os.PathLike, result: dict) -> pd.DataFrame:
+def load_rows(result_dir: str | os.PathLike[str], result: BatchResult) -> pd.DataFrame:
     """The rows of the recordings this batch holds (done or skipped), with its config hash."""
-    folder = Path(result_dir) / result["batch"].get("results_dir", "results")
+    folder = Path(result_dir) / result.run.results_dir
     frames = []
-    for rec in result["recordings"]:
-        name = rec.get("results_file")
-        if rec["status"] in ("done", "skipped") and name and (folder / name).is_file():
+    for rec in result.recordings:
+        name = rec.results_file
+        if rec.status in ("done", "skipped") and name and (folder / name).is_file():
             frames.append(pd.read_parquet(folder / name))
     if not frames:
         return pd.DataFrame(columns=["recording", "recording_name", "channel", "regime", "skipped", "verdict"])
     rows = pd.concat(frames, ignore_index=True)
-    return rows[rows["config_hash"] == result["batch"]["config_hash"]].reset_index(drop=True)
+    return rows[rows["config_hash"] == result.run.config_hash].reset_index(drop=True)
 
 
 def _coef_columns(rows: pd.DataFrame) -> list[str]:
@@ -48,13 +52,13 @@ def _label(col: str) -> str:
     return f"{'f' if part == 'drift' else 'g^2'}: coefficient of {term}"
 
 
-def _summary(rep: Report, result: dict, fitted: pd.DataFrame) -> None:
-    b = result["batch"]
-    c = b["counts"]
+def _summary(rep: Report, result: BatchResult, fitted: pd.DataFrame) -> None:
+    b = result.run
+    c = b.counts
     paras = [
-        f"{c['total']} recording(s) through the {b['stage']} stage on {b['n_workers']} worker(s) "
-        f"({b['scheduler']}) in {b['seconds']:.1f} s: {c['done']} computed now, {c['skipped']} already done "
-        f"with the same input file and configuration (reused), {c['failed']} failed.",
+        f"{c.total} recording(s) through the {b.stage} stage on {b.n_workers} worker(s) "
+        f"({b.scheduler}) in {b.seconds:.1f} s: {c.done} computed now, {c.skipped} already done "
+        f"with the same input file and configuration (reused), {c.failed} failed.",
     ]
     warnings = []
     if len(fitted):
@@ -69,16 +73,16 @@ def _summary(rep: Report, result: dict, fitted: pd.DataFrame) -> None:
         neg = fitted["negative_g2_fraction"].fillna(0) > 0 if "negative_g2_fraction" in fitted else pd.Series(dtype=bool)
         if neg.any():
             warnings.append(f"{int(neg.sum())} model(s) have a fitted g^2 that is negative on part of the data; simulations clip it at 0.")
-    if c["failed"]:
-        warnings.append(f"{c['failed']} recording(s) failed (see Failures and failures.csv); they are not in the cohort figures.")
+    if c.failed:
+        warnings.append(f"{c.failed} recording(s) failed (see Failures and failures.csv); they are not in the cohort figures.")
     rep.summary(paras, warnings)
 
 
-def _recordings(rep: Report, result: dict) -> None:
+def _recordings(rep: Report, result: BatchResult) -> None:
     sec = rep.section("Recordings")
-    table = [{"recording": Path(r["path"]).name, "status": r["status"], "rows": r["n_rows"],
-              "task time (s)": r["seconds"], "worker": r["worker"], "worker peak RSS (MiB)": r["peak_rss_mb"]}
-             for r in result["recordings"]]
+    table = [{"recording": Path(r.path).name, "status": r.status, "rows": r.n_rows,
+              "task time (s)": r.seconds, "worker": r.worker, "worker peak RSS (MiB)": r.peak_rss_mb}
+             for r in result.recordings]
     sec.text("One task per recording. Task time is measured on the worker; the worker's peak resident memory "
              "is its whole process so far (Python, libraries and the largest recording it has held).")
     sec.table(table, caption="Recordings of this batch")
@@ -170,25 +174,36 @@ def _verdicts(rep: Report, fitted: pd.DataFrame) -> None:
     sec.table(counts.rename_axis("regime"), caption="Model verdicts per regime")
 
 
-def render_batch(result_dir: str | os.PathLike, out: str | os.PathLike | None = None, *, show_identifiers: bool = False) -> Path:
-    """Render the cohort report of a batch from ``result.json`` and its Parquet rows.
+def render_batch(
+    result: BatchResult,
+    arrays: Mapping[str, np.ndarray] | None,
+    out: str | os.PathLike[str],
+    *,
+    show_identifiers: bool = False,
+    result_path: str | os.PathLike[str] | None = None,
+) -> Path:
+    """Render the cohort report of a batch from its result and its Parquet rows.
 
     Parameters
     ----------
-    result_dir : path
-        ``OUT/batch`` (holding ``result.json`` and ``results/``).
-    out : path, optional
-        Default ``report.html`` in ``result_dir``.
+    result : BatchResult
+        The cohort result (just computed, or loaded with :func:`eegctl.results.load`).
+    arrays : mapping, optional
+        Unused (a batch saves no arrays.npz); kept for the renderer interface.
+    out : path
+        The report file; the rows are read from ``result.run.results_dir`` beside the result.
     show_identifiers : bool
         Unused (a batch result holds no EDF header identifiers); kept for the renderer interface.
+    result_path : path, optional
+        The result.json (default ``out``'s folder / result.json): the rows are beside it.
     """
-    result_dir = Path(result_dir)
-    result = read_result_json(result_dir)
-    rows = load_rows(result_dir, result)
+    target = Path(out)
+    result_json = Path(result_path) if result_path is not None else target.parent / "result.json"
+    rows = load_rows(result_json.parent, result)
     fitted = rows[rows["skipped"].isna()] if "skipped" in rows else rows
     coefs = _coef_columns(rows)
-    rep = Report(f"Batch of {result['batch']['counts']['total']} recordings ({result['batch']['stage']})", "batch",
-                 result, show_identifiers=show_identifiers, result_path=result_dir / "result.json")
+    rep = Report(f"Batch of {result.run.counts.total} recordings ({result.run.stage})", "batch",
+                 result, show_identifiers=show_identifiers, result_path=result_json)
     _summary(rep, result, fitted)
     _recordings(rep, result)
     if coefs:
@@ -197,8 +212,8 @@ def render_batch(result_dir: str | os.PathLike, out: str | os.PathLike | None = 
     if "verdict" in fitted:
         _verdicts(rep, fitted)
     sec = rep.section("Failures")
-    if result["failures"]:
-        sec.table(result["failures"], caption="Recordings that failed (also in failures.csv)")
+    if result.failures:
+        sec.table([asdict(f) for f in result.failures], caption="Recordings that failed (also in failures.csv)")
     else:
         sec.text("No recording failed.")
     skipped = rows[rows["skipped"].notna()] if "skipped" in rows else rows.iloc[:0]
@@ -208,6 +223,5 @@ def render_batch(result_dir: str | os.PathLike, out: str | os.PathLike | None = 
     data.text("The rows behind this report are the Parquet files in results/ (one per recording, one row per "
               "recording x channel x regime); read them with pandas.read_parquet('results').")
     data.csv_export("batch_rows", rows, "all rows of this batch")
-    target = Path(out) if out is not None else result_dir / "report.html"
     rep.write(target)
     return target

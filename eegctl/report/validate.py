@@ -218,48 +218,38 @@ def _outcome_sentence(result: ValidateResult) -> str:
 
 
 def render_validate(
-    source: ValidateResult | str | os.PathLike[str],
-    arrays: Mapping[str, np.ndarray] | None = None,
-    out: str | os.PathLike[str] | None = None,
+    result: ValidateResult,
+    arrays: Mapping[str, np.ndarray],
+    out: str | os.PathLike[str],
     *,
     show_identifiers: bool = False,
+    result_path: str | os.PathLike[str] | None = None,
 ) -> Path:
     """Render ``report.html`` of a validation result.
 
     Parameters
     ----------
-    source : ValidateResult or path
-        The result, or its ``result.json`` (or folder), read with :func:`eegctl.results.load`
-        (version 1 files are upgraded).
-    arrays : mapping of str to ndarray, optional
-        Its arrays (default: ``arrays.npz`` beside a ``source`` path; none for a result object).
-    out : path, optional
-        The report file; default ``report.html`` beside a ``source`` path (required with a
-        result object).
+    result : ValidateResult
+        Just computed, or loaded with :func:`eegctl.results.load` (version 1 files are upgraded).
+    arrays : mapping of str to ndarray
+        Its arrays (``arrays.npz``; ``{}`` if none: the figures are left out).
+    out : path
+        The report file.
     show_identifiers : bool
         Unused (a validation has no EDF identifiers); kept for the renderer interface.
+    result_path : path, optional
+        The result.json the report links to (default: beside ``out``).
 
     Returns
     -------
     Path
         The written report.
     """
-    from eegctl.results.base import load, load_arrays, result_file
-
-    if isinstance(source, ValidateResult):
-        if out is None:
-            raise ValueError("render_validate(result) needs out= (the report file to write)")
-        result, arr = source, dict(arrays or {})
-    else:
-        result = load(source)
-        if not isinstance(result, ValidateResult):
-            raise TypeError(f"{source} holds a {result.KIND} result, not a validation")
-        arr = dict(arrays) if arrays is not None else load_arrays(source)
-        out = out if out is not None else result_file(source).parent / "report.html"
+    arr = dict(arrays)
     import pandas as pd
 
     rep = Report("Van der Pol validation of S-NGRC control", "validate", result,
-                 show_identifiers=show_identifiers)
+                 show_identifiers=show_identifiers, result_path=result_path)
     rows = _table_rows(result)
     warnings = []
     for r in rows:

@@ -8,6 +8,7 @@ import json
 import logging
 import time
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,18 +18,19 @@ import pytest
 
 from eegctl.errors import InputError
 from eegctl.io.edf_write import SummaryEntry, write_chbmit_summary, write_edf
-from eegctl.pipeline.batch import (
-    config_hash,
-    expand_inputs,
-    identify_rows,
-    read_manifest,
-    run_batch,
-)
+from eegctl.pipeline.batch import run_batch
+from eegctl.pipeline.batch_inputs import expand_inputs
+from eegctl.pipeline.batch_rows import config_hash, read_manifest
 from eegctl.pipeline.identify import load_eeg_config, run_identify
+from eegctl.report.render import render_result
+from eegctl.results import load
+from eegctl.results.batch import BatchResult, Counts, identify_rows
+from eegctl.results.identify import RegimeFits
 from eegctl.simulate.eeg_model import generate_sample
 from tests.helpers import ROOT
 
 CHANNELS = ["FP1-F7", "F7-T7"]
+V1 = Path(__file__).resolve().parents[1] / "fixtures" / "v1"
 #: Cheaper identification settings (these tests check the batch machinery, not the science).
 FAST = {"n_alphas": 20, "cv": 3, "diagnostic_paths": 5}
 
@@ -112,9 +114,9 @@ def batch_run(cohort, scheduler, tmp_path_factory):
 def test_rows_for_every_good_file_and_the_corrupt_one_in_failures(cohort, batch_run):
     folder, good = cohort
     res, cfg, out, seen = batch_run
-    assert res.counts == {"done": 3, "skipped": 0, "failed": 1, "total": 4}
+    assert res.counts == Counts(done=3, skipped=0, failed=1, total=4)
     assert res.exit_code == 1
-    assert res.n_workers == 2
+    assert res.result.run.n_workers == 2
     assert seen[0] == (0, 4) and seen[-1] == (4, 4)
     files = sorted(res.results_dir.glob("*.parquet"))
     assert len(files) == 3
@@ -142,22 +144,23 @@ def test_rows_equal_a_direct_identify_run(cohort, batch_run, tmp_path):
     rows = pd.read_parquet(res.results_dir)
     mine = rows[rows["recording"] == str(good[1].resolve())].set_index(["channel", "regime"])
     for ch in CHANNELS:
-        fit = direct["channels"][ch]
-        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"drift_c{k}" for k in range(4)]].to_numpy(float), fit["drift"]["coef"])
-        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"diffusion_c{k}" for k in range(4)]].to_numpy(float), fit["diffusion"]["coef"])
-        assert mine.loc[(ch, "window"), "verdict"] == fit["diagnostics"]["verdict"]
-        ictal = fit["regimes"]["ictal"]
-        assert mine.loc[(ch, "ictal"), "drift_rmse_test"] == pytest.approx(ictal["drift"]["rmse_test"])
-        assert mine.loc[(ch, "pre-ictal"), "sha256"] == direct["input"]["sha256"]
+        fit = direct.channels[ch]
+        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"drift_c{k}" for k in range(4)]].to_numpy(float), fit.drift.coef)
+        np.testing.assert_allclose(mine.loc[(ch, "window"), [f"diffusion_c{k}" for k in range(4)]].to_numpy(float), fit.diffusion.coef)
+        assert mine.loc[(ch, "window"), "verdict"] == fit.diagnostics.verdict
+        ictal = fit.regimes.ictal
+        assert mine.loc[(ch, "ictal"), "drift_rmse_test"] == pytest.approx(ictal.drift.rmse_test)
+        assert mine.loc[(ch, "pre-ictal"), "sha256"] == direct.input.sha256
 
 
 @pytest.mark.timeout(120)
 def test_cohort_report_and_result(batch_run):
     res, _, _, _ = batch_run
     result = json.loads(res.result_path.read_text())
-    assert result["kind"] == "batch"
-    assert result["batch"]["counts"]["failed"] == 1
+    assert result["kind"] == "batch" and result["schema_version"] == 2 and result["input"] is None
+    assert result["run"]["counts"]["failed"] == 1 and len(result["inputs"]) == 1
     assert [r["status"] for r in result["recordings"]].count("done") == 3
+    assert load(res.result_path) == res.result  # the file reads back as the object the run returned
     html = res.report_path.read_text()
     for heading in ("Coefficient distributions across recordings", "Pre-ictal vs ictal", "Degenerate models", "Failures", "Provenance"):
         assert heading in html
@@ -168,20 +171,35 @@ def test_cohort_report_and_result(batch_run):
 
 
 def test_identify_rows_keeps_skipped_channels_and_regimes():
-    fit = {"estimator": "corrected", "dt": 0.0625, "equations": ["f", "g"],
-           "drift": {"coef": [0, -5, 0, 0], "alpha": 1e-3, "rmse_train": 1, "rmse_test": 2},
-           "diffusion": {"coef": [0.1, 0, 4, 0], "alpha": 1e-5, "rmse_train": 1, "rmse_test": 2},
-           "diagnostics": {"verdict": "collapses", "negative_g2_fraction": 0.25}}
-    result = {"input": {"sha256": "ab" * 32}, "skipped": {"T8-P8-1": "duplicate of T8-P8-0"},
-              "channels": {"FP1-F7": {**fit, "window": {"start_s": 0.0, "stop_s": 93.75, "onset_s": 37.5},
-                                      "regimes": {"pre-ictal": fit, "ictal": {"skipped": "only 50 samples"}}}}}
-    rows = identify_rows(result, recording="/x/r.edf", config_hash="h")
+    result = load(V1 / "identify" / "result.json")  # FP1-F7 and F8-T8 with regimes
+    fp1 = result.channels["FP1-F7"]
+    regimes = RegimeFits.of({"pre-ictal": fp1.regimes.pre_ictal}, {"ictal": "only 50 samples"})
+    result = replace(result, channels={"FP1-F7": replace(fp1, regimes=regimes)},
+                     skipped={"T8-P8-1": "duplicate of T8-P8-0"})
+    rows = [r.record() for r in identify_rows(result, recording="/x/r.edf", config_hash="h")]
     by = {(r["channel"], r["regime"]): r for r in rows}
     assert set(by) == {("FP1-F7", "window"), ("FP1-F7", "pre-ictal"), ("FP1-F7", "ictal"), ("T8-P8-1", "window")}
-    assert by[("FP1-F7", "window")]["drift_c1"] == -5 and by[("FP1-F7", "window")]["diffusion_c2"] == 4
-    assert by[("FP1-F7", "window")]["negative_g2_fraction"] == 0.25
-    assert by[("FP1-F7", "ictal")]["skipped"] == "only 50 samples"
+    win = by[("FP1-F7", "window")]
+    assert [win[f"drift_c{k}"] for k in range(4)] == list(fp1.drift.coef)
+    assert [win[f"other_diffusion_c{k}"] for k in range(4)] == list(fp1.other.diffusion.coef)
+    assert win["negative_g2_fraction"] == fp1.diagnostics.negative_g2_fraction and win["verdict"] == "usable"
+    assert win["window_start_s"] == fp1.window.start_s and win["sha256"] == result.input.sha256
+    assert win["recording_name"] == "r.edf" and win["config_hash"] == "h" and win["skipped"] is None
+    assert by[("FP1-F7", "pre-ictal")]["drift_rmse_test"] == fp1.regimes.pre_ictal.drift.rmse_test
+    assert by[("FP1-F7", "ictal")]["skipped"] == "only 50 samples" and "drift_c0" not in by[("FP1-F7", "ictal")]
     assert by[("T8-P8-1", "window")]["skipped"].startswith("duplicate")
+
+
+def test_version_1_fixture_loads_and_renders(tmp_path):
+    """A cohort result.json written by eegctl 0.1 (schema 1) upgrades and renders with its rows."""
+    res = load(V1 / "batch" / "result.json")
+    assert isinstance(res, BatchResult) and res.schema_version == 2
+    assert res.run.counts == Counts(done=1, skipped=0, failed=1, total=2) and res.run.stage == "identify"
+    assert [r.status for r in res.recordings] == ["done", "failed"] and res.failures[0].stage == "read"
+    html = render_result(V1 / "batch" / "result.json", tmp_path / "report.html").read_text()
+    for heading in ("Coefficient distributions across recordings", "Pre-ictal vs ictal", "Degenerate models", "Provenance"):
+        assert heading in html
+    assert "broken.edf" in html and "not an EDF file" in html and html.count("<img") >= 2
 
 
 def test_config_hash_tracks_what_changes_rows():
@@ -222,15 +240,11 @@ def test_cli_in_process(cohort, tmp_path, run_cli):
 def test_stage_control(cohort, scheduler, tmp_path):
     """--stage control: one row per recording x channel; a degenerate channel model is a skipped row, not a failure."""
     _, good = cohort
-    try:
-        import eegctl.pipeline.control  # noqa: F401
-    except ImportError:
-        pytest.skip("eegctl.pipeline.control is not built yet")
     sample = ROOT / "data" / "chb00_01.edf"
     with pytest.raises(InputError, match="--channel"):
         run_batch([sample], stage="control", out=tmp_path, scheduler=scheduler)
     res = run_batch([sample, good[0]], stage="control", channels=["FP1-F7"], out=tmp_path, scheduler=scheduler)
-    assert res.counts["done"] == 2, res.outcomes
+    assert res.counts.done == 2, res.outcomes
     rows = pd.read_parquet(res.results_dir).set_index("recording_name")
     assert rows["stage"].tolist() == ["control", "control"] and set(rows["channel"]) == {"FP1-F7"}
     for name, row in rows.iterrows():

@@ -13,8 +13,10 @@ from pathlib import Path
 import psutil
 import pytest
 
-from eegctl.pipeline.batch import read_manifest, run_batch
+from eegctl.pipeline.batch import run_batch
+from eegctl.pipeline.batch_rows import read_manifest
 from eegctl.pipeline.identify import load_eeg_config
+from eegctl.results.batch import Counts
 from tests.integration.test_batch import FAST, fast_toml, local_cluster, make_cohort
 
 
@@ -63,7 +65,7 @@ def test_kill_midway_then_resume_then_force(tmp_path):
     assert cfg.identify.n_alphas == FAST["n_alphas"]
     with local_cluster(2) as scheduler:
         res = run_batch([folder], channels=["FP1-F7"], config=cfg, out=out, scheduler=scheduler)
-        assert res.counts == {"done": 4 - len(finished), "skipped": len(finished), "failed": 0, "total": 4}
+        assert res.counts == Counts(done=4 - len(finished), skipped=len(finished), failed=0, total=4)
         assert res.exit_code == 0
         after = {p.name: p.stat().st_mtime_ns for p in results.glob("*.parquet")}
         assert len(after) == 4
@@ -73,13 +75,13 @@ def test_kill_midway_then_resume_then_force(tmp_path):
         assert list(status.values()).count("skipped") == len(finished)
 
         again = run_batch([folder], channels=["FP1-F7"], config=cfg, out=out, scheduler=scheduler, report=False)
-        assert again.counts["skipped"] == 4 and again.counts["done"] == 0
+        assert again.counts.skipped == 4 and again.counts.done == 0
 
         forced = run_batch([folder], channels=["FP1-F7"], config=cfg, out=out, scheduler=scheduler, force=True, report=False)
-        assert forced.counts["done"] == 4
+        assert forced.counts.done == 4
         redone = {p.name: p.stat().st_mtime_ns for p in results.glob("*.parquet")}
         assert all(redone[name] > after[name] for name in after)
 
         other = load_eeg_config(toml, data={"identify": {"estimator": "paper"}})  # another config: recompute
         changed = run_batch([folder], channels=["FP1-F7"], config=other, out=out, scheduler=scheduler, report=False)
-        assert changed.counts["done"] == 4
+        assert changed.counts.done == 4

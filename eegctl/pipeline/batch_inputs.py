@@ -1,0 +1,76 @@
+"""Inputs of a batch: recordings named by paths, folders, glob patterns or object-store URLs.
+
+Local paths are made absolute (workers may run elsewhere: give paths on a shared filesystem);
+``scheme://`` URLs (through fsspec) are kept as URLs and streamed to a local temporary copy on
+the worker that reads them (:func:`local_copy`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import glob
+import os
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from eegctl.errors import InputError
+
+__all__ = ["EDF_SUFFIXES", "is_url", "expand_inputs", "local_copy"]
+
+EDF_SUFFIXES = (".edf", ".edf+", ".bdf")
+
+
+def is_url(s: str) -> bool:
+    """An object-store URL (``s3://...``), not a local path (``file://`` counts as local)."""
+    return "://" in s and not s.startswith("file://")
+
+
+def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
+    """Recordings named by paths, folders (searched recursively for ``*.edf``) and glob patterns.
+
+    Returns the recordings in order, each once.
+
+    Raises
+    ------
+    InputError
+        A path that does not exist, or a pattern or folder that matches no EDF file.
+    """
+    found: list[str] = []
+    for item in inputs:
+        s = os.fspath(item).removeprefix("file://")
+        if is_url(s):
+            import fsspec
+
+            fs, root = fsspec.core.url_to_fs(s)
+            proto = s.split("://", 1)[0]
+            hits = fs.glob(root) if glob.has_magic(root) else [root]
+            matched = [f"{proto}://{h}" for h in sorted(hits) if h.lower().endswith(EDF_SUFFIXES)]
+        elif glob.has_magic(s):
+            matched = [str(Path(p).resolve()) for p in sorted(glob.glob(s, recursive=True)) if Path(p).is_file()]
+        elif Path(s).is_dir():
+            matched = [str(p.resolve()) for p in sorted(Path(s).rglob("*")) if p.suffix.lower() in EDF_SUFFIXES and p.is_file()]
+        elif Path(s).exists():
+            matched = [str(Path(s).resolve())]
+        else:
+            raise InputError(f"recording not found: {s!r}; give an EDF file, a folder or a glob such as 'data/*.edf'.")
+        if not matched:
+            raise InputError(f"{s!r} matches no EDF recording (*.edf); check the pattern or folder.")
+        found.extend(m for m in matched if m not in found)
+    if not found:
+        raise InputError("no recordings given; pass EDF files, folders or globs, e.g. eegctl batch 'data/*.edf'.")
+    return found
+
+
+@contextlib.contextmanager
+def local_copy(path: str) -> Iterator[str]:
+    """A local file for ``path``: itself, or an object-store URL streamed to a temporary file."""
+    if not is_url(path):
+        yield path
+        return
+    import fsspec
+
+    with tempfile.TemporaryDirectory(prefix="eegctl-in-") as tmp:
+        local = os.path.join(tmp, Path(path.split("://", 1)[1]).name)
+        fsspec.open(path, "rb").fs.get(path, local)
+        yield local

@@ -202,3 +202,28 @@ def test_control_metrics_oracle():
     assert m.rmse < 1e-9 < m.uncontrolled_rmse and m.u_max is None and not m.diverged
     assert m.n_steps == m.steps_evaluated == m.n_updates == 300
     assert ev.series["ctrl_x"].shape == (301,) and ev.series["ctrl_u"].shape == (300,)
+
+
+def test_control_result_v1_upgrade_round_trip_and_damaged_field(tmp_path):
+    import json
+
+    from eegctl.errors import InputError
+    from eegctl.results import load, save, to_json
+    from eegctl.results.control import PAPER_FIGURES, ControlResult
+    from tests.helpers import ROOT
+
+    fixture = ROOT / "tests" / "fixtures" / "v1" / "control" / "result.json"
+    v1 = json.loads(fixture.read_text())
+    res = load(fixture)
+    assert isinstance(res, ControlResult) and res.schema_version == 2 and res.noise_mode == "causal"
+    assert (res.ngrc.alpha_min, res.ngrc.alpha_max, res.ngrc.n_alphas) == tuple(v1["ngrc"]["alpha_grid"])
+    assert res.control.rmse == v1["control"]["rmse"] and res.model.drift_coef == tuple(v1["model"]["drift_coef"])
+    assert res.phases.window.placement == v1["phases"]["window"]["placement"] and res.phases.seizures[0].stop_s == 180.0
+    assert res.paper == PAPER_FIGURES and res.model.sde().drift(np.array([0.0]), None)[0] == v1["model"]["drift_coef"][0]
+    path = save(tmp_path, res)
+    assert load(path) == res and json.loads(path.read_text())["control"]["noise_mode"] == "causal"
+    bad = to_json(res)
+    bad["control"]["rmse"] = "abc"
+    (tmp_path / "result.json").write_text(json.dumps(bad))
+    with pytest.raises(InputError, match=r"control\.rmse must be a number, got 'abc'"):
+        load(tmp_path)

@@ -101,6 +101,17 @@ def test_model_is_identify_model(tmp_path, causal):
     assert run.result.model.source == str(ident.result_path.resolve())
 
 
+def test_control_channel_computes_without_writing(tmp_path, monkeypatch, causal):
+    from eegctl.io import read_info
+    from eegctl.pipeline.control import control_channel
+
+    monkeypatch.chdir(tmp_path)
+    run = control_channel(read_info(SAMPLE), CH, config=_cfg(), sha256="given")
+    assert run.result.control == causal.result.control and run.result.ngrc == causal.result.ngrc
+    assert run.result.input.sha256 == "given" and list(tmp_path.iterdir()) == []
+    np.testing.assert_array_equal(run.arrays["ctrl_x"], np.load(causal.out_dir / "arrays.npz")["ctrl_x"])
+
+
 def _paper_model(tmp_path: Path, drift=PAPER["drift"], diffusion=PAPER["diffusion"]) -> Path:
     """An identify result.json whose FP1-F7 model is replaced (diagnostics recomputed for it)."""
     ident = run_identify(SAMPLE, channels=[CH], out=tmp_path / "ident", report=False)

@@ -31,14 +31,14 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from eegctl import __version__
 from eegctl.errors import EegctlError, InputError, ModelError, check_option
 from eegctl.io import read_info
 from eegctl.io.atomic import atomic_open
 from eegctl.io.paths import output_dir
-from eegctl.results.base import SCHEMA_VERSION, Provenance, save
+from eegctl.results.base import SCHEMA_VERSION, save
 from eegctl.results.batch import (
     ROW_SCHEMA_VERSION,
     BatchResult,
@@ -143,7 +143,8 @@ def process_recording(path: str, *, stage: str, channels: list[str] | None, conf
     ``results_file`` are filled by the driver when it writes the rows).
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    phase, sha, status, error, rows = "read", None, "failed", None, []
+    phase, sha, error, rows = "read", None, None, []
+    status: Literal["done", "skipped", "failed"] = "failed"
     with _ONE_AT_A_TIME:
         try:
             with local_copy(path) as local:
@@ -313,10 +314,9 @@ def run_batch(
     order = {p: i for i, p in enumerate(paths)}
     outcomes.sort(key=lambda o: order[o.path])
     counts = Counts(**{s: sum(o.status == s for o in outcomes) for s in ("done", "skipped", "failed")}, total=total)
-    prov = provenance(command_line, {"seed": config.seed, "scheme": "per recording, as eegctl identify"})
     result = BatchResult(
         schema_version=SCHEMA_VERSION, eegctl_version=__version__, config=config_to_dict(config),
-        provenance=prov if isinstance(prov, Provenance) else Provenance(**prov),
+        provenance=provenance(command_line, {"seed": config.seed, "scheme": "per recording, as eegctl identify"}),
         inputs=[os.fspath(i) for i in inputs] if not isinstance(inputs, str) else [inputs],
         run=BatchRun(stage=stage, channels=list(channels) if channels else None, config_hash=chash, scheduler=address,
                      n_workers=workers, force=force, seconds=seconds,

@@ -12,9 +12,11 @@ and render its report.
 from __future__ import annotations
 
 import logging
+import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -125,7 +127,7 @@ def _write_result(
 ) -> ValidateRun:
     import eegctl
     from eegctl.io.paths import output_dir
-    from eegctl.results.base import SCHEMA_VERSION, Provenance, save
+    from eegctl.results.base import SCHEMA_VERSION, save
 
     from .config import config_to_dict
     from .provenance import provenance
@@ -139,12 +141,12 @@ def _write_result(
         if i == 0:
             arrays.update({f"{name}__{k}": v for k, v in arr.items()})
     seeds = {n: {"base_seed": c.seed, "n_seeds": c.n_seeds, "scheme": SEED_SCHEME} for n, c in configs.items()}
-    cmd = list(command_line) if isinstance(command_line, list | tuple) else command_line
+    cmd = command_line if command_line is None or isinstance(command_line, str) else [str(c) for c in command_line]
     result = ValidateResult(
         schema_version=SCHEMA_VERSION,
         eegctl_version=eegctl.__version__,
         config={"cases": {n: config_to_dict(c) for n, c in configs.items()}, "execution": config_to_dict(execution)},
-        provenance=Provenance(**provenance(cmd, seeds)),
+        provenance=provenance(cmd, seeds),
         cases={n: CaseResult(settings=settings[n], paper=PAPER.get(n)) for n in configs},
     )
     vdir = output_dir(Path(execution.out_dir), "validate")
@@ -202,6 +204,7 @@ def run_validate(
     from eegctl.errors import ConfigError, check_option
 
     check_option("noise_mode", noise_mode, ("oracle", "causal", "both"))
+    modes = None if noise_mode == "both" else (typing.cast(Literal["oracle", "causal"], noise_mode),)
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds!r}.")
     names = list(CASES if not cases else cases)
@@ -213,7 +216,7 @@ def run_validate(
         control = replace(
             cfg.control,
             gain=cfg.control.gain if gain is None else float(gain),
-            noise_modes=cfg.control.noise_modes if noise_mode == "both" else (noise_mode,),
+            noise_modes=cfg.control.noise_modes if modes is None else modes,
         )
         configs[n] = replace(cfg, n_seeds=int(seeds), dt=cfg.dt if dt is None else float(dt), control=control)
     return _write_result(configs, ExecutionConfig(out_dir=str(out_dir), workers=int(workers)), progress, command_line)

@@ -195,13 +195,16 @@ def _table_rows(result: ValidateResult) -> list[dict[str, Any]]:
 
 def _outcome_sentence(result: ValidateResult) -> str:
     """One plain sentence of what S-NGRC achieved in this run, over every case and setting."""
-    oracle, ratios, diverged, n, gains = [], [], 0, 0, set()
+    oracle: list[float] = []
+    ratios: list[float] = []
+    diverged, n, gains = 0, 0, set()
     for _case, e in result.settings():
         n += 1
         gains.add(e.params.gain)
         sn = e.models["sngrc"]
-        if _mean(sn.get("oracle")) is not None:
-            oracle.append(_mean(sn["oracle"]))
+        best = _mean(sn.get("oracle"))
+        if best is not None:
+            oracle.append(best)
         if "causal" in sn:
             diverged += sn["causal"].diverged
             mean = _mean(sn["causal"])

@@ -138,11 +138,11 @@ def identify_rows(result: IdentifyResult, *, recording: str, config_hash: str) -
 
     Skipped channels and regimes get a row with the reason in ``skipped`` and no numbers.
     """
-    base = {"recording": recording, "recording_name": Path(recording).name, "config_hash": config_hash,
+    base: dict[str, Any] = {"recording": recording, "recording_name": Path(recording).name, "config_hash": config_hash,
             "stage": "identify", "sha256": result.input.sha256 if result.input else None}
     rows = []
     for name, ch in result.channels.items():
-        where = {"window_start_s": ch.window.start_s, "window_stop_s": ch.window.stop_s, "onset_s": ch.window.onset_s}
+        where: dict[str, Any] = {"window_start_s": ch.window.start_s, "window_stop_s": ch.window.stop_s, "onset_s": ch.window.onset_s}
         rows.append(BatchRow(**base, **where, channel=name, regime="window", **_fit_fields(ch)))
         if ch.regimes is None:
             continue

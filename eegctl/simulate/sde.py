@@ -24,7 +24,8 @@ __all__ = ["SDESystem", "SDEPaths", "euler_maruyama", "em_step"]
 class SDESystem(Protocol):
     """What :func:`euler_maruyama` needs of a system."""
 
-    n_dim: int
+    @property
+    def n_dim(self) -> int: ...
 
     def drift(self, x: np.ndarray, u: np.ndarray | None) -> np.ndarray: ...
 

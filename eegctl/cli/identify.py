@@ -56,24 +56,22 @@ def identify(
             command_line=command_line(),
         )
     res = run.result
-    rec = res["recording"]
-    win = rec["window"]
+    rec, win = res.recording, res.recording.window
     console.print(
-        f"window {win['start_s']:.2f}-{win['stop_s']:.2f} s ({win['placement']}), dt = {rec['dt']:g} s, "
-        f"estimator {res['config']['identify']['estimator']}",
+        f"window {win.start_s:.2f}-{win.stop_s:.2f} s ({win.placement}), dt = {rec.dt:g} s, "
+        f"estimator {res.config['identify']['estimator']}",
         highlight=False, markup=False,
     )
-    table = text_table(f"Identified SDEs: {Path(res['input']['path']).name}",
-                       ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
-    for name, ch in res["channels"].items():
-        eq = ch.get("equations", ["", ""])
+    name = Path(res.input.path).name if res.input else Path(recording).name
+    table = text_table(f"Identified SDEs: {name}", ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
+    for label, ch in res.channels.items():
+        f, g2 = ch.equations
         add_text_row(
-            table, name, eq[0].removeprefix("f(x) = "), eq[1].removeprefix("g^2(x) = "),
-            f"{ch['drift']['rmse_test']:.3g} / {ch['diffusion']['rmse_test']:.3g}",
-            ch["diagnostics"]["verdict"],
+            table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
+            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
         )
-    for name, reason in res["skipped"].items():
-        add_text_row(table, name, "-", "-", "-", f"skipped: {reason}")
+    for label, reason in res.skipped.items():
+        add_text_row(table, label, "-", "-", "-", f"skipped: {reason}")
     print_outputs(console, table, run.result_path, run.report_path)
 
 

@@ -8,8 +8,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from eegctl.io import describe_recording
+from eegctl.io import RecordingInfo, read_info
 from eegctl.io.sample import SAMPLE_EDF_NAME, write_sample_recording
+from eegctl.results.control import ControlResult
+from eegctl.results.identify import IdentifyResult
 
 from .control import run_control
 from .identify import RunOutput, load_eeg_config, run_identify
@@ -23,13 +25,17 @@ DEMO_CHANNEL = "FP1-F7"
 
 @dataclass(frozen=True)
 class DemoOutput:
-    """What the demo did: the sample used, its description and each stage's outputs."""
+    """What the demo did: the sample used, its header and each stage's outputs.
+
+    ``identify.result`` holds the seizures found (``recording.seizures``); ``control`` maps the
+    noise mode (``"causal"``, ``"oracle"``) to that run's output.
+    """
 
     sample: Path
     regenerated: bool
-    info: dict
-    identify: RunOutput
-    control: dict = field(default_factory=dict)
+    info: RecordingInfo
+    identify: RunOutput[IdentifyResult]
+    control: dict[str, RunOutput[ControlResult]] = field(default_factory=dict)
 
 
 def find_sample(out: str | os.PathLike) -> tuple[Path, bool]:
@@ -55,11 +61,11 @@ def run_demo(
     sample, regenerated = find_sample(out)
     say = progress or (lambda msg: None)
     say(f"sample recording: {sample}" + (" (regenerated)" if regenerated else ""))
-    info = describe_recording(sample)
+    info = read_info(sample)
     cfg = load_eeg_config()
     say("identifying every EEG channel")
-    ident = run_identify(sample, config=cfg, out=out, command_line=command_line)
-    control: dict = {}
+    ident = run_identify(info, config=cfg, out=out, command_line=command_line)
+    control: dict[str, RunOutput[ControlResult]] = {}
     for mode in ("causal", "oracle"):
         say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
         mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})

@@ -1,26 +1,37 @@
-"""The identify pipeline: recording -> per-channel Kramers-Moyal SDE -> result.json (+ report).
+"""The identify pipeline: recording -> per-channel Kramers-Moyal SDE -> typed result (+ report).
 
-Output folder: ``OUT/<recording stem>/identify/`` with ``result.json`` (schema in the README),
-``arrays.npz`` (the plotted series) and ``report.html``, each written atomically.
+Output folder: ``OUT/<recording stem>/identify/`` with ``result.json`` (an
+:class:`~eegctl.results.identify.IdentifyResult`, schema in the README), ``arrays.npz`` (the
+plotted series) and ``report.html``, each written atomically.
 """
 
 from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
 from eegctl import __version__
 from eegctl.errors import EegctlError, InputError
-from eegctl.identify import identify_many, identify_series
-from eegctl.io import read_info, resolve_channels, write_json_atomic, write_npz_atomic
+from eegctl.identify import ChannelIdentification, identify_many, identify_series
+from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
+from eegctl.results.base import SCHEMA_VERSION, InputInfo, save
+from eegctl.results.identify import (
+    REGIMES,
+    ChannelFit,
+    IdentifiedRecording,
+    IdentifyResult,
+    RegimeFits,
+    SeriesFit,
+)
 from eegctl.seeds import CHANNEL_SEED_SCHEME, channel_seed
 
 from .config import config_to_dict, load_config
@@ -28,27 +39,27 @@ from .eeg_config import EEGConfig
 from .files import pipeline_path
 from .provenance import file_sha256, provenance
 
-__all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_channel", "channel_seed"]
-
-SEED_SCHEME = CHANNEL_SEED_SCHEME
+__all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_recording", "identify_channel", "channel_seed"]
 
 logger = logging.getLogger("eegctl")
 
-SCHEMA_VERSION = 1
 MIN_REGIME_SAMPLES = 100
+
+R = TypeVar("R")
 
 
 @dataclass(frozen=True)
-class RunOutput:
-    """Where a run wrote its outputs, and the result it saved."""
+class RunOutput(Generic[R]):
+    """What a pipeline run returns: its typed result and where it wrote its outputs."""
 
-    result: dict
+    result: R
     result_path: Path
     report_path: Path | None
     out_dir: Path
 
 
-def load_eeg_config(path: str | os.PathLike | None = None, overrides=(), *, data: dict | None = None) -> EEGConfig:
+def load_eeg_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
+                    data: dict[str, Any] | None = None) -> EEGConfig:
     """The EEG pipeline configuration: defaults < pipelines/eeg.toml (or ``path``) < ``data`` < ``overrides``."""
     from .config import _merge, load_toml
 
@@ -56,20 +67,9 @@ def load_eeg_config(path: str | os.PathLike | None = None, overrides=(), *, data
     return load_config(EEGConfig, None, overrides, data=_merge(base, data or {}))
 
 
-def _input_block(info, sha: str) -> dict:
-    return {
-        "path": os.fspath(info.path),
-        "sha256": sha,
-        "sfreq": info.sfreq,
-        "n_channels": len(info.channels),
-        "duration_s": info.duration_s,
-        "format": info.file_format,
-        "start_time": info.start_time.isoformat() if info.start_time else None,
-        "identifiers": dict(info.identifiers),
-    }
-
-
-def identify_channel(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, rng) -> object:
+def identify_channel(
+    x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, rng: np.random.Generator
+) -> ChannelIdentification:
     """Identify one channel's series with the configured estimator (and the other one)."""
     ic = cfg.identify
     return identify_series(
@@ -79,7 +79,7 @@ def identify_channel(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: in
     )
 
 
-def _channel_arrays(fit) -> dict[str, np.ndarray]:
+def _channel_arrays(fit: ChannelIdentification) -> dict[str, np.ndarray]:
     """The per-channel series the report plots (targets, fits, simulated paths)."""
     t, o = fit.targets, fit.other_targets
     f32 = np.float32  # plotting precision keeps an hour-long result small
@@ -102,45 +102,133 @@ def _skip_reason(name: str, prep: Prepared, selected: list[str]) -> str | None:
     return None
 
 
-def _regimes(x, dt, onset, cfg, block_size, rng) -> dict:
-    out: dict = {}
-    parts = {"pre-ictal": x[:onset], "ictal": x[onset:]}
-    for label, part in parts.items():
+def _regimes(x: np.ndarray, prep: Prepared, cfg: EEGConfig, rng: np.random.Generator) -> RegimeFits:
+    """The pre-ictal and ictal parts of one channel's window, fitted separately."""
+    onset = prep.onset_index
+    if onset is None or not 0 < onset < x.size:
+        return RegimeFits.of({}, dict.fromkeys(REGIMES, "no seizure onset inside the window"))
+    fits: dict[str, SeriesFit] = {}
+    skipped: dict[str, str] = {}
+    for label, part in zip(REGIMES, (x[:onset], x[onset:]), strict=True):
         if part.size < MIN_REGIME_SAMPLES:
-            out[label] = {"skipped": f"only {part.size} samples (need {MIN_REGIME_SAMPLES})"}
+            skipped[label] = f"only {part.size} samples (need {MIN_REGIME_SAMPLES})"
             continue
         try:
-            out[label] = identify_channel(part, dt, cfg, block_size=block_size, rng=rng).to_dict()
+            ident = identify_channel(part, prep.dt, cfg, block_size=prep.downsample, rng=rng)
         except EegctlError as exc:
-            out[label] = {"skipped": str(exc)}
-    pre, ict = out.get("pre-ictal", {}), out.get("ictal", {})
-    if "drift" in pre and "drift" in ict:
-        out["change"] = {
-            "drift_coef": [b - a for a, b in zip(pre["drift"]["coef"], ict["drift"]["coef"], strict=True)],
-            "diffusion_coef": [b - a for a, b in zip(pre["diffusion"]["coef"], ict["diffusion"]["coef"], strict=True)],
-        }
-    return out
+            skipped[label] = str(exc)
+            continue
+        fits[label] = SeriesFit.from_identification(ident)
+    return RegimeFits.of(fits, skipped)
 
 
-def run_identify(
-    recording: str | os.PathLike,
+def identify_recording(
+    recording: str | os.PathLike[str] | RecordingInfo,
     *,
     channels: list[str] | None = None,
     config: EEGConfig | None = None,
-    summary: str | os.PathLike | None = None,
-    out: str | os.PathLike = "reports",
+    summary: str | os.PathLike[str] | None = None,
+    sha256: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    command_line: list[str] | str | None = None,
+) -> tuple[IdentifyResult, dict[str, np.ndarray]]:
+    """The science of :func:`run_identify` without writing anything: the typed result and the
+    plotted series (``arrays.npz`` content).
+
+    ``recording`` may be a :class:`~eegctl.io.RecordingInfo` already read (the header is then not
+    read again); ``sha256`` the file's hash if already known (else computed once, in a
+    background thread while the recording is prepared and identified).
+    """
+    cfg = config or load_eeg_config()
+    info = recording if isinstance(recording, RecordingInfo) else read_info(recording)
+    with ThreadPoolExecutor(max_workers=1) as pool:  # hashlib releases the GIL
+        sha = pool.submit(file_sha256, info.path) if sha256 is None else None
+        fits, skipped, prep, arrays = _identify_channels(info, cfg, channels, summary, progress)
+        digest = sha.result() if sha is not None else sha256
+    result = IdentifyResult(
+        schema_version=SCHEMA_VERSION,
+        eegctl_version=__version__,
+        input=InputInfo.from_recording(info, digest),
+        config=config_to_dict(cfg),
+        provenance=provenance(command_line, {"seed": cfg.seed, "scheme": CHANNEL_SEED_SCHEME}),
+        recording=IdentifiedRecording(
+            channels=tuple(prep.ch_names), seizures=tuple(prep.seizures), window=prep.window, dt=float(prep.dt),
+            downsample=int(prep.downsample), normalization=prep.normalization,
+            onset_index=None if prep.onset_index is None else int(prep.onset_index),
+        ),
+        channels=fits,
+        skipped=skipped,
+    )
+    return result, arrays
+
+
+def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] | None, summary,
+                       progress) -> tuple[dict[str, ChannelFit], dict[str, str], Prepared, dict[str, np.ndarray]]:
+    names = resolve_channels(info, channels)
+    pp, ic = cfg.preprocess, cfg.identify
+    prep = prepare_recording(
+        info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
+        downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
+        onset_sample=pp.onset_sample,
+    )
+    arrays: dict[str, np.ndarray] = {"overview": prep.raw_overview.astype(np.float32),
+                                     "overview_normalized": prep.data.astype(np.float32), "time": prep.times}
+    skipped: dict[str, str] = {}
+    todo: dict[str, np.ndarray] = {}
+    for i, name in enumerate(prep.ch_names):
+        reason = _skip_reason(name, prep, list(prep.ch_names))
+        if reason is None:
+            todo[name] = prep.data[:, i]
+        else:
+            skipped[name] = reason
+    if progress:
+        progress(0, len(prep.ch_names))
+    found = identify_many(
+        todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
+        random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
+        threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
+    ) if todo else {}
+    fits: dict[str, ChannelFit] = {}
+    for i, name in enumerate(prep.ch_names):
+        fit = found.get(name)
+        if name in skipped or fit is None:
+            continue
+        if isinstance(fit, EegctlError):
+            skipped[name] = str(fit)
+            logger.info("skipped %s: %s", name, fit)
+            continue
+        regimes = (_regimes(prep.data[:, i], prep, cfg, np.random.default_rng(channel_seed(cfg.seed, name)))
+                   if ic.regimes else None)
+        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes)
+        arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
+    if progress:
+        progress(len(prep.ch_names), len(prep.ch_names))
+    if not fits:
+        reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
+        raise InputError(f"no channel of {info.path.name} could be identified ({reasons}).")
+    return fits, skipped, prep, arrays
+
+
+def run_identify(
+    recording: str | os.PathLike[str] | RecordingInfo,
+    *,
+    channels: list[str] | None = None,
+    config: EEGConfig | None = None,
+    summary: str | os.PathLike[str] | None = None,
+    out: str | os.PathLike[str] = "reports",
     report: bool = True,
     save_arrays: bool = True,
     show_identifiers: bool = False,
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
-) -> RunOutput:
+    sha256: str | None = None,
+) -> RunOutput[IdentifyResult]:
     """Identify ``dX = f(X)dt + g(X)dW`` for each channel of a recording and save the result.
 
     Parameters
     ----------
-    recording : path
-        EDF/EDF+ file.
+    recording : path or RecordingInfo
+        EDF/EDF+ file (or its header, already read by :func:`eegctl.io.read_info`).
     channels : list of str, optional
         Default: all EEG channels.
     config : EEGConfig, optional
@@ -152,108 +240,42 @@ def run_identify(
     report : bool
         Also render ``report.html``.
     save_arrays : bool
-        Save the plotted series (``arrays.npz``) beside the result; needed by the report
-        (a batch that only wants the table turns it off).
+        Save the plotted series (``arrays.npz``) beside the result; needed by the report.
+    show_identifiers : bool
+        Show the EDF header identifiers in the report.
     progress : callable(done, total), optional
+    command_line : list of str or str, optional
+        Recorded in the provenance (default: ``sys.argv`` when run as ``eegctl``).
+    sha256 : str, optional
+        The file's SHA-256 if already computed (it is then not hashed again).
+
+    Returns
+    -------
+    RunOutput
+        ``result`` is the :class:`~eegctl.results.identify.IdentifyResult` that was saved.
 
     Raises
     ------
     InputError
         Bad input, or no channel could be identified.
     """
-    cfg = config or load_eeg_config()
-    info = read_info(recording)
-    # I/O-bound work runs in one background thread (hashlib and file writes release the GIL):
-    # the input's SHA-256 while the recording is prepared and identified, arrays.npz while
-    # the result is assembled
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        sha = pool.submit(file_sha256, info.path)
-        return _run_identify(info, cfg, channels, summary, out, report, save_arrays,
-                             show_identifiers, progress, command_line, sha, pool)
+    result, arrays = identify_recording(recording, channels=channels, config=config, summary=summary,
+                                        sha256=sha256, progress=progress, command_line=command_line)
+    assert result.input is not None
+    folder = output_dir(out, Path(result.input.path).stem, "identify")
+    return write_run(folder, result, arrays if save_arrays or report else None,
+                     report=report, show_identifiers=show_identifiers)
 
 
-def _run_identify(info, cfg, channels, summary, out, report, save_arrays, show_identifiers,
-                  progress, command_line, sha: Future, pool: ThreadPoolExecutor) -> RunOutput:
-    names = resolve_channels(info, channels)
-    pp = cfg.preprocess
-    prep = prepare_recording(
-        info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
-        downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
-        onset_sample=pp.onset_sample,
-    )
-    channels_out: dict = {}
-    skipped: dict = {}
-    arrays: dict = {"overview": prep.raw_overview.astype(np.float32),
-                    "overview_normalized": prep.data.astype(np.float32), "time": prep.times}
-    onset = prep.onset_index
-    todo = {}
-    for i, name in enumerate(prep.ch_names):
-        reason = _skip_reason(name, prep, list(prep.ch_names))
-        if reason is None:
-            todo[name] = prep.data[:, i]
-        else:
-            skipped[name] = reason
-    if progress:
-        progress(0, len(prep.ch_names))
-    ic = cfg.identify
-    fits = identify_many(
-        todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
-        random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
-        threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
-    ) if todo else {}
-    for i, name in enumerate(prep.ch_names):
-        fit = fits.get(name)
-        if name in skipped:
-            continue
-        if isinstance(fit, EegctlError):
-            skipped[name] = str(fit)
-            logger.info("skipped %s: %s", name, fit)
-            continue
-        x = prep.data[:, i]
-        entry = fit.to_dict()
-        entry["window"] = {"start_s": prep.window.start_s, "stop_s": prep.window.stop_s, "onset_s": prep.window.onset_s}
-        entry["index"] = i
-        if cfg.identify.regimes:
-            if onset is None or not 0 < onset < x.size:
-                entry["regimes"] = {"skipped": "no seizure onset inside the window"}
-            else:
-                entry["regimes"] = _regimes(x, prep.dt, onset, cfg, prep.downsample,
-                                             np.random.default_rng(channel_seed(cfg.seed, name)))
-        channels_out[name] = entry
-        for key, arr in _channel_arrays(fit).items():
-            arrays[f"ch{i}/{key}"] = arr
-    if progress:
-        progress(len(prep.ch_names), len(prep.ch_names))
-    if not channels_out:
-        reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
-        raise InputError(f"no channel of {info.path.name} could be identified ({reasons}).")
-    folder = output_dir(out, Path(info.path).stem, "identify")
-    npz = pool.submit(write_npz_atomic, folder / "arrays.npz", arrays) if save_arrays or report else None
-    result = {
-        "schema_version": SCHEMA_VERSION,
-        "kind": "identify",
-        "eegctl_version": __version__,
-        "input": _input_block(info, sha.result()),
-        "config": config_to_dict(cfg),
-        "provenance": provenance(command_line, {"seed": cfg.seed, "scheme": SEED_SCHEME}),
-        "recording": {
-            "channels": list(prep.ch_names),
-            "seizures": [s.to_dict() for s in prep.seizures],
-            "window": prep.window.to_dict(),
-            "dt": prep.dt,
-            "downsample": prep.downsample,
-            "normalization": prep.normalization,
-            "onset_index": onset,
-        },
-        "channels": channels_out,
-        "skipped": skipped,
-    }
-    if npz is not None:
-        npz.result()  # result.json is written after arrays.npz, as a complete pair
-    result_path = write_json_atomic(folder / "result.json", result)
+def write_run(folder: Path, result: R, arrays: dict[str, np.ndarray] | None, *, report: bool,
+              show_identifiers: bool = False) -> RunOutput[R]:
+    """Save a typed result (``arrays.npz`` first, then ``result.json``) and render its report
+    from the objects in memory (nothing is read back)."""
+    result_path = save(folder, result, arrays)
     report_path = None
     if report:
-        from eegctl.report.render import render_result
+        from eegctl.report.render import render
 
-        report_path = render_result(result_path, show_identifiers=show_identifiers)
+        report_path = render(result, arrays or {}, folder / "report.html", show_identifiers=show_identifiers,
+                             result_path=result_path)
     return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)

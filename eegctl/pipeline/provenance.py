@@ -8,8 +8,10 @@ import platform
 import sys
 from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 from eegctl import __version__
+from eegctl.results.base import Provenance
 
 __all__ = ["file_sha256", "versions", "provenance"]
 
@@ -36,18 +38,18 @@ def versions() -> dict[str, str]:
     return out
 
 
-def provenance(command_line: list[str] | str | None = None, seeds: dict | None = None) -> dict:
-    """The provenance block of a result."""
+def provenance(command_line: list[str] | str | None = None, seeds: dict[str, Any] | None = None) -> Provenance:
+    """The provenance of a result made now (``command_line`` default: ``sys.argv`` when run as eegctl)."""
     if command_line is None:
         command_line = ["eegctl", *sys.argv[1:]] if sys.argv and sys.argv[0].endswith("eegctl") else None
     if isinstance(command_line, list):
         import shlex
 
         command_line = shlex.join(str(c) for c in command_line)
-    return {
-        "command_line": command_line,
-        "seeds": seeds or {},
-        "versions": versions(),
-        "created": datetime.now(UTC).isoformat(timespec="seconds"),
-        "platform": platform.platform(),
-    }
+    return Provenance(
+        command_line=command_line,
+        seeds=dict(seeds or {}),
+        versions=versions(),
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
+        platform=platform.platform(),
+    )

@@ -379,13 +379,16 @@ class Report:
         self,
         title: str,
         kind: str,
-        result: Mapping[str, Any],
+        result: Any,
         *,
         show_identifiers: bool = False,
         result_path: str | os.PathLike | None = None,
     ) -> None:
         self.title = str(title)
         self.kind = str(kind)
+        if not isinstance(result, Mapping) and hasattr(result, "provenance"):  # a typed result (eegctl.results)
+            from eegctl.results import to_json
+            result = {k: to_json(getattr(result, k)) for k in ("schema_version", "eegctl_version", "config", "input", "provenance")}
         self.result: Mapping[str, Any] = result if isinstance(result, Mapping) else {}
         self.show_identifiers = bool(show_identifiers)
         self.result_path = Path(result_path) if result_path is not None else None

@@ -1,17 +1,23 @@
-"""The identify report: rendered from ``result.json`` + ``arrays.npz`` alone."""
+"""The identify report: rendered from an :class:`~eegctl.results.identify.IdentifyResult` and
+its arrays alone (what ``result.json`` + ``arrays.npz`` hold)."""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-import pandas as pd
+
+from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
 from .html import Report
-from .render import load_result
 from .style import PALETTE, figure, kde_plot
 
 __all__ = ["render_identify", "PAPER_COEFFICIENTS"]
+
+Arrays = Mapping[str, np.ndarray]
 
 PAPER_COEFFICIENTS = {
     "drift": [0.0, -5.8878, 0.0, 0.0],
@@ -27,89 +33,91 @@ _VERDICT_WORDS = {
 }
 
 
-def _summary(rep: Report, result: dict) -> None:
-    rec = result["recording"]
-    name = Path(result["input"]["path"]).name
-    win = rec["window"]
-    chans = result["channels"]
-    seiz = rec["seizures"]
-    if seiz:
-        s0 = seiz[0]
-        stop = "unknown end" if s0["stop_s"] is None else f"{s0['stop_s']:g} s"
-        where = f"The seizure starts at {s0['start_s']:g} s ({stop}), taken from {s0['source']}."
+def _input_name(result: IdentifyResult) -> str:
+    return Path(result.input.path).name if result.input is not None else "the recording"
+
+
+def _summary(rep: Report, result: IdentifyResult) -> None:
+    rec = result.recording
+    win = rec.window
+    chans = result.channels
+    if rec.seizures:
+        s0 = rec.seizures[0]
+        stop = "unknown end" if s0.stop_s is None else f"{s0.stop_s:g} s"
+        where = f"The seizure starts at {s0.start_s:g} s ({stop}), taken from {s0.source}."
     else:
         where = "No seizure time was known for this recording, so the window starts at the beginning."
     paras = [
-        f"Recording {name}: {len(chans)} channel(s) modelled over {win['start_s']:.1f}-{win['stop_s']:.1f} s "
-        f"({win['placement']}). {where}",
+        f"Recording {_input_name(result)}: {len(chans)} channel(s) modelled over {win.start_s:.1f}-{win.stop_s:.1f} s "
+        f"({win.placement}). {where}",
     ]
     verdicts: dict[str, list[str]] = {}
     for ch, d in chans.items():
-        verdicts.setdefault(d["diagnostics"]["verdict"], []).append(ch)
+        verdicts.setdefault(d.diagnostics.verdict, []).append(ch)
     for verdict, names in verdicts.items():
         shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
         paras.append(f"{len(names)} channel(s) ({shown}): the fitted model {_VERDICT_WORDS.get(verdict, verdict)}.")
     warnings = []
     for ch, d in chans.items():
-        dg = d["diagnostics"]
-        if dg["verdict"] in ("collapses", "blows up"):
-            warnings.append(f"{ch}: the model {dg['verdict']} in simulation; do not use it for control without changes.")
-        if dg.get("negative_g2_fraction", 0) > 0:
+        dg = d.diagnostics
+        if dg.verdict in ("collapses", "blows up"):
+            warnings.append(f"{ch}: the model {dg.verdict} in simulation; do not use it for control without changes.")
+        if dg.negative_g2_fraction > 0:
             warnings.append(
-                f"{ch}: the fitted noise strength g^2 is negative for {100 * dg['negative_g2_fraction']:.1f} % of the "
+                f"{ch}: the fitted noise strength g^2 is negative for {100 * dg.negative_g2_fraction:.1f} % of the "
                 "samples; simulations clip it at 0 there."
             )
-    naive = [ch for ch, d in chans.items() if d.get("corrections", {}).get("drift") == "naive" and d["estimator"] == "corrected"]
+    naive = [ch for ch, d in chans.items() if d.corrections.drift == "naive" and d.estimator == "corrected"]
     if naive:
         warnings.append(
             f"{len(naive)} channel(s) ({', '.join(naive[:6])}{' ...' if len(naive) > 6 else ''}): the finite-dt correction of the "
             "drift was ill-posed for these data, so the naive estimate is shown (biased at this dt); see each channel's fallbacks."
         )
-    if result["skipped"]:
-        warnings.append(f"{len(result['skipped'])} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result["skipped"].items()))
+    if result.skipped:
+        warnings.append(f"{len(result.skipped)} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result.skipped.items()))
     rep.summary(paras, warnings)
 
 
-def _overview(rep: Report, result: dict, arrays: dict) -> None:
-    rec = result["recording"]
+def _overview(rep: Report, result: IdentifyResult, arrays: Arrays) -> None:
+    rec = result.recording
     sec = rep.section("Recording overview")
     data = arrays.get("overview")
     t = arrays.get("time")
     if data is None or t is None:
         sec.text("No overview data saved with this result.")
         return
-    names = rec["channels"]
+    names = rec.channels
     n = len(names)
     fig, ax = figure(figsize=(9.0, max(3.0, 0.32 * n + 1.2)))
     spread = np.nanpercentile(np.abs(data), 99) if np.isfinite(data).any() else 1.0
     spread = spread if spread > 0 else 1.0
     for i, ch in enumerate(names):
         y = data[:, i] / (2.2 * spread) + (n - 1 - i)
-        analysed = ch in result["channels"]
+        analysed = ch in result.channels
         ax.plot(t, y, lw=0.6, color=PALETTE[0] if analysed else "0.6")
     ax.set_yticks(range(n))
     ax.set_yticklabels(list(reversed(names)), fontsize=7)
-    for s in rec["seizures"]:
-        stop = s["stop_s"] if s["stop_s"] is not None else t[-1]
-        ax.axvspan(max(s["start_s"], t[0]), min(stop, t[-1]), color=PALETTE[3], alpha=0.15, label="seizure")
-    if rec["window"]["onset_s"] is not None:
-        ax.axvline(rec["window"]["onset_s"], color=PALETTE[3], lw=1)
+    for s in rec.seizures:
+        stop = s.stop_s if s.stop_s is not None else t[-1]
+        ax.axvspan(max(s.start_s, t[0]), min(stop, t[-1]), color=PALETTE[3], alpha=0.15, label="seizure")
+    if rec.window.onset_s is not None:
+        ax.axvline(rec.window.onset_s, color=PALETTE[3], lw=1)
     ax.set_xlabel("time from start of recording (s)")
-    ax.set_title(f"All channels over the analysis window (block averages, dt = {rec['dt']:g} s)")
+    ax.set_title(f"All channels over the analysis window (block averages, dt = {rec.dt:g} s)")
     sec.figure(fig, alt=f"Stacked traces of {n} channels over the analysis window with the seizure shaded.",
                caption=f"Analysed channels in colour, skipped ones in grey, the seizure shaded. Amplitude in "
                        f"microvolts, each trace divided by {2.2 * spread:.0f} uV to share a common height.")
 
 
-def _coef_rows(d: dict, basis: list[str]) -> list[dict]:
-    o = d["other_estimator"]
+def _coef_rows(d: SeriesFit) -> list[dict[str, Any]]:
+    o = d.other
     rows = []
-    for k, term in enumerate(basis):
-        row = {"term": term,
-               f"f ({d['estimator']})": d["drift"]["coef"][k],
-               f"g^2 ({d['estimator']})": d["diffusion"]["coef"][k],
-               f"f ({o['estimator']})": o["drift"]["coef"][k],
-               f"g^2 ({o['estimator']})": o["diffusion"]["coef"][k]}
+    for k, term in enumerate(d.basis):
+        row: dict[str, Any] = {"term": term,
+                               f"f ({d.estimator})": d.drift.coef[k],
+                               f"g^2 ({d.estimator})": d.diffusion.coef[k],
+                               f"f ({o.estimator})": o.drift.coef[k],
+                               f"g^2 ({o.estimator})": o.diffusion.coef[k]}
         if k < len(PAPER_COEFFICIENTS["drift"]):
             row["f (paper, reported)"] = PAPER_COEFFICIENTS["drift"][k]
             row["g^2 (paper, reported)"] = PAPER_COEFFICIENTS["diffusion"][k]
@@ -121,23 +129,24 @@ def _coef_rows(d: dict, basis: list[str]) -> list[dict]:
 _CHANNEL_MARGINS = {"left": 0.075, "right": 0.985, "bottom": 0.075, "top": 0.955, "wspace": 0.22, "hspace": 0.5}
 
 
-def _channel_figure(ch: str, d: dict, arrays: dict, i: int, dt: float):
+def _channel_figure(ch: str, d: ChannelFit, arrays: Arrays, dt: float) -> tuple[Any, dict[str, Any], dict[str, Any]]:
+    i = d.index
     a = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith(f"ch{i}/")}
     idx, n_train = a["index"], int(a["n_train"])
     t = idx * dt
     fig, axes = figure(2, 2, figsize=(9.0, 6.2), margins=_CHANNEL_MARGINS)
     ax = axes[0, 0]
     ax.plot(t, a["f_true"], lw=0.5, color="0.55", label="f_true = dX/dt")
-    ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({d['estimator']})")
+    ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({d.estimator})")
     to = a["other_index"] * dt
-    ax.plot(to, a["other_f"], lw=1.0, ls="--", color=PALETTE[1], label=f"f_pred ({d['other_estimator']['estimator']})")
+    ax.plot(to, a["other_f"], lw=1.0, ls="--", color=PALETTE[1], label=f"f_pred ({d.other.estimator})")
     ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":", label="train | test")
     ax.set(xlabel="time in window (s)", ylabel="drift (normalized units / s)", title="Drift over time")
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[0, 1]
     ax.plot(t, a["g2_true"], lw=0.5, color="0.55", label="g2_true")
-    ax.plot(t, a["g2_fit"], lw=1.2, color=PALETTE[0], label=f"g2_pred ({d['estimator']})")
-    ax.plot(to, a["other_g2_fit"], lw=1.0, ls="--", color=PALETTE[1], label=f"g2_pred ({d['other_estimator']['estimator']})")
+    ax.plot(t, a["g2_fit"], lw=1.2, color=PALETTE[0], label=f"g2_pred ({d.estimator})")
+    ax.plot(to, a["other_g2_fit"], lw=1.0, ls="--", color=PALETTE[1], label=f"g2_pred ({d.other.estimator})")
     ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":")
     ax.set(xlabel="time in window (s)", ylabel="g^2 (normalized units^2 / s)", title="Squared diffusion over time")
     ax.legend(fontsize=7, loc="upper right")
@@ -156,67 +165,90 @@ def _channel_figure(ch: str, d: dict, arrays: dict, i: int, dt: float):
     return fig, bw, {**a, "x": arrays["overview_normalized"][a["index"], i]}
 
 
-def render_identify(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:
-    """Render the identify report of a saved result folder; returns the report path."""
-    result_dir = Path(result_dir)
-    result, arrays = load_result(result_dir / "result.json")
-    out = Path(out) if out is not None else result_dir / "report.html"
-    name = Path(result["input"]["path"]).name
-    rep = Report(f"Stochastic models of {name}", "identify", result, show_identifiers=show_identifiers,
-                 result_path=result_dir / "result.json")
+def _corrections(d: SeriesFit) -> list[str]:
+    corr = d.corrections
+    items = [f"Corrections applied ({d.estimator} estimator): {corr.summary}."]
+    items += [f"Fallback: {f}." for f in corr.fallbacks]
+    if corr.diffusion.reason:
+        items.append(f"Diffusion: {corr.diffusion.method}: {corr.diffusion.reason}.")
+    return items
+
+
+def _diagnostic_rows(d: SeriesFit) -> list[dict[str, Any]]:
+    """The scalar diagnostics (the messages and intervals are shown elsewhere)."""
+    dg = vars(d.diagnostics)
+    return [{"diagnostic": k, "value": v} for k, v in dg.items() if k != "messages" and not isinstance(v, tuple | list | dict)]
+
+
+def _regime_rows(d: ChannelFit) -> list[dict[str, Any]]:
+    if d.regimes is None:
+        return []
+    rows = []
+    for label, part in d.regimes.fits().items():
+        if part is not None:
+            rows.append({"regime": label, "f(x)": part.equations[0], "g^2(x)": part.equations[1],
+                         "verdict": part.diagnostics.verdict})
+        elif label in d.regimes.skipped:
+            rows.append({"regime": label, "f(x)": "-", "g^2(x)": "-", "verdict": f"skipped: {d.regimes.skipped[label]}"})
+    return rows
+
+
+def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: float) -> None:
+    import pandas as pd
+
+    sec = rep.section(f"Channel {ch}")
+    sec.equation("\n".join(d.equations))
+    sec.bullets(_corrections(d))
+    sec.table(_coef_rows(d), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
+    penalties = [{"part": name, "estimator": d.estimator, "Lasso alpha": part.alpha, "RMSE train": part.rmse_train,
+                  "RMSE test": part.rmse_test} for name, part in (("drift", d.drift), ("diffusion", d.diffusion))]
+    sec.table(penalties, caption="Penalties and regression RMSE (targets: dX/dt and (dX)^2/dt)")
+    fig, bw, a = _channel_figure(ch, d, arrays, dt)
+    bws = ", ".join(f"{k} h = {v:.3g}" for k, v in bw.items() if v is not None)
+    sec.figure(fig, alt=f"Four panels for channel {ch}: drift and squared diffusion over time, true versus predicted with the "
+               "train/test split; their kernel density estimates; the data beside simulated paths of the model.",
+               caption=f"KDE bandwidths (Scott's rule): {bws}.")
+    sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
+    sec.table(_diagnostic_rows(d), caption=f"Diagnostics of {ch}")
+    rrows = _regime_rows(d)
+    if rrows:
+        sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")
+    sec.csv_export(f"series-{ch}", pd.DataFrame({
+        "time_s": a["index"] * dt, "x": a["x"], "f_true": a["f_true"], "f_pred": a["f"],
+        "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]}), f"the plotted drift and diffusion series of {ch}")
+
+
+def render_identify(
+    result: IdentifyResult,
+    arrays: Arrays,
+    out: str | os.PathLike[str],
+    *,
+    show_identifiers: bool = False,
+    result_path: str | os.PathLike[str] | None = None,
+) -> Path:
+    """Write the identify report of ``result`` (and its ``arrays.npz`` series) to ``out``."""
+    import pandas as pd
+
+    rep = Report(f"Stochastic models of {_input_name(result)}", "identify", result, show_identifiers=show_identifiers,
+                 result_path=result_path)
     _summary(rep, result)
     _overview(rep, result, arrays)
-    rec = result["recording"]
+    rec = result.recording
     table = rep.section("Identified models")
     table.text(
         f"Each channel is modelled as dX = f(X) dt + g(X) dW with f and g^2 polynomials in the normalized "
         f"amplitude x, fitted by Kramers-Moyal regression with a cross-validated Lasso penalty. Estimator: "
-        f"{result['config']['identify']['estimator']} (the other estimator is shown beside it). dt = {rec['dt']:g} s."
+        f"{result.config['identify']['estimator']} (the other estimator is shown beside it). dt = {rec.dt:g} s."
     )
-    rows = [{"channel": ch, "f(x)": d["equations"][0], "g^2(x)": d["equations"][1],
-             "drift test RMSE": d["drift"]["rmse_test"], "diffusion test RMSE": d["diffusion"]["rmse_test"],
-             "verdict": d["diagnostics"]["verdict"]} for ch, d in result["channels"].items()]
+    rows: list[dict[str, Any]] = [
+        {"channel": ch, "f(x)": d.equations[0], "g^2(x)": d.equations[1], "drift test RMSE": d.drift.rmse_test,
+         "diffusion test RMSE": d.diffusion.rmse_test, "verdict": d.diagnostics.verdict}
+        for ch, d in result.channels.items()
+    ]
     rows += [{"channel": ch, "f(x)": "-", "g^2(x)": "-", "drift test RMSE": None, "diffusion test RMSE": None,
-              "verdict": f"skipped: {why}"} for ch, why in result["skipped"].items()]
+              "verdict": f"skipped: {why}"} for ch, why in result.skipped.items()]
     table.table(rows, caption="Identified drift f and squared diffusion g^2 per channel")
     table.csv_export("models", pd.DataFrame(rows), "the table above")
-    for ch, d in result["channels"].items():
-        sec = rep.section(f"Channel {ch}")
-        sec.equation("\n".join(d["equations"]))
-        corr = d.get("corrections")
-        if corr:
-            items = [f"Corrections applied ({d['estimator']} estimator): {corr.get('summary', '')}."]
-            items += [f"Fallback: {f}." for f in corr.get("fallbacks", [])]
-            diff = corr.get("diffusion")
-            if isinstance(diff, dict) and diff.get("reason"):
-                items.append(f"Diffusion: {diff.get('method')}: {diff['reason']}.")
-            sec.bullets(items)
-        sec.table(_coef_rows(d, d["basis"]), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
-        penalties = [{"part": part, "estimator": d["estimator"], "Lasso alpha": d[part]["alpha"],
-                      "RMSE train": d[part]["rmse_train"], "RMSE test": d[part]["rmse_test"]} for part in ("drift", "diffusion")]
-        sec.table(penalties, caption="Penalties and regression RMSE (targets: dX/dt and (dX)^2/dt)")
-        fig, bw, a = _channel_figure(ch, d, arrays, d["index"], rec["dt"])
-        bws = ", ".join(f"{k} h = {v:.3g}" for k, v in bw.items() if v is not None)
-        sec.figure(fig, alt=f"Four panels for channel {ch}: drift and squared diffusion over time, true versus predicted with the "
-                   "train/test split; their kernel density estimates; the data beside simulated paths of the model.",
-                   caption=f"KDE bandwidths (Scott's rule): {bws}.")
-        dg = d["diagnostics"]
-        sec.bullets([f"Verdict: {dg['verdict']}."] + list(dg.get("messages", [])))
-        sec.table([{"diagnostic": k, "value": v} for k, v in dg.items() if k not in ("messages",) and not isinstance(v, list | dict)],
-                  caption=f"Diagnostics of {ch}")
-        if "regimes" in d:
-            reg = d["regimes"]
-            rrows = []
-            for label in ("pre-ictal", "ictal"):
-                part = reg.get(label, {})
-                if "drift" in part:
-                    rrows.append({"regime": label, "f(x)": part["equations"][0], "g^2(x)": part["equations"][1],
-                                  "verdict": part["diagnostics"]["verdict"]})
-                elif part:
-                    rrows.append({"regime": label, "f(x)": "-", "g^2(x)": "-", "verdict": f"skipped: {part.get('skipped')}"})
-            if rrows:
-                sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")
-        sec.csv_export(f"series-{ch}", pd.DataFrame({
-            "time_s": a["index"] * rec["dt"], "x": a["x"], "f_true": a["f_true"], "f_pred": a["f"],
-            "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]}), f"the plotted drift and diffusion series of {ch}")
-    return rep.write(out)
+    for ch, d in result.channels.items():
+        _channel_section(rep, ch, d, arrays, rec.dt)
+    return rep.write(Path(out))

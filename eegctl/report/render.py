@@ -1,118 +1,95 @@
-"""Re-render any saved result: load ``result.json`` (+ ``arrays.npz``) and dispatch on its kind.
+"""Render any result: the typed result (+ its arrays) -> the renderer of its kind.
 
 Each kind has its renderer in ``eegctl.report.<kind>`` as
-``render_<kind>(result_dir, out=None, *, show_identifiers=False) -> Path``; it is imported only
-when needed. Renderers draw from the saved result alone and never recompute the science.
+``render_<kind>(result, arrays, out, *, show_identifiers=False, result_path=None) -> Path``,
+imported only when needed. Renderers draw from the result alone and never recompute the
+science. :func:`render` takes a result in memory (what a pipeline just computed);
+:func:`render_result` loads a saved one (``eegctl report``), version 1 included.
 """
 
 from __future__ import annotations
 
 import importlib
-import json
+import inspect
 import os
-import zipfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from eegctl.errors import InputError, suggest
+from eegctl.errors import InputError
+from eegctl.results.base import KINDS, load, load_arrays, read_json, result_file
 
-__all__ = ["KINDS", "load_result", "read_result_json", "render_result", "result_dir_of"]
+__all__ = ["KINDS", "load_result", "read_result_json", "render", "render_result", "result_dir_of"]
 
-#: Result kinds that have a renderer.
-KINDS: tuple[str, ...] = ("identify", "control", "validate", "batch")
-
-RESULT_NAME = "result.json"
-ARRAYS_NAME = "arrays.npz"
+read_result_json = read_json
+"""The raw JSON object of a ``result.json`` (:func:`eegctl.results.read_json`)."""
 
 
-def _result_file(path: str | os.PathLike) -> Path:
-    p = Path(path)
-    if p.is_dir():
-        p = p / RESULT_NAME
-    return p
-
-
-def result_dir_of(path: str | os.PathLike) -> Path:
+def result_dir_of(path: str | os.PathLike[str]) -> Path:
     """The folder holding a result: ``path`` itself if a folder, else its parent."""
-    return _result_file(path).parent
+    return result_file(path).parent
 
 
-def read_result_json(path: str | os.PathLike) -> dict[str, Any]:
-    """Read and minimally validate ``result.json`` (a file, or a folder containing one).
+def load_result(path: str | os.PathLike[str]) -> tuple[Any, dict[str, np.ndarray]]:
+    """The typed result saved at ``path`` (``result.json`` or its folder) and its arrays
+    (``{}`` if there is no ``arrays.npz``)."""
+    return load(path), load_arrays(path)
 
-    Raises
-    ------
-    InputError
-        If the file is missing, unreadable, not JSON, not an object, or has no string ``kind``.
-    """
-    p = _result_file(path)
-    if not p.is_file():
-        raise InputError(
-            f"Result file {str(p)!r} does not exist. Expected the result.json written by an "
-            "eegctl command (e.g. reports/<recording>/identify/result.json); check the path."
-        )
+
+def _renderer(kind: str) -> Any:
+    module_name = f"eegctl.report.{kind}"
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"Cannot read result file {str(p)!r}: {exc}.") from exc
-    try:
-        result = json.loads(text)
-    except json.JSONDecodeError as exc:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name != module_name:
+            raise
         raise InputError(
-            f"Result file {str(p)!r} is not valid JSON ({exc.msg} at line {exc.lineno}, "
-            f"column {exc.colno}). It may be truncated or edited by hand; re-run the command "
-            "that produced it."
+            f"No renderer for result kind {kind!r} is installed in this eegctl version "
+            f"(module {module_name} is missing); upgrade eegctl."
         ) from exc
-    if not isinstance(result, dict):
-        raise InputError(
-            f"Result file {str(p)!r} must hold a JSON object with a 'kind' key, got a JSON "
-            f"{type(result).__name__}."
-        )
-    kind = result.get("kind")
-    if not isinstance(kind, str) or not kind:
-        raise InputError(
-            f"Result file {str(p)!r} has no 'kind' (expected one of {', '.join(KINDS)}), got "
-            f"{kind!r}. Is this an eegctl result.json?"
-        )
-    return result
+    fn = getattr(module, f"render_{kind}", None)
+    if fn is None:
+        raise InputError(f"Module {module_name} has no render_{kind} function.")
+    return fn
 
 
-def load_result(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """Load ``result.json`` and, if present, ``arrays.npz`` beside it.
+def render(
+    result: Any,
+    arrays: Mapping[str, np.ndarray],
+    out: str | os.PathLike[str],
+    *,
+    show_identifiers: bool = False,
+    result_path: str | os.PathLike[str] | None = None,
+) -> Path:
+    """Write the HTML report of a typed result (dispatch on its ``KIND``); returns its path.
 
     Parameters
     ----------
-    path : path
-        The ``result.json`` file or the folder that contains it.
-
-    Returns
-    -------
-    result : dict
-        The parsed JSON.
-    arrays : dict of str to numpy.ndarray
-        The arrays of ``arrays.npz`` (loaded eagerly, no pickles); empty if there is none.
+    result : typed result (``eegctl.results``)
+    arrays : mapping of str to ndarray
+        The series saved beside it (``arrays.npz``).
+    out : path
+        Report file to write.
+    show_identifiers : bool
+        Include EDF header identifiers (patient name, ID, birth date, recording ID).
+    result_path : path, optional
+        The ``result.json`` the report links to (default: beside ``out``).
     """
-    p = _result_file(path)
-    result = read_result_json(p)
-    npz = p.parent / ARRAYS_NAME
-    arrays: dict[str, np.ndarray] = {}
-    if npz.is_file():
-        try:
-            with np.load(npz, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            raise InputError(
-                f"Array file {str(npz)!r} beside the result cannot be read ({exc}). It may be "
-                "truncated; re-run the command that produced it."
-            ) from exc
-    return result, arrays
+    kind = type(result).KIND
+    fn = _renderer(kind)
+    out = Path(out)
+    if next(iter(inspect.signature(fn).parameters)) == "result_dir":  # TODO(issue 15): until every kind is typed
+        written = fn(Path(result_path).parent if result_path else out.parent, out=out, show_identifiers=show_identifiers)
+    else:
+        written = fn(result, arrays, out, show_identifiers=show_identifiers, result_path=result_path)
+    return Path(written) if written is not None else out
 
 
 def render_result(
-    result_json: str | os.PathLike,
-    out: str | os.PathLike | None = None,
+    result_json: str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
     *,
     show_identifiers: bool = False,
 ) -> Path:
@@ -121,7 +98,7 @@ def render_result(
     Parameters
     ----------
     result_json : path
-        ``result.json`` (or its folder).
+        ``result.json`` (or its folder); version-1 files are upgraded when loaded.
     out : path, optional
         Report file to write; default ``report.html`` beside the result.
     show_identifiers : bool
@@ -137,27 +114,11 @@ def render_result(
     InputError
         Missing or invalid result file, or a kind with no renderer.
     """
-    p = _result_file(result_json)
-    result = read_result_json(p)
-    kind = result["kind"]
-    if kind not in KINDS:
-        raise InputError(
-            f"Result file {str(p)!r} has kind {kind!r}, which has no report renderer; expected "
-            f"one of {', '.join(map(repr, KINDS))}.{suggest(kind, KINDS)}"
-        )
-    module_name = f"eegctl.report.{kind}"
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name != module_name:
-            raise
-        raise InputError(
-            f"No renderer for result kind {kind!r} is installed in this eegctl version "
-            f"(module {module_name} is missing); upgrade eegctl."
-        ) from exc
-    render = getattr(module, f"render_{kind}", None)
-    if render is None:
-        raise InputError(f"Module {module_name} has no render_{kind} function.")
+    p = result_file(result_json)
     out_path = Path(out) if out is not None else p.parent / "report.html"
-    written = render(p.parent, out=out_path, show_identifiers=show_identifiers)
-    return Path(written) if written is not None else out_path
+    try:
+        result, arrays = load_result(p)
+    except ModuleNotFoundError:  # TODO(issue 15): a kind whose typed result is not written yet
+        written = _renderer(read_json(p)["kind"])(p.parent, out=out_path, show_identifiers=show_identifiers)
+        return Path(written) if written is not None else out_path
+    return render(result, arrays, out_path, show_identifiers=show_identifiers, result_path=p)

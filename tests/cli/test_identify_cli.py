@@ -1,5 +1,4 @@
-import json
-
+from eegctl.results import load
 from tests.helpers import shared_file
 
 
@@ -7,9 +6,26 @@ def test_identify_cli_table_and_outputs(run_cli, sample_edf, tmp_path):
     code, out, err = run_cli("identify", sample_edf, "--channel", "fp1-f7", "--out", tmp_path, "--estimator", "paper")
     assert code == 0, err
     assert "FP1-F7" in out and "verdict" in out and "report:" in out
-    r = json.loads((tmp_path / "chb00_01" / "identify" / "result.json").read_text())
-    assert r["config"]["identify"]["estimator"] == "paper"
-    assert r["provenance"]["command_line"].startswith("eegctl")
+    res = load(tmp_path / "chb00_01" / "identify")
+    assert res.config["identify"]["estimator"] == "paper"
+    assert res.provenance.command_line.startswith("eegctl")
+    ch = res.channels["FP1-F7"]
+    row = next(line for line in out.splitlines() if "FP1-F7" in line)
+    assert ch.diagnostics.verdict in row and f"{ch.drift.rmse_test:.3g}" in row
+
+
+def test_identify_cli_prints_the_returned_result_without_reading_it_back(run_cli, sample_edf, tmp_path, monkeypatch):
+    """The table and the report come from the object run_identify returned, not from result.json."""
+    import eegctl.results.base as base
+
+    def no_read(*a, **k):
+        raise AssertionError("result.json read back")
+
+    monkeypatch.setattr(base, "read_json", no_read)
+    monkeypatch.setattr(base, "load_arrays", no_read)
+    code, out, err = run_cli("identify", sample_edf, "-c", "FP1-F7", "--out", tmp_path)
+    assert code == 0, err
+    assert "FP1-F7" in out and (tmp_path / "chb00_01" / "identify" / "report.html").is_file()
 
 
 def test_identify_cli_unknown_channel(run_cli, sample_edf, tmp_path):

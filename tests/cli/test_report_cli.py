@@ -1,6 +1,9 @@
+import json
 import shutil
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.helpers import shared_file  # noqa: F401
 
@@ -40,3 +43,44 @@ def test_report_cli_bad_input(run_cli, tmp_path):
     assert code == 2 and len(err.strip().splitlines()) == 1 and "error:" in err
     code, out, err = run_cli("report", tmp_path / "missing.json")
     assert code == 2
+
+
+V1 = Path(__file__).resolve().parents[1] / "fixtures" / "v1"
+
+
+@pytest.mark.parametrize("kind", ["identify", "control", "validate", "batch"])
+def test_report_renders_the_version_1_fixtures(run_cli, kind, tmp_path):
+    """A result.json written by eegctl before the typed results (schema_version 1) still renders."""
+    src = V1 / kind / "result.json"
+    assert json.loads(src.read_text())["schema_version"] == 1
+    out = tmp_path / "report.html"
+    code, stdout, err = run_cli("report", src, "--out", out)
+    assert code == 0, err
+    html = out.read_text()
+    assert "</html>" in html and "report:" in stdout
+    assert not (V1 / kind / "report.html").exists()  # the fixture folder is left as it was
+
+
+def test_report_of_the_identify_fixture_shows_its_models(run_cli, tmp_path):
+    out = tmp_path / "report.html"
+    code, stdout, err = run_cli("report", V1 / "identify", "--out", out)
+    assert code == 0, err
+    html = out.read_text()
+    saved = json.loads((V1 / "identify" / "result.json").read_text())
+    for name, ch in saved["channels"].items():
+        assert f"Channel {name}" in html and ch["equations"][0] in html
+        assert ch["regimes"]["ictal"]["equations"][1] in html
+    assert (tmp_path / "models.csv").is_file() and (tmp_path / "series-F8-T8.csv").is_file()
+
+
+def test_report_names_an_invalid_field(run_cli, tmp_path):
+    for name in ("result.json", "arrays.npz"):
+        shutil.copy(V1 / "identify" / name, tmp_path / name)
+    d = json.loads((tmp_path / "result.json").read_text())
+    d["channels"]["FP1-F7"]["diagnostics"]["verdict"] = "great"
+    (tmp_path / "result.json").write_text(json.dumps(d))
+    code, out, err = run_cli("report", tmp_path)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1
+    assert "channels.FP1-F7.diagnostics.verdict must be one of" in lines[0] and "'great'" in lines[0]
+    assert not (tmp_path / "report.html").exists()

@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -5,30 +6,39 @@ import pytest
 
 from eegctl.errors import InputError
 from eegctl.pipeline.identify import load_eeg_config, run_identify
+from eegctl.results import load, to_json
+from eegctl.results.identify import ChannelFit, IdentifyResult
 from tests.helpers import shared_file
 
-REQUIRED = {"schema_version", "kind", "eegctl_version", "input", "config", "channels", "skipped", "provenance"}
+REQUIRED = {"schema_version", "kind", "eegctl_version", "input", "config", "recording", "channels", "skipped",
+            "provenance"}
 
 
 def test_identify_sample_result_schema(sample_edf, tmp_path):
     run = run_identify(sample_edf, channels=["FP1-F7", "T8-P8-0", "T8-P8-1"], out=tmp_path)
-    r = json.loads(run.result_path.read_text())
-    assert REQUIRED <= set(r)
-    assert r["schema_version"] == 1 and r["kind"] == "identify"
-    assert set(r["input"]) >= {"path", "sha256", "sfreq", "n_channels", "duration_s"}
-    assert len(r["input"]["sha256"]) == 64
-    assert r["config"]["seed"] == 0 and r["config"]["identify"]["estimator"] == "corrected"
-    assert r["skipped"] == {"T8-P8-1": "duplicate of T8-P8-0 (same header label, identical data)"}
-    ch = r["channels"]["FP1-F7"]
-    assert ch["basis"] == ["1", "x", "x^2", "x^3"]
-    assert ch["dt"] == 0.0625 and ch["estimator"] == "corrected"
-    assert ch["window"]["onset_s"] == 100.0
-    assert ch["window"]["start_s"] == pytest.approx(100 - 600 * 0.0625)
-    for part in ("drift", "diffusion"):
-        assert set(ch[part]) >= {"coef", "alpha", "rmse_train", "rmse_test"}
-        assert len(ch[part]["coef"]) == 4
-    assert ch["other_estimator"]["estimator"] == "paper"
-    assert ch["diagnostics"]["verdict"] in {"usable", "collapses", "blows up", "poor fit"}
+    res = run.result
+    assert isinstance(res, IdentifyResult)
+    raw = json.loads(run.result_path.read_text())
+    assert set(raw) == REQUIRED and raw["schema_version"] == 2 and raw["kind"] == "identify"
+    assert load(run.result_path) == res  # what was saved is what was returned
+    assert len(res.input.sha256) == 64 and res.input.path == str(sample_edf) and res.input.n_channels == 23
+    assert res.config["seed"] == 0 and res.config["identify"]["estimator"] == "corrected"
+    assert res.skipped == {"T8-P8-1": "duplicate of T8-P8-0 (same header label, identical data)"}
+    assert res.recording.channels == ("FP1-F7", "T8-P8-0", "T8-P8-1")
+    ch = res.channels["FP1-F7"]
+    assert isinstance(ch, ChannelFit) and ch.index == 0 and res.channels["T8-P8-0"].index == 1
+    assert ch.basis == ("1", "x", "x^2", "x^3")
+    assert ch.dt == 0.0625 and ch.estimator == "corrected" and ch.block_size == 16
+    assert ch.window.onset_s == 100.0 and ch.window == res.recording.window
+    assert ch.window.start_s == pytest.approx(100 - 600 * 0.0625)
+    for part in (ch.drift, ch.diffusion):
+        assert len(part.coef) == 4 and part.alpha > 0 and part.rmse_test > 0
+    assert ch.equations[0].startswith("f(x) = ") and ch.equations[1].startswith("g^2(x) = ")
+    assert ch.other.estimator == "paper" and len(ch.other.drift.coef) == 4
+    assert ch.diagnostics.verdict in {"usable", "collapses", "blows up", "poor fit"}
+    assert ch.regimes is None
+    sde = ch.sde()
+    assert sde.drift_coef == ch.drift.coef and sde.diffusion_coef == ch.diffusion.coef
     assert run.out_dir == (tmp_path / "chb00_01" / "identify").resolve()
     assert sorted(p.name for p in run.out_dir.iterdir() if not p.name.endswith(".csv")) == [
         "arrays.npz", "report.html", "result.json"]
@@ -39,17 +49,33 @@ def test_identify_sample_result_schema(sample_edf, tmp_path):
 def test_regimes_fit_pre_ictal_and_ictal(sample_edf, tmp_path):
     cfg = load_eeg_config(data={"identify": {"regimes": True}})
     run = run_identify(sample_edf, channels=["FP1-F7"], config=cfg, out=tmp_path, report=False)
-    reg = run.result["channels"]["FP1-F7"]["regimes"]
-    assert {"pre-ictal", "ictal", "change"} <= set(reg)
-    assert len(reg["pre-ictal"]["drift"]["coef"]) == 4
+    reg = run.result.channels["FP1-F7"].regimes
+    assert reg is not None and reg.skipped == {}
+    assert len(reg.pre_ictal.drift.coef) == 4 and len(reg.ictal.drift.coef) == 4
+    assert reg.pre_ictal.drift.coef != reg.ictal.drift.coef
+    assert reg.change.drift_coef == tuple(b - a for a, b in zip(reg.pre_ictal.drift.coef, reg.ictal.drift.coef, strict=True))
+    assert reg.change.diffusion_coef == tuple(
+        b - a for a, b in zip(reg.pre_ictal.diffusion.coef, reg.ictal.diffusion.coef, strict=True))
     assert run.report_path is None and not (run.out_dir / "report.html").exists()
+    assert load(run.result_path) == run.result
+
+
+def test_regimes_without_an_onset_are_skipped_with_the_reason(make_edf, tmp_path):
+    rng = np.random.default_rng(4)
+    x = np.cumsum(rng.normal(size=256 * 120)) * 0.5
+    path = make_edf("rec_03.edf", (40 * (x - x.mean()) / x.std())[:, None], ["C3-P3"])
+    cfg = load_eeg_config(data={"identify": {"regimes": True}})
+    reg = run_identify(path, config=cfg, out=tmp_path, report=False).result.channels["C3-P3"].regimes
+    assert reg.pre_ictal is None and reg.ictal is None and reg.change is None
+    assert reg.skipped == {"pre-ictal": "no seizure onset inside the window", "ictal": "no seizure onset inside the window"}
 
 
 def test_paper_estimator_selected(sample_edf, tmp_path):
     cfg = load_eeg_config(data={"identify": {"estimator": "paper"}})
     run = run_identify(sample_edf, channels=["FP1-F7"], config=cfg, out=tmp_path, report=False)
-    ch = run.result["channels"]["FP1-F7"]
-    assert ch["estimator"] == "paper" and ch["other_estimator"]["estimator"] == "corrected"
+    ch = run.result.channels["FP1-F7"]
+    assert ch.estimator == "paper" and ch.other.estimator == "corrected"
+    assert ch.corrections.drift == "naive" and ch.corrections.fallbacks == ()
 
 
 def test_bad_channels_skipped_others_run(make_edf, tmp_path):
@@ -60,9 +86,9 @@ def test_bad_channels_skipped_others_run(make_edf, tmp_path):
     data = np.column_stack([good, np.full(n, 12.0), np.zeros(n)])
     path = make_edf("rec_01.edf", data, ["C3-P3", "FLAT", "ZERO"])
     run = run_identify(path, out=tmp_path / "out", report=False)
-    assert set(run.result["channels"]) == {"C3-P3"}
-    assert set(run.result["skipped"]) == {"FLAT", "ZERO"}
-    assert "flat" in run.result["skipped"]["FLAT"]
+    assert set(run.result.channels) == {"C3-P3"}
+    assert set(run.result.skipped) == {"FLAT", "ZERO"}
+    assert "flat" in run.result.skipped["FLAT"]
 
 
 def test_nothing_identifiable_is_an_error(make_edf, tmp_path):
@@ -85,8 +111,8 @@ def test_nonfinite_samples_skip_the_channel(sample_edf, tmp_path, monkeypatch):
 
     monkeypatch.setattr(prep_mod, "read_recording", poisoned)
     run = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=tmp_path, report=False)
-    assert "non-finite" in run.result["skipped"]["FP1-F7"]
-    assert "F7-T7" in run.result["channels"]
+    assert "non-finite" in run.result.skipped["FP1-F7"]
+    assert "F7-T7" in run.result.channels
 
 
 @pytest.mark.parametrize("parts, report", [(("chbmit", "chb01_03_NonSeizure.edf"), True),
@@ -96,9 +122,10 @@ def test_identify_real_recordings(parts, report, tmp_path):
     path = shared_file(*parts)
     run = run_identify(path, out=tmp_path, report=report)
     assert run.result_path.is_file() and (run.report_path is None) != report
-    assert len(run.result["channels"]) + len(run.result["skipped"]) == len(run.result["recording"]["channels"])
-    assert run.result["recording"]["seizures"] == []
-    assert "no seizure" in run.result["recording"]["window"]["placement"]
+    res = run.result
+    assert len(res.channels) + len(res.skipped) == len(res.recording.channels)
+    assert res.recording.seizures == ()
+    assert "no seizure" in res.recording.window.placement
 
 
 def test_identify_real_edf_plus_report(tmp_path):
@@ -129,9 +156,8 @@ def test_channel_result_does_not_depend_on_the_other_channels(sample_edf, tmp_pa
     identifying it alone or among others, first or not, gives the same result."""
     alone = run_identify(sample_edf, channels=["F7-T7"], out=tmp_path / "a", report=False, save_arrays=False)
     many = run_identify(sample_edf, channels=["FP1-F7", "F7-T7"], out=tmp_path / "b", report=False, save_arrays=False)
-    a = json.loads(alone.result_path.read_text())["channels"]["F7-T7"]
-    chans = json.loads(many.result_path.read_text())["channels"]
-    b = chans["F7-T7"]
-    a.pop("index"), b.pop("index")
+    a = to_json(dataclasses.replace(alone.result.channels["F7-T7"], index=0))
+    chans = many.result.channels
+    b = to_json(dataclasses.replace(chans["F7-T7"], index=0))
     _assert_close(a, b)
-    assert a["diagnostics"]["wasserstein"] != chans["FP1-F7"]["diagnostics"]["wasserstein"]
+    assert a["diagnostics"]["wasserstein"] != chans["FP1-F7"].diagnostics.wasserstein

@@ -17,4 +17,6 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the project's own README
     assert namespace["prep"].data.shape == (1500, 1)
     assert namespace["ctl"].result.noise_mode == "causal"
+    assert namespace["same"] == namespace["run"].result
+    assert namespace["plant"].drift_coef == namespace["ch"].drift.coef
     assert (tmp_path / "chb00_01" / "identify" / "result.json").is_file()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 import types
 from pathlib import Path
@@ -11,9 +12,13 @@ import numpy as np
 import pytest
 
 from eegctl.errors import InputError
-from eegctl.io.atomic import write_json_atomic, write_npz_atomic
+from eegctl.io.atomic import write_npz_atomic
 from eegctl.report import render as render_mod
-from eegctl.report.render import load_result, render_result
+from eegctl.report.render import load_result, render, render_result
+from eegctl.results import load
+from eegctl.results.identify import IdentifyResult
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "v1"
 
 
 def _write(tmp_path: Path, obj, name: str = "result.json") -> Path:
@@ -42,50 +47,70 @@ def test_not_a_result(tmp_path, obj):
 
 def test_unknown_kind_suggests(tmp_path):
     p = _write(tmp_path, {"kind": "identfy"})
-    with pytest.raises(InputError, match=r"no report renderer.*Did you mean 'identify'"):
+    with pytest.raises(InputError, match=r"kind 'identfy', which this eegctl cannot read.*Did you mean 'identify'"):
         render_result(p)
 
 
 def test_kind_cannot_import_arbitrary_modules(tmp_path):
     p = _write(tmp_path, {"kind": "html"})
-    with pytest.raises(InputError, match="no report renderer"):
+    with pytest.raises(InputError, match="cannot read"):
         render_result(p)
 
 
-def test_dispatch_calls_kind_renderer_lazily(tmp_path, monkeypatch):
+def _v1_identify(tmp_path: Path) -> Path:
+    for name in ("result.json", "arrays.npz"):
+        shutil.copy(FIXTURES / "identify" / name, tmp_path / name)
+    return tmp_path / "result.json"
+
+
+def test_dispatch_calls_kind_renderer_lazily_with_the_typed_result(tmp_path, monkeypatch):
     calls = []
 
-    def render_control(result_dir, out=None, *, show_identifiers=False):
-        calls.append((result_dir, out, show_identifiers))
+    def render_identify(result, arrays, out, *, show_identifiers=False, result_path=None):
+        calls.append((result, set(arrays), out, show_identifiers, result_path))
         Path(out).write_text("<html></html>")
         return Path(out)
 
-    fake = types.ModuleType("eegctl.report.control")
-    fake.render_control = render_control
-    monkeypatch.setitem(sys.modules, "eegctl.report.control", fake)
-    p = _write(tmp_path, {"kind": "control"})
+    fake = types.ModuleType("eegctl.report.identify")
+    fake.render_identify = render_identify
+    monkeypatch.setitem(sys.modules, "eegctl.report.identify", fake)
+    p = _v1_identify(tmp_path)
     out = render_result(p, show_identifiers=True)
     assert out == tmp_path / "report.html" and out.exists()
-    assert calls == [(tmp_path, tmp_path / "report.html", True)]
+    (result, arrays, out_arg, show, rpath), = calls
+    assert isinstance(result, IdentifyResult) and result == load(p)
+    assert "ch0/f" in arrays and out_arg == tmp_path / "report.html" and show is True and rpath == p
     # a folder is accepted too, and --out is honoured
     out2 = render_result(tmp_path, tmp_path / "x.html")
-    assert out2 == tmp_path / "x.html" and calls[-1][2] is False
+    assert out2 == tmp_path / "x.html" and calls[-1][3] is False
+    # a result in memory goes to the same renderer without reading any file
+    assert render(result, {}, tmp_path / "y.html") == tmp_path / "y.html" and calls[-1][0] is result
 
 
 def test_missing_renderer_module_is_an_input_error(tmp_path, monkeypatch):
-    def fake_import(name):
-        raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+    real = render_mod.importlib.import_module
+
+    def fake_import(name, *a):
+        if name == "eegctl.report.identify":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real(name, *a)
 
     monkeypatch.setattr(render_mod.importlib, "import_module", fake_import)
-    p = _write(tmp_path, {"kind": "batch"})
-    with pytest.raises(InputError, match="No renderer for result kind 'batch'"):
-        render_result(p)
+    with pytest.raises(InputError, match="No renderer for result kind 'identify'"):
+        render_result(_v1_identify(tmp_path))
+
+
+def test_version_1_fixtures_load_as_typed_results():
+    res, arrays = load_result(FIXTURES / "identify" / "result.json")
+    assert isinstance(res, IdentifyResult) and res.schema_version == 2
+    assert set(res.channels) == {"FP1-F7", "F8-T8"} and "ch1/simulated" in arrays
 
 
 def test_load_result_with_and_without_arrays(tmp_path):
-    write_json_atomic(tmp_path / "result.json", {"kind": "identify", "x": 1})
-    res, arrays = load_result(tmp_path / "result.json")
-    assert res == {"kind": "identify", "x": 1} and arrays == {}
+    p = _v1_identify(tmp_path)
+    (tmp_path / "arrays.npz").unlink()
+    res, arrays = load_result(p)
+    assert isinstance(res, IdentifyResult) and arrays == {}
     a = np.arange(12.0).reshape(6, 2)
     write_npz_atomic(tmp_path / "arrays.npz", {"ch0/x": a, "t": np.arange(6)})
     res, arrays = load_result(tmp_path)
@@ -94,7 +119,17 @@ def test_load_result_with_and_without_arrays(tmp_path):
 
 
 def test_corrupt_arrays_is_an_input_error(tmp_path):
-    write_json_atomic(tmp_path / "result.json", {"kind": "identify"})
+    _v1_identify(tmp_path)
     (tmp_path / "arrays.npz").write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(InputError, match="arrays.npz"):
         load_result(tmp_path / "result.json")
+
+
+def test_invalid_field_is_named(tmp_path):
+    p = _v1_identify(tmp_path)
+    d = json.loads(p.read_text())
+    d["channels"]["F8-T8"]["drift"]["coef"][2] = "abc"
+    p.write_text(json.dumps(d))
+    with pytest.raises(InputError, match=r"channels\.F8-T8\.drift\.coef\[2\] must be a number, got 'abc'"):
+        render_result(p)
+    assert not (tmp_path / "report.html").exists()

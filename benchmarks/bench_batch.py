@@ -56,8 +56,8 @@ def one_run(folder: Path, workers: int, cfg) -> dict:
         res = run_batch([folder], config=cfg, out=out, n_workers=workers, force=True, report=False,
                         on_outcome=lambda o: times.append(time.perf_counter()))
         wall = time.perf_counter() - t0
-    assert res.counts["failed"] == 0, [o.error for o in res.outcomes if o.error]
-    n = res.counts["total"]
+    assert res.counts.failed == 0, [o.error for o in res.outcomes if o.error]
+    n = res.counts.total
     peaks: dict[str, float] = {}
     for o in res.outcomes:
         peaks[o.worker] = max(peaks.get(o.worker, 0.0), o.peak_rss_mb or 0.0)

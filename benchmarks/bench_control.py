@@ -6,7 +6,7 @@ Times (median of REPEATS runs, in-process after a warm-up, imports excluded):
   (target <= 2 s on 2 cores), in causal and oracle mode;
 - its parts: identification alone (``run_identify`` of the channel, report excluded), the
   reference measured in the same run, so control's own share is the difference;
-- report: ``render_control`` of the saved result (target <= 5 s).
+- report: ``render_result`` of the saved result (load it, then ``render_control``; target <= 5 s).
 
 Run by hand: ``/work/venv/bin/python benchmarks/bench_control.py``.
 """
@@ -20,7 +20,7 @@ import numpy as np
 
 from eegctl.pipeline.control import run_control
 from eegctl.pipeline.identify import load_eeg_config, run_identify
-from eegctl.report.control import render_control
+from eegctl.report.render import render_result
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE, CH, REPEATS = ROOT / "data" / "chb00_01.edf", "FP1-F7", 5
@@ -46,7 +46,7 @@ def main() -> None:
         "pipeline (oracle)": median_time(lambda: run_control(SAMPLE, CH, config=oracle, out=out, report=False)),
     }
     folder = run_control(SAMPLE, CH, config=causal, out=out, report=False).out_dir
-    rows["report"] = median_time(lambda: render_control(folder))
+    rows["report"] = median_time(lambda: render_result(folder))
     ref = rows["identify only (reference)"]
     print(f"eegctl control benchmark: {SAMPLE.name} {CH}, median of {REPEATS} runs, {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.2f}")

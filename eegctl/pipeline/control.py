@@ -214,9 +214,10 @@ def run_control(
     result_path = save(folder, result, run.arrays)
     report_path = None
     if report:
-        from eegctl.report.control import write_control_report
+        from eegctl.report.control import render_control
 
-        report_path = write_control_report(result, run.arrays, folder, show_identifiers=show_identifiers)
+        report_path = render_control(result, run.arrays, folder / "report.html", show_identifiers=show_identifiers,
+                                     result_path=result_path)
     if progress:
         progress(4, 4)
     return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)

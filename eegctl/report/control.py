@@ -1,4 +1,4 @@
-"""The control report: rendered from ``result.json`` + ``arrays.npz`` alone (never recomputes).
+"""The control report: rendered from the typed result and its arrays alone (never recomputes).
 
 Layout: clinician summary and warnings; the paper's three-phase figure (state X, control u,
 error e over Phases A, B, C); the KDE figure (desired, controlled, original, uncontrolled);
@@ -9,6 +9,7 @@ amplitude in normalized units (the channel min-max scaled to [-0.5, 0.5] over th
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -16,14 +17,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from eegctl.errors import InputError
-from eegctl.results import load, load_arrays, result_file
 from eegctl.results.control import ControlResult
 
 from .html import Report
 from .style import PALETTE, figure, kde_plot
 
-__all__ = ["render_control", "write_control_report"]
+__all__ = ["render_control"]
 
 Arrays = Mapping[str, np.ndarray]
 
@@ -237,28 +236,21 @@ def _model_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[st
     }), "Phase C: desired, controlled, uncontrolled and original states, control and error (empty after divergence)")
 
 
-def write_control_report(result: ControlResult, arrays: Arrays, result_dir: str | Path, out: str | Path | None = None,
-                         *, show_identifiers: bool = False) -> Path:
-    """Write the control report of ``result`` and its ``arrays`` (saved in ``result_dir``).
+def render_control(result: ControlResult, arrays: Arrays, out: str | os.PathLike[str], *, show_identifiers: bool = False,
+                   result_path: str | os.PathLike[str] | None = None) -> Path:
+    """Write the control report of ``result`` and its ``arrays`` to ``out``; returns its path.
 
-    ``out`` defaults to ``result_dir/report.html``; returns the report path.
+    ``result_path`` is the ``result.json`` the report links to (default: beside ``out``).
+    Draws from the result alone (the render contract of :mod:`eegctl.report.render`).
     """
-    result_dir = Path(result_dir)
+    out = Path(out)
     name = Path(result.input.path).name if result.input else "an unknown recording"
     rep = Report(f"Simulated seizure control: {result.channel} of {name} ({result.noise_mode} mode)", "control", result,
-                 show_identifiers=show_identifiers, result_path=result_dir / "result.json")
+                 show_identifiers=show_identifiers,
+                 result_path=Path(result_path) if result_path is not None else out.parent / "result.json")
     _summary(rep, result)
     ax_ = _axis(result, arrays)
     _phases_section(rep, result, arrays, ax_)
     _distributions_section(rep, result, arrays, ax_)
     _model_section(rep, result, arrays, ax_)
-    return rep.write(Path(out) if out is not None else result_dir / "report.html")
-
-
-def render_control(result_dir: str | Path, out: str | Path | None = None, *, show_identifiers: bool = False) -> Path:
-    """Render the control report of a saved result folder (any schema version); returns the report path."""
-    folder = result_file(result_dir).parent
-    result = load(folder)
-    if not isinstance(result, ControlResult):
-        raise InputError(f"{folder}: a {result.KIND} result, not a control result.")
-    return write_control_report(result, load_arrays(folder), folder, out, show_identifiers=show_identifiers)
+    return rep.write(out)

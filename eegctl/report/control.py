@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -64,27 +65,41 @@ def _summary(rep: Report, res: ControlResult) -> None:
     rep.summary(paras, res.warnings)
 
 
-def _axis(res: ControlResult, arrays: Arrays) -> dict[str, Any]:
-    ph = res.phases
-    dt, L = ph.dt, ph.data_offset
-    T, V, t0 = ph.train_steps, ph.validate_steps, ph.control_start
-    tj = lambda j: (L + np.asarray(j)) * dt  # noqa: E731 - seizure-state sample index -> window time (s)
-    n_c = arrays["ctrl_x"].size
-    return {"dt": dt, "T": T, "V": V, "t0": t0, "tj": tj, "n_c": n_c, "n_u": arrays["unc_x"].size,
-            "end": t0 + int(ph.control_steps)}
+@dataclass(frozen=True)
+class _Axis:
+    """The time axis of the figures: seizure-state sample j -> window time ``(data_offset + j) dt``."""
+
+    offset: int
+    dt: float
+    T: int  # Phase A steps
+    V: int  # Phase B steps
+    t0: int  # Phase C start (seizure-state sample)
+    end: int  # Phase C end (seizure-state sample)
+    n_c: int  # controlled states kept (before divergence)
+    n_u: int  # uncontrolled states kept
+
+    @classmethod
+    def of(cls, res: ControlResult, arrays: Arrays) -> _Axis:
+        ph = res.phases
+        return cls(offset=ph.data_offset, dt=ph.dt, T=ph.train_steps, V=ph.validate_steps, t0=ph.control_start,
+                   end=ph.control_start + int(ph.control_steps), n_c=arrays["ctrl_x"].size, n_u=arrays["unc_x"].size)
+
+    def tj(self, j: Any) -> Any:
+        """Window time (s) of seizure-state sample(s) ``j``."""
+        return (self.offset + np.asarray(j)) * self.dt
 
 
-def _phase_figure(res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> Any:
+def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     c = res.control
-    T, V, t0, tj, n_c, n_u = ax_["T"], ax_["V"], ax_["t0"], ax_["tj"], ax_["n_c"], ax_["n_u"]
+    T, V, t0, tj, n_c, n_u = ax_.T, ax_.V, ax_.t0, ax_.tj, ax_.n_c, ax_.n_u
     data = arrays["data"]
     fig, axes = figure(3, 1, figsize=(9.0, 8.0), sharex=True)
-    j_all = np.arange(min(data.size, ax_["end"] + 1))
+    j_all = np.arange(min(data.size, ax_.end + 1))
     for ax in axes:
         for (a, b), _lab, col in (((0, T), "A: training", "0.92"), ((T, T + V), "B: validation", "0.96"),
-                                 ((t0, ax_["end"]), "C: control", "#fdebd0")):
+                                 ((t0, ax_.end), "C: control", "#fdebd0")):
             ax.axvspan(tj(a), tj(b), color=col, zorder=0)
-    for (a, b), lab in (((0, T), "Phase A (train)"), ((T, T + V), "Phase B (one-step)"), ((t0, ax_["end"]), "Phase C (control)")):
+    for (a, b), lab in (((0, T), "Phase A (train)"), ((T, T + V), "Phase B (one-step)"), ((t0, ax_.end), "Phase C (control)")):
         axes[0].text(tj((a + b) / 2), 1.02, lab, transform=axes[0].get_xaxis_transform(), ha="center", fontsize=8)
     onset_j = res.phases.onset_index - res.phases.data_offset
     for ax in axes:
@@ -106,7 +121,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> An
     ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0, label="control u")
     if c.u_max is not None:
         for s in (-1, 1):
-            ax.hlines(s * c.u_max, tj(t0), tj(ax_["end"]), color="k", lw=0.7, ls="--")
+            ax.hlines(s * c.u_max, tj(t0), tj(ax_.end), color="k", lw=0.7, ls="--")
     ax.set(ylabel="u (normalized / s)")
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[2]
@@ -116,7 +131,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> An
             label="uncontrolled error")
     ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_e"], color=PALETTE[2], lw=1.1, label="tracking error e")
     f = c.causal_floor_reference
-    ax.hlines([-f, f], tj(t0), tj(ax_["end"]), color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g}")
+    ax.hlines([-f, f], tj(t0), tj(ax_.end), color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g}")
     ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
     ax.legend(fontsize=7, loc="lower left", ncol=2)
     return fig
@@ -155,8 +170,8 @@ def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
     ]
 
 
-def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
-    ph, c, mode, tj = res.phases, res.control, res.noise_mode, ax_["tj"]
+def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:
+    ph, c, mode, tj = res.phases, res.control, res.noise_mode, ax_.tj
     cc = res.config.get("control", {})
     off = ph.data_offset
     sec = rep.section("Three phases")
@@ -175,7 +190,7 @@ def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[s
         {"phase": "A: training", "window samples": f"{off}-{off + ph.train_steps}", "start (s)": float(tj(0)), "steps": ph.train_steps},
         {"phase": "B: one-step validation", "window samples": f"{off + ph.train_steps}-{off + ph.train_steps + ph.validate_steps}",
          "start (s)": float(tj(ph.train_steps)), "steps": ph.validate_steps},
-        {"phase": "C: control", "window samples": f"{off + ph.control_start}-{off + ax_['end']}",
+        {"phase": "C: control", "window samples": f"{off + ph.control_start}-{off + ax_.end}",
          "start (s)": float(tj(ph.control_start)), "steps": c.n_steps},
     ], caption="Phase layout on the analysis window")
     sec.figure(_phase_figure(res, arrays, ax_),
@@ -185,9 +200,9 @@ def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[s
                caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); u in normalized units / s.")
 
 
-def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
+def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:
     c, mode = res.control, res.noise_mode
-    t0, n_c, n_u = ax_["t0"], ax_["n_c"], ax_["n_u"]
+    t0, n_c, n_u = ax_.t0, ax_.n_c, ax_.n_u
     data = arrays["data"]
     orig = data[t0 + 1 : min(data.size, t0 + c.n_steps + 1)]
     fig, ax = figure(figsize=(9.0, 3.6))
@@ -208,8 +223,8 @@ def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_:
     msec.csv_export("metrics", pd.DataFrame(rows), "the metrics table")
 
 
-def _model_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: dict[str, Any]) -> None:
-    m, ng, ph, tj, t0 = res.model, res.ngrc, res.phases, ax_["tj"], ax_["t0"]
+def _model_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:
+    m, ng, ph, tj, t0 = res.model, res.ngrc, res.phases, ax_.tj, ax_.t0
     data = arrays["data"]
     mod = rep.section("Model and S-NGRC")
     mod.equation("\n".join(m.equations))
@@ -249,7 +264,7 @@ def render_control(result: ControlResult, arrays: Arrays, out: str | os.PathLike
                  show_identifiers=show_identifiers,
                  result_path=Path(result_path) if result_path is not None else out.parent / "result.json")
     _summary(rep, result)
-    ax_ = _axis(result, arrays)
+    ax_ = _Axis.of(result, arrays)
     _phases_section(rep, result, arrays, ax_)
     _distributions_section(rep, result, arrays, ax_)
     _model_section(rep, result, arrays, ax_)

@@ -18,8 +18,12 @@ def test_control_causal_prints_metrics(run_cli, tmp_path):
     code, out, err = run_cli("control", SAMPLE, "--channel", "FP1-F7", "--out", tmp_path, "--no-report")
     assert code == 0, err
     assert "noise mode: causal" in out and "causal floor" in out and "control RMSE" in out
-    res = json.loads((tmp_path / "chb00_01" / "control-FP1-F7" / "result.json").read_text())
+    path = tmp_path / "chb00_01" / "control-FP1-F7" / "result.json"
+    res = json.loads(path.read_text())
     assert res["control"]["noise_mode"] == "causal" and "command_line" in res["provenance"]
+    code, out, err = run_cli("report", path)  # a version-2 result renders from disk alone
+    assert code == 0, err
+    assert "causal mode" in (path.parent / "report.html").read_text()
 
 
 def test_control_options_reach_the_config(run_cli, tmp_path):

@@ -182,21 +182,10 @@ def render_batch(
     show_identifiers: bool = False,
     result_path: str | os.PathLike[str] | None = None,
 ) -> Path:
-    """Render the cohort report of a batch from its result and its Parquet rows.
-
-    Parameters
-    ----------
-    result : BatchResult
-        The cohort result (just computed, or loaded with :func:`eegctl.results.load`).
-    arrays : mapping, optional
-        Unused (a batch saves no arrays.npz); kept for the renderer interface.
-    out : path
-        The report file; the rows are read from ``result.run.results_dir`` beside the result.
-    show_identifiers : bool
-        Unused (a batch result holds no EDF header identifiers); kept for the renderer interface.
-    result_path : path, optional
-        The result.json (default ``out``'s folder / result.json): the rows are beside it.
-    """
+    """Write the cohort report of a batch to ``out``, from its result and the Parquet rows
+    beside ``result_path`` (default ``out``'s folder / result.json); the renderer interface of
+    :func:`eegctl.report.render.render` (``arrays`` and ``show_identifiers`` are unused: a
+    batch saves no arrays and no EDF identifiers)."""
     target = Path(out)
     result_json = Path(result_path) if result_path is not None else target.parent / "result.json"
     rows = load_rows(result_json.parent, result)

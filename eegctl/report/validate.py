@@ -228,26 +228,9 @@ def render_validate(
     show_identifiers: bool = False,
     result_path: str | os.PathLike[str] | None = None,
 ) -> Path:
-    """Render ``report.html`` of a validation result.
-
-    Parameters
-    ----------
-    result : ValidateResult
-        Just computed, or loaded with :func:`eegctl.results.load` (version 1 files are upgraded).
-    arrays : mapping of str to ndarray
-        Its arrays (``arrays.npz``; ``{}`` if none: the figures are left out).
-    out : path
-        The report file.
-    show_identifiers : bool
-        Unused (a validation has no EDF identifiers); kept for the renderer interface.
-    result_path : path, optional
-        The result.json the report links to (default: beside ``out``).
-
-    Returns
-    -------
-    Path
-        The written report.
-    """
+    """Write the report of a validation result (just computed, or loaded with
+    :func:`eegctl.results.load`, version 1 included) to ``out``; the renderer interface of
+    :func:`eegctl.report.render.render` (``show_identifiers`` is unused: no EDF identifiers)."""
     arr = dict(arrays)
     import pandas as pd
 

@@ -7,6 +7,7 @@ import importlib
 import json
 import logging
 import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
@@ -254,3 +255,25 @@ def test_stage_control(cohort, scheduler, tmp_path):
             assert np.isfinite(row["drift_c1"]) and np.isfinite(row["control_rmse"]), name
             assert row["verdict"] not in ("collapses", "blows up")
     assert pd.isna(rows.loc["chb00_01.edf", "skipped"])  # the bundled sample's FP1-F7 model is usable
+
+
+def test_task_in_process_hashes_once_and_needs_no_warning_filter(monkeypatch):
+    """process_recording (the Dask task) run here: one hash of the file, rows from the typed
+    result computed in memory, and no RuntimeWarning to silence on the way."""
+    from eegctl.pipeline import batch
+
+    sample = str(ROOT / "data" / "chb00_01.edf")
+    hashed = []
+    real = batch.file_sha256
+    monkeypatch.setattr(batch, "file_sha256", lambda p: hashed.append(p) or real(p))
+    cfg = load_eeg_config(data={"identify": FAST})
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        outcome, rows = batch.process_recording(sample, stage="identify", channels=["FP1-F7"], config=cfg,
+                                                config_hash="h")
+    assert outcome.status == "done" and outcome.error is None and len(hashed) == 1
+    assert [r.regime for r in rows] == ["window"] and rows[0].sha256 == outcome.sha256
+    assert not [w for w in seen if issubclass(w.category, RuntimeWarning)]
+    skipped, none = batch.process_recording(sample, stage="identify", channels=["FP1-F7"], config=cfg,
+                                            config_hash="h", known_sha256=outcome.sha256)
+    assert skipped.status == "skipped" and none == []

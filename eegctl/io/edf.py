@@ -22,6 +22,7 @@ import re
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -115,6 +116,9 @@ class RecordingInfo:
     identifiers : dict
         Header fields that may identify a person (patient, recording). Never shown by
         default.
+    reader : object or None
+        The MNE reader opened for the header (no samples loaded): :func:`read_recording`
+        reads from it instead of opening the file again.
     """
 
     path: Path
@@ -126,6 +130,7 @@ class RecordingInfo:
     file_format: str = "EDF"
     annotations: tuple[tuple[float, float, str], ...] = ()
     identifiers: dict = field(default_factory=dict)
+    reader: Any = field(default=None, repr=False, compare=False)
 
     @property
     def duration_s(self) -> float:
@@ -344,6 +349,7 @@ def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
         file_format="EDF+" if header.is_edf_plus else "EDF",
         annotations=annotations,
         identifiers={"patient": header.patient, "recording": header.recording},
+        reader=raw,
     )
 
 
@@ -415,7 +421,7 @@ def read_recording(
         Samples-first data in ``units``.
     """
     if isinstance(path, RecordingInfo):
-        info, raw = path, _read_raw(path.path)
+        info, raw = path, path.reader if path.reader is not None else _read_raw(path.path)
     else:
         info, raw = _open(path)
     names = resolve_channels(info, channels, include_non_eeg=include_non_eeg)

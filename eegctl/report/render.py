@@ -10,7 +10,6 @@ science. :func:`render` takes a result in memory (what a pipeline just computed)
 from __future__ import annotations
 
 import importlib
-import inspect
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -19,17 +18,9 @@ from typing import Any
 import numpy as np
 
 from eegctl.errors import InputError
-from eegctl.results.base import KINDS, load, load_arrays, read_json, result_file
+from eegctl.results.base import load, load_arrays, result_file
 
-__all__ = ["KINDS", "load_result", "read_result_json", "render", "render_result", "result_dir_of"]
-
-read_result_json = read_json
-"""The raw JSON object of a ``result.json`` (:func:`eegctl.results.read_json`)."""
-
-
-def result_dir_of(path: str | os.PathLike[str]) -> Path:
-    """The folder holding a result: ``path`` itself if a folder, else its parent."""
-    return result_file(path).parent
+__all__ = ["load_result", "render", "render_result"]
 
 
 def load_result(path: str | os.PathLike[str]) -> tuple[Any, dict[str, np.ndarray]]:
@@ -79,12 +70,7 @@ def render(
     """
     kind = type(result).KIND
     fn = _renderer(kind)
-    out = Path(out)
-    if next(iter(inspect.signature(fn).parameters)) == "result_dir":  # TODO(issue 15): until every kind is typed
-        written = fn(Path(result_path).parent if result_path else out.parent, out=out, show_identifiers=show_identifiers)
-    else:
-        written = fn(result, arrays, out, show_identifiers=show_identifiers, result_path=result_path)
-    return Path(written) if written is not None else out
+    return Path(fn(result, arrays, Path(out), show_identifiers=show_identifiers, result_path=result_path))
 
 
 def render_result(
@@ -115,10 +101,6 @@ def render_result(
         Missing or invalid result file, or a kind with no renderer.
     """
     p = result_file(result_json)
+    result, arrays = load_result(p)
     out_path = Path(out) if out is not None else p.parent / "report.html"
-    try:
-        result, arrays = load_result(p)
-    except ModuleNotFoundError:  # TODO(issue 15): a kind whose typed result is not written yet
-        written = _renderer(read_json(p)["kind"])(p.parent, out=out_path, show_identifiers=show_identifiers)
-        return Path(written) if written is not None else out_path
     return render(result, arrays, out_path, show_identifiers=show_identifiers, result_path=p)

@@ -7,8 +7,14 @@ from pathlib import Path
 import typer
 
 from eegctl.cli.common import (
+    ConfigOption,
     Estimator,
+    NoReportOption,
     Normalize,
+    OnsetOption,
+    OutOption,
+    ShowIdentifiersOption,
+    SummaryOption,
     add_text_row,
     command_line,
     drop_none,
@@ -21,8 +27,8 @@ from eegctl.cli.common import (
 def identify(
     recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
     channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel to identify (repeatable; default: all EEG channels)."),
-    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
-    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording)."),
+    onset: OnsetOption = None,
+    summary: SummaryOption = None,
     start: float | None = typer.Option(None, "--start", help="Window start in seconds (overrides the paper's layout)."),
     duration: float | None = typer.Option(None, "--duration", help="Window length in seconds."),
     downsample: int | None = typer.Option(None, "--downsample", min=1, help="Average blocks of N samples [pipeline default 16]."),
@@ -31,10 +37,10 @@ def identify(
     degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default 3]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default 0]."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
-    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
-    out: Path = typer.Option(Path("reports"), "--out", help="Output folder."),
-    no_report: bool = typer.Option(False, "--no-report", help="Write result.json only."),
-    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers in the report."),
+    config: ConfigOption = None,
+    out: OutOption = Path("reports"),
+    no_report: NoReportOption = False,
+    show_identifiers: ShowIdentifiersOption = False,
 ) -> None:
     """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
 

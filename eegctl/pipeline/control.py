@@ -186,7 +186,7 @@ def run_control(
     show_identifiers: bool = False,
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
-) -> RunOutput:
+) -> RunOutput[ControlResult]:
     """Simulate closed-loop seizure suppression on one channel and save it (module docstring).
 
     ``recording`` is an EDF/EDF+ file with a known seizure (annotations, a CHB-MIT summary, or
@@ -296,7 +296,7 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
         channel=name,
         model=ModelUsed(source=source, drift_coef=fit.drift.coef, diffusion_coef=fit.diffusion.coef, basis=fit.basis,
                         equations=fit.equations, estimator=fit.estimator, verdict=fit.diagnostics.verdict,
-                        diagnostics_messages=fit.diagnostics.messages, clipped_fraction=clipped),
+                        diagnostics_messages=tuple(fit.diagnostics.messages), clipped_fraction=clipped),
         ngrc=trained.summary, control=ev.metrics,
         phases=Phases(**vars(plan), dt=dt, window_samples=int(x.size), onset_index=onset, seizure_stop_index=seizure_stop,
                       data_offset=L, window_start_s=prep.window.start_s, window=prep.window, seizures=prep.seizures),

@@ -101,6 +101,25 @@ def test_model_is_identify_model(tmp_path, causal):
     assert run.result.model.source == str(ident.result_path.resolve())
 
 
+def test_input_hashed_once_and_opened_once(tmp_path, monkeypatch):
+    import mne
+
+    import eegctl.pipeline.control as pipeline
+
+    calls = {"open": 0, "hash": 0}
+
+    def counted(fn, key):
+        def wrapper(*args, **kwargs):
+            calls[key] += 1
+            return fn(*args, **kwargs)
+        return wrapper
+
+    monkeypatch.setattr(mne.io, "read_raw_edf", counted(mne.io.read_raw_edf, "open"))
+    monkeypatch.setattr(pipeline, "file_sha256", counted(pipeline.file_sha256, "hash"))
+    run_control(SAMPLE, CH, config=_cfg(), out=tmp_path, report=False)
+    assert calls == {"open": 1, "hash": 1}
+
+
 def test_control_channel_computes_without_writing(tmp_path, monkeypatch, causal):
     from eegctl.io import read_info
     from eegctl.pipeline.control import control_channel

@@ -41,8 +41,9 @@ POOR_OVERLAP = 0.5  # KDE overlap below this: distribution not reproduced
 
 
 @dataclass(frozen=True)
-class Diagnostics:
-    """Diagnostics of one identified model (see :func:`diagnose`).
+class DiagnosticsSummary:
+    """The findings of :class:`Diagnostics` without the simulated paths (what a saved result
+    holds: :class:`eegctl.results.identify.SeriesFit` ``.diagnostics``).
 
     Attributes
     ----------
@@ -83,8 +84,6 @@ class Diagnostics:
         Of the standardised residuals ``(dX - f dt) / sqrt(g^2 dt)`` where g^2 > 0.
     residual_verdict : str
         "close to normal", "not normal" or "unavailable".
-    simulated : ndarray, shape (horizon + 1, n_paths)
-        The simulated paths (NaN after divergence); not part of :meth:`to_dict`.
     """
 
     verdict: str
@@ -109,13 +108,26 @@ class Diagnostics:
     residual_excess_kurtosis: float | None
     residual_normaltest_p: float | None
     residual_verdict: str
-    simulated: np.ndarray = field(repr=False)
 
     def to_dict(self) -> dict:
-        """JSON-ready dict of every field except ``simulated``."""
+        """JSON-ready dict of the summary fields (never the simulated paths)."""
         d = asdict(self)
-        d.pop("simulated")
+        d.pop("simulated", None)
         return d
+
+
+@dataclass(frozen=True)
+class Diagnostics(DiagnosticsSummary):
+    """Diagnostics of one identified model (see :func:`diagnose`): the findings of
+    :class:`DiagnosticsSummary` and the simulated paths they come from.
+
+    Attributes
+    ----------
+    simulated : ndarray, shape (horizon + 1, n_paths)
+        The simulated paths (NaN after divergence); not part of :meth:`to_dict`.
+    """
+
+    simulated: np.ndarray = field(repr=False)
 
 
 def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[float]]:

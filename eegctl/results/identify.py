@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 from eegctl.identify import ChannelIdentification
+from eegctl.identify.diagnostics import DiagnosticsSummary
 from eegctl.io.annotations import Seizure
 from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
@@ -32,11 +33,9 @@ __all__ = [
     "OtherFit",
     "Corrections",
     "DiffusionCorrection",
-    "FitDiagnostics",
     "upgrade_v1",
 ]
 
-Verdict = Literal["usable", "poor fit", "collapses", "blows up"]
 REGIMES = ("pre-ictal", "ictal")
 
 
@@ -112,63 +111,6 @@ class Corrections:
 
 
 @dataclass(frozen=True)
-class FitDiagnostics:
-    """Is the identified SDE usable as a generator? (:class:`eegctl.identify.Diagnostics`
-    without the simulated paths, which are in ``arrays.npz``.)
-
-    Attributes
-    ----------
-    verdict : str
-        ``"usable"``, ``"poor fit"``, ``"collapses"`` or ``"blows up"``.
-    messages : tuple of str
-        Plain-language findings with their numbers.
-    negative_g2_intervals : tuple of (float, float)
-        Parts of the data range [min, max] (x) where g^2 < 0; ``negative_g2_fraction`` of the
-        samples fall there.
-    behaviour : str
-        ``"collapse"``, ``"blow-up"`` or ``"stationary"`` (majority of simulated paths).
-    n_paths, horizon, substeps : int
-        Simulated paths, samples per path, Euler-Maruyama substeps per sample (0 = local
-        linearization).
-    collapse_fraction, blowup_fraction : float
-        Fractions of the paths.
-    collapse_time_s, blowup_time_s : float or None
-        Median settling / divergence time, s.
-    log_growth_per_sample : float or None
-        Mean ``d ln|x - x_end|`` per sample before collapse.
-    wasserstein, wasserstein_rel, kde_overlap : float or None
-        Simulated vs data distribution: W1 (x), W1 / data std, KDE overlap in [0, 1].
-    acf1_data, acf1_model : float or None
-        Lag-1 autocorrelations.
-    residual_skew, residual_excess_kurtosis, residual_normaltest_p : float or None
-        Of the standardized drift residuals; ``residual_verdict`` in words.
-    """
-
-    verdict: Verdict
-    messages: tuple[str, ...]
-    negative_g2_intervals: tuple[tuple[float, float], ...]
-    negative_g2_fraction: float
-    behaviour: str
-    n_paths: int
-    horizon: int
-    substeps: int
-    collapse_fraction: float
-    blowup_fraction: float
-    collapse_time_s: float | None
-    log_growth_per_sample: float | None
-    blowup_time_s: float | None
-    wasserstein: float | None
-    wasserstein_rel: float | None
-    kde_overlap: float | None
-    acf1_data: float | None
-    acf1_model: float | None
-    residual_skew: float | None
-    residual_excess_kurtosis: float | None
-    residual_normaltest_p: float | None
-    residual_verdict: str
-
-
-@dataclass(frozen=True)
 class OtherFit:
     """The other estimator's fit of the same series (side-by-side comparison, not diagnosed)."""
 
@@ -197,7 +139,9 @@ class SeriesFit:
     equations : (str, str)
         ``"f(x) = ..."`` and ``"g^2(x) = ..."``.
     corrections : Corrections
-    diagnostics : FitDiagnostics
+    diagnostics : DiagnosticsSummary
+        Is the model usable as a generator? (:class:`eegctl.identify.Diagnostics` without the
+        simulated paths, which are in ``arrays.npz``.)
     other : OtherFit
         The other estimator on the same series.
     """
@@ -210,7 +154,7 @@ class SeriesFit:
     diffusion: Regression
     equations: tuple[str, str]
     corrections: Corrections
-    diagnostics: FitDiagnostics
+    diagnostics: DiagnosticsSummary
     other: OtherFit
 
     def sde(self) -> PolynomialSDE:

@@ -77,10 +77,10 @@ def test_report_names_an_invalid_field(run_cli, tmp_path):
     for name in ("result.json", "arrays.npz"):
         shutil.copy(V1 / "identify" / name, tmp_path / name)
     d = json.loads((tmp_path / "result.json").read_text())
-    d["channels"]["FP1-F7"]["diagnostics"]["verdict"] = "great"
+    d["channels"]["FP1-F7"]["diagnostics"]["n_paths"] = "twenty"
     (tmp_path / "result.json").write_text(json.dumps(d))
     code, out, err = run_cli("report", tmp_path)
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1
-    assert "channels.FP1-F7.diagnostics.verdict must be one of" in lines[0] and "'great'" in lines[0]
+    assert "channels.FP1-F7.diagnostics.n_paths must be an integer, got 'twenty'" in lines[0]
     assert not (tmp_path / "report.html").exists()

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from eegctl.cli import common
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
@@ -15,12 +16,6 @@ from eegctl.cli.common import (
     OutOption,
     ShowIdentifiersOption,
     SummaryOption,
-    add_text_row,
-    command_line,
-    drop_none,
-    print_outputs,
-    progress_bar,
-    text_table,
 )
 
 
@@ -38,6 +33,7 @@ def control(
     recording: Path = typer.Argument(..., help="EDF/EDF+ recording with a known seizure.", show_default=False),
     channel: str = typer.Option(..., "--channel", "-c", help="Channel to control, e.g. FP1-F7.", show_default=False),
     model: Path | None = typer.Option(None, "--model", help="Identify result.json holding the channel (default: identify it now)."),
+    force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
     onset: OnsetOption = None,
     summary: SummaryOption = None,
     noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default causal]."),
@@ -48,7 +44,6 @@ def control(
     control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default 100]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default corrected]."),
-    force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -66,7 +61,7 @@ def control(
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import load_eeg_config
 
-    data = drop_none({
+    data = common.drop_none({
         "seed": seed,
         "preprocess": {"onset": onset},
         "identify": {"estimator": estimator},
@@ -74,16 +69,16 @@ def control(
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
     })
     cfg = load_eeg_config(config, data=data)
-    with progress_bar("control pipeline") as update:
+    with common.progress_bar("control pipeline") as update:
         run = run_control(
             recording, channel, config=cfg, model=model, summary=summary, out=out, report=not no_report,
-            force=force, show_identifiers=show_identifiers, progress=update, command_line=command_line(),
+            force=force, show_identifiers=show_identifiers, progress=update, command_line=common.command_line(),
         )
     res = run.result
     c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
     for w in res.warnings:
         err_console.print(f"warning: {' '.join(w.split())}", markup=False)
-    table = text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
+    table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
@@ -100,8 +95,8 @@ def control(
         ("diverged", "no" if not c.diverged else f"yes, at step {c.diverged_at}", ""),
     ]
     for r in rows:
-        add_text_row(table, *r)
-    print_outputs(console, table, run.result_path, run.report_path)
+        common.add_text_row(table, *r)
+    common.print_outputs(console, table, run.result_path, run.report_path)
 
 
 def register(app: typer.Typer) -> None:

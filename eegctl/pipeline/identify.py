@@ -23,7 +23,7 @@ from eegctl.identify import ChannelIdentification, identify_many, identify_serie
 from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
-from eegctl.results.base import SCHEMA_VERSION, InputInfo, save
+from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
 from eegctl.results.identify import (
     REGIMES,
     ChannelFit,
@@ -45,7 +45,7 @@ logger = logging.getLogger("eegctl")
 
 MIN_REGIME_SAMPLES = 100
 
-R = TypeVar("R")
+R = TypeVar("R", bound=Result)
 
 
 @dataclass(frozen=True)

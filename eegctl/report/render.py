@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from eegctl.errors import InputError
-from eegctl.results.base import load, load_arrays, result_file
+from eegctl.results.base import Result, load, load_arrays, result_file
 
 __all__ = ["load_result", "render", "render_result"]
 
@@ -47,7 +47,7 @@ def _renderer(kind: str) -> Any:
 
 
 def render(
-    result: Any,
+    result: Result,
     arrays: Mapping[str, np.ndarray],
     out: str | os.PathLike[str],
     *,

@@ -468,8 +468,18 @@ class Result(typing.Protocol):
     """What every top-level result offers (the HTML report reads these by attribute)."""
 
     KIND: ClassVar[str]
-    schema_version: int
-    eegctl_version: str
-    config: dict[str, Any]
-    input: InputInfo | None
-    provenance: Provenance
+
+    @property
+    def schema_version(self) -> int: ...
+
+    @property
+    def eegctl_version(self) -> str: ...
+
+    @property
+    def config(self) -> dict[str, Any]: ...
+
+    @property
+    def input(self) -> InputInfo | None: ...
+
+    @property
+    def provenance(self) -> Provenance: ...

@@ -147,7 +147,7 @@ def _write_result(
         eegctl_version=eegctl.__version__,
         config={"cases": {n: config_to_dict(c) for n, c in configs.items()}, "execution": config_to_dict(execution)},
         provenance=provenance(cmd, seeds),
-        cases={n: CaseResult(settings=settings[n], paper=PAPER.get(n)) for n in configs},
+        cases={n: CaseResult(settings=settings[n], base_seed=c.seed, paper=PAPER.get(n)) for n, c in configs.items()},
     )
     vdir = output_dir(Path(execution.out_dir), "validate")
     path = save(vdir, result, arrays)

@@ -267,13 +267,12 @@ def render_validate(
         entries = c.settings
         if not entries:
             continue
-        cfg = result.config.get("cases", {}).get(case, {})
         p = entries[0].params
         dt = p.dt
         csec = rep.section(f"Case {case}")
         pert = {"law": p.perturbation.law, "amplitude": p.perturbation.amplitude, "hold": p.perturbation.hold}
         csec.text(f"Setting shown: s1 = {p.s1}, s2 = {p.s2}, eps = {p.eps}, noise {p.noise}, "
-                  f"training perturbation {pert}, base seed {cfg.get('seed')}.")
+                  f"training perturbation {pert}, base seed {c.base_seed}.")
         if f"{case}__original" in arr:
             _phase(csec, arr, case, dt)
             _perturbation(csec, arr, case, dt)

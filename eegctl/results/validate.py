@@ -3,7 +3,7 @@
 Layout of ``result.json`` (schema_version 2)::
 
     {kind, schema_version, eegctl_version, config: {cases, execution}, input: null, provenance,
-     cases: {<case>: {paper: PaperValues | null,
+     cases: {<case>: {base_seed, paper: PaperValues | null,
                       settings: [SettingResult: params, causal_floor, causal_floor_per_component,
                                  causal_floor_window, uncontrolled_rmse, uncontrolled_diverged,
                                  seeds_used, seeds_excluded, paper_rmse,
@@ -95,9 +95,11 @@ class SettingResult(SettingScores):
 
 @dataclass(frozen=True)
 class CaseResult:
-    """One validation case: its settings (one, or the sweep grid) and the paper's values."""
+    """One validation case: its settings (one, or the sweep grid), its base seed (seed j of
+    ``n_seeds`` is ``SeedSequence(base_seed).spawn(n_seeds)[j]``) and the paper's values."""
 
     settings: list[SettingResult]
+    base_seed: int | None = None
     paper: PaperValues | None = None
 
 
@@ -184,7 +186,8 @@ def upgrade_v1(data: dict[str, Any]) -> dict[str, Any]:
             e["paper_rmse"] = e.pop("paper", None)
             e.setdefault("causal_floor_window", None)
             settings.append(e)
-        cases[name] = {"settings": settings, "paper": paper.get(name)}
+        seed = data.get("config", {}).get("cases", {}).get(name, {}).get("seed")
+        cases[name] = {"settings": settings, "base_seed": seed, "paper": paper.get(name)}
     out = {k: v for k, v in data.items() if k not in ("cases", "paper")}
     return {**out, "schema_version": 2, "cases": cases, "input": None}
 

@@ -87,7 +87,8 @@ def test_result_schema_and_report(tmp_path):
         assert a["low-noise__ctrl_sngrc_causal_x"].shape == (1301, 2)
         assert a["low-noise__onestep_err_sngrc"].shape == (500, 2)
     html = (path.parent / "report.html").read_text()
-    assert "Paper vs ours" in html and "causal floor" in html
+    assert "Paper vs ours" in html and "causal floor" in html and "base seed 20250514" in html
+    assert run.result.cases["low-noise"].base_seed == 20250514
 
 
 def test_version_1_fixture_loads_and_renders(tmp_path):
@@ -96,6 +97,7 @@ def test_version_1_fixture_loads_and_renders(tmp_path):
     assert isinstance(res, ValidateResult) and res.schema_version == 2 and res.input is None
     assert set(res.cases) == {"robustness", "multiplicative"}
     assert len(res.cases["robustness"].settings) == 12 and res.cases["robustness"].paper.rmse is None
+    assert res.cases["robustness"].base_seed == 20250514
     (mult,) = res.cases["multiplicative"].settings
     assert mult.paper_rmse == 0.2359 and res.cases["multiplicative"].paper.rmse == 0.2359
     ng = mult.models["ngrc"]["causal"]

@@ -56,14 +56,14 @@ from eegctl.evaluate import ControlMetrics, clipped_fraction, control_metrics
 from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
-from eegctl.results import SCHEMA_VERSION, InputInfo, load, save
+from eegctl.results import SCHEMA_VERSION, InputInfo, load
 from eegctl.results.control import ControlResult, ModelUsed, Phases
 from eegctl.results.identify import IdentifyResult, SeriesFit
 from eegctl.seeds import spawn
 
 from .config import config_to_dict
 from .eeg_config import EEGConfig
-from .identify import RunOutput, channel_seed, identify_channel, load_eeg_config
+from .identify import RunOutput, channel_seed, identify_channel, load_eeg_config, write_run
 from .provenance import file_sha256, provenance
 
 __all__ = ["ControlRun", "check_model", "control_channel", "run_control"]
@@ -208,19 +208,12 @@ def run_control(
     """
     run = control_channel(recording, channel, config=config, model=model, summary=summary, force=force,
                           progress=progress, command_line=command_line)
-    result = run.result
-    suffix = "" if result.noise_mode == "causal" else f"-{result.noise_mode}"
-    folder = output_dir(out, Path(recording).stem, f"control-{result.channel}{suffix}")
-    result_path = save(folder, result, run.arrays)
-    report_path = None
-    if report:
-        from eegctl.report.control import render_control
-
-        report_path = render_control(result, run.arrays, folder / "report.html", show_identifiers=show_identifiers,
-                                     result_path=result_path)
+    suffix = "" if run.result.noise_mode == "causal" else f"-{run.result.noise_mode}"
+    folder = output_dir(out, Path(recording).stem, f"control-{run.result.channel}{suffix}")
+    written = write_run(folder, run.result, run.arrays, report=report, show_identifiers=show_identifiers)
     if progress:
         progress(4, 4)
-    return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)
+    return written
 
 
 def control_channel(

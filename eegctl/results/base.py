@@ -133,6 +133,33 @@ class Provenance:
     platform: str
 
 
+@dataclass(frozen=True)
+class Result:
+    """The attributes every result kind has; each kind subclasses it, sets ``KIND`` and adds its
+    own fields (the HTML report reads exactly ``config``, ``input`` and ``provenance``).
+
+    Attributes
+    ----------
+    schema_version : int
+        :data:`SCHEMA_VERSION` of the layout (results read from version 1 are upgraded).
+    eegctl_version : str
+        The eegctl that computed it.
+    config : dict
+        The resolved configuration, shown as key/values.
+    input : InputInfo or None
+        The recording it was computed from (None for simulations and cohorts).
+    provenance : Provenance
+    """
+
+    KIND: ClassVar[str]
+
+    schema_version: int
+    eegctl_version: str
+    config: dict[str, Any]
+    input: InputInfo | None
+    provenance: Provenance
+
+
 # --------------------------------------------------------------------------- to JSON
 def to_json(obj: Any) -> Any:
     """Plain JSON types of a result dataclass (recursively; numpy to Python, NaN/inf to None).
@@ -462,24 +489,3 @@ def save(folder: str | os.PathLike[str], result: Any, arrays: Mapping[str, np.nd
     if arrays is not None:
         write_npz_atomic(folder / ARRAYS_NAME, dict(arrays))
     return write_json_atomic(folder / RESULT_NAME, to_json(result))
-
-
-class Result(typing.Protocol):
-    """What every top-level result offers (the HTML report reads these by attribute)."""
-
-    KIND: ClassVar[str]
-
-    @property
-    def schema_version(self) -> int: ...
-
-    @property
-    def eegctl_version(self) -> str: ...
-
-    @property
-    def config(self) -> dict[str, Any]: ...
-
-    @property
-    def input(self) -> InputInfo | None: ...
-
-    @property
-    def provenance(self) -> Provenance: ...

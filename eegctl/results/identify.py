@@ -20,7 +20,7 @@ from eegctl.io.annotations import Seizure
 from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
 
-from .base import SCHEMA_VERSION, InputInfo, Provenance, from_json, register, to_json
+from .base import SCHEMA_VERSION, Result, from_json, register, to_json
 
 __all__ = [
     "IdentifyResult",
@@ -269,13 +269,13 @@ class IdentifiedRecording:
 
 
 @dataclass(frozen=True)
-class IdentifyResult:
+class IdentifyResult(Result):
     """Result of ``eegctl identify`` (:func:`eegctl.pipeline.identify.run_identify`).
 
     Attributes
     ----------
     schema_version, eegctl_version, config, input, provenance
-        As every result (:mod:`eegctl.results.base`).
+        As every result (:class:`eegctl.results.base.Result`).
     recording : IdentifiedRecording
     channels : dict of str to ChannelFit
         The identified channels, in recording order.
@@ -285,11 +285,6 @@ class IdentifyResult:
 
     KIND: ClassVar[str] = "identify"
 
-    schema_version: int
-    eegctl_version: str
-    input: InputInfo | None
-    config: dict[str, Any]
-    provenance: Provenance
     recording: IdentifiedRecording
     channels: dict[str, ChannelFit]
     skipped: dict[str, str]

@@ -16,6 +16,7 @@ from eegctl.results.base import (
     SCHEMA_VERSION,
     InputInfo,
     Provenance,
+    Result,
     from_json,
     load,
     load_arrays,
@@ -32,14 +33,9 @@ class Part:
 
 
 @dataclass(frozen=True)
-class Sample:
+class Sample(Result):
     KIND: ClassVar[str] = "sample-test"
 
-    schema_version: int
-    eegctl_version: str
-    config: dict[str, Any]
-    input: InputInfo | None
-    provenance: Provenance
     mode: Literal["causal", "oracle"]
     parts: dict[str, Part]
     window: tuple[float, ...]

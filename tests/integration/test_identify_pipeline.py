@@ -161,3 +161,36 @@ def test_channel_result_does_not_depend_on_the_other_channels(sample_edf, tmp_pa
     b = to_json(dataclasses.replace(chans["F7-T7"], index=0))
     _assert_close(a, b)
     assert a["diagnostics"]["wasserstein"] != chans["FP1-F7"].diagnostics.wasserstein
+
+
+def test_input_is_hashed_once_and_opened_by_mne_once(sample_edf, tmp_path, monkeypatch):
+    """One identify run: one SHA-256 of the input, one MNE reader (the header's, reused for the samples)."""
+    import mne
+
+    import eegctl.pipeline.identify as pipeline
+
+    calls: dict[str, int] = {}
+
+    def counted(fn, name):
+        def wrapper(*args, **kwargs):
+            calls[name] = calls.get(name, 0) + 1
+            return fn(*args, **kwargs)
+        return wrapper
+
+    monkeypatch.setattr(mne.io, "read_raw_edf", counted(mne.io.read_raw_edf, "open"))
+    monkeypatch.setattr(pipeline, "file_sha256", counted(pipeline.file_sha256, "hash"))
+    run = run_identify(sample_edf, channels=["FP1-F7"], out=tmp_path, report=False)
+    assert calls == {"open": 1, "hash": 1}
+    calls.clear()
+    run_identify(sample_edf, channels=["FP1-F7"], out=tmp_path / "b", report=False, sha256=run.result.input.sha256)
+    assert calls == {"open": 1}  # a known hash is not recomputed
+
+
+def test_identify_recording_writes_nothing(sample_edf, tmp_path, monkeypatch):
+    from eegctl.io import read_info
+    from eegctl.pipeline.identify import identify_recording
+
+    monkeypatch.chdir(tmp_path)
+    result, arrays = identify_recording(read_info(sample_edf), channels=["FP1-F7"], sha256="given")
+    assert isinstance(result, IdentifyResult) and result.input.sha256 == "given"
+    assert "ch0/simulated" in arrays and list(tmp_path.iterdir()) == []

@@ -133,7 +133,7 @@ class Provenance:
     platform: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Result:
     """The attributes every result kind has; each kind subclasses it, sets ``KIND`` and adds its
     own fields (the HTML report reads exactly ``config``, ``input`` and ``provenance``).
@@ -147,8 +147,10 @@ class Result:
     config : dict
         The resolved configuration, shown as key/values.
     input : InputInfo or None
-        The recording it was computed from (None for simulations and cohorts).
+        The recording it was computed from (None for simulations and cohorts, the default).
     provenance : Provenance
+
+    The shared fields are keyword-only, so a subclass declares its own fields freely.
     """
 
     KIND: ClassVar[str]
@@ -156,7 +158,7 @@ class Result:
     schema_version: int
     eegctl_version: str
     config: dict[str, Any]
-    input: InputInfo | None
+    input: InputInfo | None = None
     provenance: Provenance
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
-from .base import SCHEMA_VERSION, InputInfo, Provenance, register
+from .base import SCHEMA_VERSION, Result, register
 from .control import ControlResult
 from .identify import IdentifyResult, SeriesFit
 
@@ -276,19 +276,14 @@ class BatchRun:
 
 
 @dataclass(frozen=True)
-class BatchResult:
+class BatchResult(Result):
     """The cohort result of ``eegctl batch`` (``OUT/batch/result.json``)."""
 
     KIND: ClassVar[str] = "batch"
-    schema_version: int
-    eegctl_version: str
-    config: dict[str, Any]
-    provenance: Provenance
     inputs: list[str]
     run: BatchRun
     recordings: list[RecordingOutcome]
     failures: list[Failure]
-    input: InputInfo | None = None
 
 
 def upgrade_v1(data: dict[str, Any]) -> dict[str, Any]:

@@ -20,7 +20,7 @@ from eegctl.io import Seizure
 from eegctl.preprocess import Window
 from eegctl.simulate import PolynomialSDE
 
-from .base import SCHEMA_VERSION, InputInfo, Provenance, register
+from .base import SCHEMA_VERSION, Result, register
 
 __all__ = ["ControlResult", "ModelUsed", "PaperFigures", "Phases", "PAPER_FIGURES", "upgrade_v1"]
 
@@ -109,7 +109,7 @@ PAPER_FIGURES = PaperFigures(
 
 
 @dataclass(frozen=True)
-class ControlResult:
+class ControlResult(Result):
     """Simulated closed-loop seizure suppression on one channel (``eegctl control``).
 
     Attributes
@@ -131,11 +131,6 @@ class ControlResult:
     """
 
     KIND: ClassVar[str] = "control"
-    schema_version: int
-    eegctl_version: str
-    config: dict[str, Any]
-    input: InputInfo | None
-    provenance: Provenance
     channel: str
     model: ModelUsed
     ngrc: NGRCTraining

@@ -25,7 +25,7 @@ from eegctl.control.vdp import VdPRuns
 from eegctl.control.vdp_config import PerturbationSection, SystemSection, VdPConfig
 from eegctl.evaluate.vdp import SettingScores
 
-from .base import InputInfo, Provenance, register
+from .base import Result, register
 
 __all__ = [
     "PaperValues", "SettingParams", "SeedsExcluded", "SettingResult", "CaseResult", "ValidateResult",
@@ -104,16 +104,11 @@ class CaseResult:
 
 
 @dataclass(frozen=True)
-class ValidateResult:
+class ValidateResult(Result):
     """The Van der Pol validation run: resolved configuration, provenance, cases."""
 
     KIND: ClassVar[str] = "validate"
-    schema_version: int
-    eegctl_version: str
-    config: dict[str, Any]
-    provenance: Provenance
     cases: dict[str, CaseResult]
-    input: InputInfo | None = None
 
     def settings(self) -> list[tuple[str, SettingResult]]:
         """Every (case, setting) in order."""

@@ -174,7 +174,7 @@ class ControlRun:
 
 
 def run_control(
-    recording: str | os.PathLike,
+    recording: str | os.PathLike | RecordingInfo,
     channel: str,
     *,
     config: EEGConfig | None = None,
@@ -186,6 +186,7 @@ def run_control(
     show_identifiers: bool = False,
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
+    sha256: str | None = None,
 ) -> RunOutput[ControlResult]:
     """Simulate closed-loop seizure suppression on one channel and save it (module docstring).
 
@@ -197,6 +198,8 @@ def run_control(
     each of the 4 stages (identify, train, control, write). ``summary``, ``out``, ``report``,
     ``show_identifiers`` and ``command_line`` are those of
     :func:`~eegctl.pipeline.identify.run_identify`; results go to ``out/<stem>/control-<channel>/``.
+    ``recording`` may also be a :class:`~eegctl.io.RecordingInfo` already read and ``sha256`` the
+    file's known hash (as for :func:`control_channel`: nothing is read or hashed twice).
     Returns the :class:`~eegctl.results.control.ControlResult` in a :class:`RunOutput`.
 
     Raises
@@ -207,9 +210,10 @@ def run_control(
         Degenerate model (without ``force``), ill-conditioned W_u, divergence.
     """
     run = control_channel(recording, channel, config=config, model=model, summary=summary, force=force,
-                          progress=progress, command_line=command_line)
+                          sha256=sha256, progress=progress, command_line=command_line)
     suffix = "" if run.result.noise_mode == "causal" else f"-{run.result.noise_mode}"
-    folder = output_dir(out, Path(recording).stem, f"control-{run.result.channel}{suffix}")
+    assert run.result.input is not None
+    folder = output_dir(out, Path(run.result.input.path).stem, f"control-{run.result.channel}{suffix}")
     written = write_run(folder, run.result, run.arrays, report=report, show_identifiers=show_identifiers)
     if progress:
         progress(4, 4)

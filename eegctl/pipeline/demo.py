@@ -69,6 +69,7 @@ def run_demo(
     for mode in ("causal", "oracle"):
         say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
         mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
-        control[mode] = run_control(sample, DEMO_CHANNEL, config=mcfg, model=ident.result_path, out=out,
-                                    command_line=command_line)
+        control[mode] = run_control(info, DEMO_CHANNEL, config=mcfg, model=ident.result_path, out=out,
+                                    command_line=command_line,
+                                    sha256=ident.result.input.sha256 if ident.result.input else None)
     return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control)

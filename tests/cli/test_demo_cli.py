@@ -1,0 +1,36 @@
+"""``eegctl demo``: the main job on the bundled sample, reading and hashing the recording once."""
+
+import pytest
+
+from eegctl.results import load
+
+
+@pytest.mark.slow
+def test_demo_summarizes_typed_results_and_reads_the_sample_once(run_cli, tmp_path, monkeypatch):
+    import mne
+
+    import eegctl.pipeline.control as control_pipeline
+    import eegctl.pipeline.identify as identify_pipeline
+
+    calls: dict[str, int] = {}
+
+    def counted(fn, name):
+        def wrapper(*args, **kwargs):
+            calls[name] = calls.get(name, 0) + 1
+            return fn(*args, **kwargs)
+        return wrapper
+
+    monkeypatch.setattr(mne.io, "read_raw_edf", counted(mne.io.read_raw_edf, "open"))
+    for mod in (identify_pipeline, control_pipeline):
+        monkeypatch.setattr(mod, "file_sha256", counted(mod.file_sha256, "hash"))
+    code, out, err = run_cli("demo", "--out", tmp_path)
+    assert code == 0, err
+    assert calls == {"open": 1, "hash": 1}  # identify and both control runs share one header and one hash
+    ident = load(tmp_path / "chb00_01" / "identify")
+    causal = load(tmp_path / "chb00_01" / "control-FP1-F7")
+    lines = out.splitlines()
+    assert lines[0].startswith("chb00_01.edf: 23 channels, 256 Hz, 240 s; seizures: 100-180 s")
+    assert f"identify: {len(ident.channels)} channels modelled" in out and f"{len(ident.skipped)} skipped" in out
+    assert f"RMSE {causal.control.rmse:.4g} vs uncontrolled {causal.control.uncontrolled_rmse:.4g}" in out
+    assert causal.input.sha256 == ident.input.sha256
+    assert (tmp_path / "chb00_01" / "control-FP1-F7-oracle" / "report.html").is_file()

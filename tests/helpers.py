@@ -16,3 +16,19 @@ def shared_file(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"real recording {path} is absent (../shared/data is not laid out here)")
     return path
+
+
+def count_calls(monkeypatch: pytest.MonkeyPatch, *targets: tuple[object, str, str]) -> dict[str, int]:
+    """Wrap each ``(owner, attribute, label)`` in a call counter (undone after the test);
+    returns the counts by label, updated live."""
+    calls: dict[str, int] = {}
+
+    def counted(fn, label):
+        def wrapper(*args, **kwargs):
+            calls[label] = calls.get(label, 0) + 1
+            return fn(*args, **kwargs)
+        return wrapper
+
+    for owner, name, label in targets:
+        monkeypatch.setattr(owner, name, counted(getattr(owner, name), label))
+    return calls

@@ -3,6 +3,7 @@
 import pytest
 
 from eegctl.results import load
+from tests.helpers import count_calls
 
 
 @pytest.mark.slow
@@ -12,17 +13,8 @@ def test_demo_summarizes_typed_results_and_reads_the_sample_once(run_cli, tmp_pa
     import eegctl.pipeline.control as control_pipeline
     import eegctl.pipeline.identify as identify_pipeline
 
-    calls: dict[str, int] = {}
-
-    def counted(fn, name):
-        def wrapper(*args, **kwargs):
-            calls[name] = calls.get(name, 0) + 1
-            return fn(*args, **kwargs)
-        return wrapper
-
-    monkeypatch.setattr(mne.io, "read_raw_edf", counted(mne.io.read_raw_edf, "open"))
-    for mod in (identify_pipeline, control_pipeline):
-        monkeypatch.setattr(mod, "file_sha256", counted(mod.file_sha256, "hash"))
+    calls = count_calls(monkeypatch, (mne.io, "read_raw_edf", "open"), (identify_pipeline, "file_sha256", "hash"),
+                        (control_pipeline, "file_sha256", "hash"))
     code, out, err = run_cli("demo", "--out", tmp_path)
     assert code == 0, err
     assert calls == {"open": 1, "hash": 1}  # identify and both control runs share one header and one hash

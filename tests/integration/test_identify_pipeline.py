@@ -8,7 +8,7 @@ from eegctl.errors import InputError
 from eegctl.pipeline.identify import load_eeg_config, run_identify
 from eegctl.results import load, to_json
 from eegctl.results.identify import ChannelFit, IdentifyResult
-from tests.helpers import shared_file
+from tests.helpers import count_calls, shared_file
 
 REQUIRED = {"schema_version", "kind", "eegctl_version", "input", "config", "recording", "channels", "skipped",
             "provenance"}
@@ -169,16 +169,7 @@ def test_input_is_hashed_once_and_opened_by_mne_once(sample_edf, tmp_path, monke
 
     import eegctl.pipeline.identify as pipeline
 
-    calls: dict[str, int] = {}
-
-    def counted(fn, name):
-        def wrapper(*args, **kwargs):
-            calls[name] = calls.get(name, 0) + 1
-            return fn(*args, **kwargs)
-        return wrapper
-
-    monkeypatch.setattr(mne.io, "read_raw_edf", counted(mne.io.read_raw_edf, "open"))
-    monkeypatch.setattr(pipeline, "file_sha256", counted(pipeline.file_sha256, "hash"))
+    calls = count_calls(monkeypatch, (mne.io, "read_raw_edf", "open"), (pipeline, "file_sha256", "hash"))
     run = run_identify(sample_edf, channels=["FP1-F7"], out=tmp_path, report=False)
     assert calls == {"open": 1, "hash": 1}
     calls.clear()

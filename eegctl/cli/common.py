@@ -6,8 +6,10 @@ import sys
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from enum import Enum, StrEnum
-from typing import TYPE_CHECKING, TypeAlias, cast
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, TypeAlias, cast
 
+import typer
 from rich.table import Table
 from rich.text import Text
 
@@ -29,6 +31,17 @@ else:
     Estimator = choices("Estimator", ESTIMATORS)
     Normalize = choices("Normalize", NORMALIZATIONS)
     NoiseMode = choices("NoiseMode", NOISE_MODES)
+
+
+# Options shared by the recording commands (identify, control): ``name: ConfigOption = None``.
+OnsetOption = Annotated[float | None, typer.Option("--onset", help="Seizure onset in seconds (overrides annotations).")]
+SummaryOption = Annotated[Path | None, typer.Option(
+    "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording).")]
+ConfigOption = Annotated[Path | None, typer.Option("--config", help="Pipeline TOML (default: pipelines/eeg.toml).")]
+OutOption = Annotated[Path, typer.Option("--out", help="Output folder.")]
+NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
+ShowIdentifiersOption = Annotated[bool, typer.Option(
+    "--show-identifiers", help="Show EDF header identifiers in the report.")]
 
 
 def command_line() -> list[str]:

@@ -8,8 +8,14 @@ import typer
 
 from eegctl.cli.app import console
 from eegctl.cli.common import (
+    ConfigOption,
     Estimator,
+    NoReportOption,
     Normalize,
+    OnsetOption,
+    OutOption,
+    ShowIdentifiersOption,
+    SummaryOption,
     add_text_row,
     command_line,
     drop_none,
@@ -22,8 +28,8 @@ from eegctl.cli.common import (
 def identify(
     recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
     channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel to identify (repeatable; default: all EEG channels)."),
-    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
-    summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording)."),
+    onset: OnsetOption = None,
+    summary: SummaryOption = None,
     start: float | None = typer.Option(None, "--start", help="Window start in seconds (overrides the paper's layout)."),
     duration: float | None = typer.Option(None, "--duration", help="Window length in seconds."),
     downsample: int | None = typer.Option(None, "--downsample", min=1, help="Average blocks of N samples [pipeline default 16]."),
@@ -32,10 +38,10 @@ def identify(
     degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default 3]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default 0]."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
-    config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
-    out: Path = typer.Option(Path("reports"), "--out", help="Output folder."),
-    no_report: bool = typer.Option(False, "--no-report", help="Write result.json only."),
-    show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Show EDF header identifiers in the report."),
+    config: ConfigOption = None,
+    out: OutOption = Path("reports"),
+    no_report: NoReportOption = False,
+    show_identifiers: ShowIdentifiersOption = False,
 ) -> None:
     """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
 
@@ -56,24 +62,22 @@ def identify(
             command_line=command_line(),
         )
     res = run.result
-    rec = res["recording"]
-    win = rec["window"]
+    rec, win = res.recording, res.recording.window
     console.print(
-        f"window {win['start_s']:.2f}-{win['stop_s']:.2f} s ({win['placement']}), dt = {rec['dt']:g} s, "
-        f"estimator {res['config']['identify']['estimator']}",
+        f"window {win.start_s:.2f}-{win.stop_s:.2f} s ({win.placement}), dt = {rec.dt:g} s, "
+        f"estimator {res.config['identify']['estimator']}",
         highlight=False, markup=False,
     )
-    table = text_table(f"Identified SDEs: {Path(res['input']['path']).name}",
-                       ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
-    for name, ch in res["channels"].items():
-        eq = ch.get("equations", ["", ""])
+    name = Path(res.input.path).name if res.input else Path(recording).name
+    table = text_table(f"Identified SDEs: {name}", ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
+    for label, ch in res.channels.items():
+        f, g2 = ch.equations
         add_text_row(
-            table, name, eq[0].removeprefix("f(x) = "), eq[1].removeprefix("g^2(x) = "),
-            f"{ch['drift']['rmse_test']:.3g} / {ch['diffusion']['rmse_test']:.3g}",
-            ch["diagnostics"]["verdict"],
+            table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
+            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
         )
-    for name, reason in res["skipped"].items():
-        add_text_row(table, name, "-", "-", "-", f"skipped: {reason}")
+    for label, reason in res.skipped.items():
+        add_text_row(table, label, "-", "-", "-", f"skipped: {reason}")
     print_outputs(console, table, run.result_path, run.report_path)
 
 

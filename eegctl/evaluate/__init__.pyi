@@ -1,5 +1,6 @@
 # The public names of eegctl.evaluate and where each lives. __init__.py loads them lazily
 # (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
+from .control_metrics import ControlEvaluation, ControlMetrics, clipped_fraction, control_metrics
 from .metrics import (
     amplitude_ratio,
     causal_floor,
@@ -10,9 +11,13 @@ from .metrics import (
 )
 
 __all__ = [
+    "ControlEvaluation",
+    "ControlMetrics",
     "amplitude_ratio",
     "causal_floor",
     "causal_floor_additive",
+    "clipped_fraction",
+    "control_metrics",
     "kde_overlap",
     "rmse",
     "wasserstein_1",

@@ -5,14 +5,13 @@ A reader (or a killed run) sees either the complete new file or none at all.
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -20,7 +19,7 @@ __all__ = ["atomic_open", "clean_stale_temps", "write_text_atomic", "write_json_
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs: Any) -> Iterator[io.IOBase]:
+def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary sibling of ``path`` for writing; rename it onto ``path`` on success.
 
     On an exception the temporary file is removed and ``path`` is left untouched.
@@ -108,5 +107,5 @@ def write_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray], *, 
     """Write an ``.npz`` of named arrays atomically (uncompressed by default: fast)."""
     save = np.savez_compressed if compress else np.savez
     with atomic_open(path, "wb") as fh:
-        save(fh, **{k: np.asarray(v) for k, v in arrays.items()})
+        save(fh, **{k: np.asarray(v) for k, v in arrays.items()})  # type: ignore[arg-type]  # numpy's stubs type **kwds as allow_pickle
     return Path(path)

@@ -7,11 +7,13 @@ them. Both writers are atomic: they write a temporary sibling file and rename it
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import edfio
 import numpy as np
@@ -131,7 +133,7 @@ def write_edf(
             label=name,
             physical_dimension="uV",
             physical_range=(-float(physical_range_uv), float(physical_range_uv)),
-            digital_range=tuple(digital_range),
+            digital_range=(int(digital_range[0]), int(digital_range[1])),
         )
         for i, name in enumerate(names)
     ]
@@ -146,7 +148,7 @@ def write_edf(
         edf.local_recording_identification = _header_text("recording_id", recording_id)
     with atomic_open(path, "wb") as fh:
         _public_mode(fh)
-        edf.write(fh)
+        edf.write(cast(io.BufferedWriter, fh))  # a binary file opened by atomic_open
     return Path(path)
 
 

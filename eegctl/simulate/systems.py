@@ -72,6 +72,8 @@ class PolynomialSDE:
     drift_coef: tuple
     diffusion_coef: tuple
     n_dim: int = field(default=1, init=False)
+    _drift_terms: tuple = field(default=(), init=False, repr=False, compare=False)
+    _diffusion_terms: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         arrays = []

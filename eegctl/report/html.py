@@ -1,118 +1,83 @@
 """Self-contained HTML reports: one builder shared by every eegctl command.
 
-A :class:`Report` is built from a saved result (the ``result.json`` dictionary) and filled by a
-kind-specific renderer with a clinician summary and researcher sections (text, equations,
-tables, figures, CSV exports). :meth:`Report.write` produces one HTML file that needs nothing
-else to be read: the stylesheet is inline, figures are PNG data URIs, there is no script and no
-external URL (a Content-Security-Policy forbids both), and it prints cleanly.
-
-Safety: every string handed to the builder (channel labels, annotation text, file names,
-configuration and result values) is HTML-escaped, so a label ``<script>alert(1)</script>``
-appears as text. EDF header identifiers (``result["input"]["identifiers"]``) are shown only when
-``show_identifiers=True``.
-
-Layout of the page: title, summary (plain-language paragraphs and a warnings box), table of
-contents, the renderer's sections (h2, with h3 subsections), then "Configuration" and
+A :class:`Report` is built from a result and filled by a kind-specific renderer with a
+clinician summary and researcher sections (text, equations, tables, figures, CSV exports).
+:meth:`Report.write` produces one HTML file that needs nothing else: the stylesheet is inline,
+figures are PNG data URIs, there is no script and no external URL (a Content-Security-Policy
+forbids both), and it prints cleanly. Page layout: title, summary (paragraphs and a warnings
+box), contents, the renderer's sections (h2, with h3 subsections), then "Configuration" and
 "Provenance", which the report adds itself from the result.
+
+The builder only collects plain strings and numbers; the markup lives in jinja2 templates
+(``templates/report.html`` the page, ``blocks.html`` one macro per kind of content,
+``closing.html`` the last two sections) rendered with autoescaping for everything. So any string
+from the input (channel label, annotation, file name, configuration value) is escaped by
+default: ``<script>alert(1)</script>`` appears as text. The one text marked safe is eegctl's own
+stylesheet, in :func:`_render_page`. EDF header identifiers are shown only on request.
 """
 
 from __future__ import annotations
 
 import base64
-import html
+import functools
 import io
 import logging
 import os
 import re
 import sys
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import fields, is_dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import pandas as pd
+from typing import TYPE_CHECKING, Any, Protocol
 
 from eegctl.io.atomic import write_text_atomic
+from eegctl.io.paths import safe_name
 
-__all__ = ["Report", "Section", "esc", "format_value", "safe_filename"]
+from . import blocks
+from .blocks import esc, format_value
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["Report", "ResultLike", "Section", "esc", "format_value", "safe_filename"]
 
 log = logging.getLogger("eegctl")
 
 #: Deepest heading level a section may have (h1 is the title; h2 sections; h3 subsections).
 MAX_LEVEL = 3
 
-_CSP = (
-    "default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
-    "base-uri 'none'; form-action 'none'"
-)
+_INPUT_LABELS = {"path": "file", "sha256": "SHA-256 of the file", "sfreq": "sampling rate (Hz)",
+                 "n_channels": "channels in the file", "duration_s": "duration (s)"}
+_RESERVED_FILES = {"result.json", "report.html", "arrays.npz"}
 
 
-_INPUT_LABELS = {
-    "path": "file",
-    "sha256": "SHA-256 of the file",
-    "sfreq": "sampling rate (Hz)",
-    "n_channels": "channels in the file",
-    "duration_s": "duration (s)",
-}
+class ResultLike(Protocol):
+    """What a :class:`Report` reads from a typed result (the dataclasses of eegctl.results):
+    ``input`` is an ``InputInfo`` or None, ``provenance`` a ``Provenance``; ``eegctl_version``
+    and ``schema_version`` are shown too when the result has them."""
 
+    @property
+    def config(self) -> Mapping[str, Any]: ...
 
-def esc(value: Any) -> str:
-    """Escape any value for HTML text or attribute content (``&<>"'`` all escaped)."""
-    return html.escape(value if isinstance(value, str) else str(value), quote=True)
+    @property
+    def input(self) -> Any: ...
 
-
-def format_value(value: Any, *, precision: int = 4) -> str:
-    """Format a cell value as plain text (not yet escaped).
-
-    Floats use ``precision`` significant digits, None/NaN become an em dash, lists of scalars are
-    comma-joined, nested containers are shown compactly.
-    """
-    if value is None:
-        return "\u2014"
-    if isinstance(value, bool | np.bool_):
-        return "yes" if value else "no"
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    if isinstance(value, float | np.floating):
-        f = float(value)
-        if np.isnan(f):
-            return "\u2014"
-        if np.isinf(f):
-            return "\u221e" if f > 0 else "\u2212\u221e"
-        if f == 0:
-            return "0"
-        return f"{f:.{precision}g}"
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, list | tuple):
-        return ", ".join(format_value(v, precision=precision) for v in value) or "(empty)"
-    if isinstance(value, Mapping):
-        return "; ".join(f"{k}: {format_value(v, precision=precision)}" for k, v in value.items())
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    return str(value)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_
-    )
+    @property
+    def provenance(self) -> Any: ...
 
 
 def safe_filename(name: str, *, suffix: str = "") -> str:
-    """Turn ``name`` into a safe file name: letters, digits, ``.``, ``_``, ``-`` only.
+    """``name`` made safe as a file name by :func:`eegctl.io.paths.safe_name`, plus ``suffix``.
 
-    Path separators, spaces and markup characters become ``_``; leading dots are removed (no
-    hidden files, no ``..``); the result is at most 100 characters and never empty.
+    A ``suffix`` already at the end of ``name`` is not repeated. Path separators, spaces and
+    markup characters become ``_``, leading dots go, and a name that had to change gets a short
+    hash of the original, so distinct names stay distinct.
     """
     base = str(name)
     if suffix and base.lower().endswith(suffix.lower()):
         base = base[: -len(suffix)]
-    base = re.sub(r"[^A-Za-z0-9._-]+", "_", base)
-    base = re.sub(r"\.{2,}", "_", base)
-    base = re.sub(r"_+", "_", base).strip("._-")[:100].rstrip(".") or "data"
-    return base + suffix
+    return safe_name(base) + suffix
 
 
 def _slug(title: str) -> str:
@@ -120,21 +85,20 @@ def _slug(title: str) -> str:
     return s[:60] or "section"
 
 
-def _paragraphs(text: str) -> list[str]:
-    parts = re.split(r"\n\s*\n", str(text).strip())
-    return [" ".join(p.split()) for p in parts if p.strip()]
-
-
-def _load_css() -> str:
-    return resources.files("eegctl.report").joinpath("report.css").read_text(encoding="utf-8")
+def _as_mapping(obj: Any) -> Mapping[str, Any]:
+    """A result part as a mapping: a Mapping as is, a dataclass by its fields, else empty."""
+    if isinstance(obj, Mapping):
+        return obj
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: getattr(obj, f.name) for f in fields(obj)}
+    return {}
 
 
 class Section:
-    """A titled part of a :class:`Report`; created by :meth:`Report.section`.
+    """A titled part of a :class:`Report` (from :meth:`Report.section`); content, subsections
+    included, is rendered in the order it is added."""
 
-    Content is rendered in the order it is added. Subsections (:meth:`subsection`) appear where
-    they are created.
-    """
+    kind = "section"  # how the template tells a subsection from a content block
 
     def __init__(self, report: Report, title: str, level: int) -> None:
         if level < 2 or level > MAX_LEVEL:
@@ -146,9 +110,12 @@ class Section:
         self.title = str(title)
         self.level = level
         self.id = report._unique_id(self.title)
-        self._items: list[str | Section] = []
+        self.content: list[dict[str, Any] | Section] = []
 
-    # -- structure ---------------------------------------------------------------------------
+    def _add(self, kind: str, **data: Any) -> Section:
+        self.content.append({"kind": kind, **data})
+        return self
+
     def subsection(self, title: str) -> Section:
         """Add and return a subsection one heading level below this section."""
         if self.level >= MAX_LEVEL:
@@ -157,65 +124,37 @@ class Section:
                 f"at h{MAX_LEVEL}. Add a new section or subsection at a higher level instead."
             )
         child = Section(self.report, title, self.level + 1)
-        self._items.append(child)
+        self.content.append(child)
         return child
 
-    # -- content -----------------------------------------------------------------------------
     def text(self, text: str) -> Section:
-        """Add plain text (escaped); blank lines separate paragraphs."""
-        for p in _paragraphs(text):
-            self._items.append(f"<p>{esc(p)}</p>")
-        return self
+        """Add plain text; blank lines separate paragraphs."""
+        paragraphs = blocks.paragraphs(text)
+        return self._add("text", paragraphs=paragraphs) if paragraphs else self
 
     def bullets(self, items: Iterable[str]) -> Section:
-        """Add a bulleted list of plain-text items (escaped)."""
-        lis = "".join(f"<li>{esc(i)}</li>" for i in items)
-        if lis:
-            self._items.append(f"<ul>{lis}</ul>")
-        return self
+        """Add a bulleted list of plain-text items."""
+        entries = [str(i) for i in items]
+        return self._add("bullets", entries=entries) if entries else self
 
     def note(self, text: str, *, warning: bool = False) -> Section:
         """Add a highlighted note (``warning=True``: styled as a warning)."""
-        cls = "callout warning" if warning else "callout"
-        label = "Warning: " if warning else "Note: "
-        self._items.append(
-            f'<div class="{cls}"><p><strong>{label}</strong>{esc(" ".join(str(text).split()))}'
-            "</p></div>"
-        )
-        return self
+        return self._add("note", text=" ".join(str(text).split()), warning=warning)
 
     def equation(self, text: str) -> Section:
-        """Add an equation or formula as a monospace block (escaped, whitespace kept)."""
-        self._items.append(f'<pre class="equation">{esc(str(text).strip(chr(10)))}</pre>')
-        return self
+        """Add an equation or formula as a monospace block (whitespace kept)."""
+        return self._add("equation", text=str(text).strip("\n"))
 
-    def table(
-        self,
-        rows: Sequence[Mapping[str, Any]] | pd.DataFrame,
-        caption: str | None = None,
-        *,
-        precision: int = 4,
-    ) -> Section:
-        """Add a table from a list of row dicts or a DataFrame.
-
-        Column headers are ``<th scope="col">``; numeric cells are right-aligned. A DataFrame with
-        a named or non-default index shows the index as its first column.
-        """
-        self._items.append(_table_html(rows, caption, precision=precision))
+    def table(self, rows: Sequence[Mapping[str, Any]] | pd.DataFrame,
+              caption: str | None = None, *, precision: int = 4) -> Section:
+        """Add a table from a list of row dicts or a DataFrame (a named or non-default index is
+        shown as the first column); numeric columns are right-aligned."""
+        self.content.append(blocks.table(rows, caption, precision=precision))
         return self
 
     def figure(self, fig: Any, alt: str, caption: str | None = None) -> Section:
-        """Embed a matplotlib figure as a PNG data URI (about 110 dpi) and close it.
-
-        Parameters
-        ----------
-        fig : matplotlib.figure.Figure
-            (or an object with a ``.figure`` attribute, such as a seaborn grid).
-        alt : str
-            Text alternative describing what the figure shows; required.
-        caption : str, optional
-            Shown under the figure.
-        """
+        """Embed a matplotlib figure (or an object with a ``.figure``, such as a seaborn grid) as
+        a PNG data URI at 110 dpi and close it; ``alt`` (required) says what it shows."""
         if not isinstance(alt, str) or not alt.strip():
             raise ValueError(
                 "figure() needs alt text describing what the figure shows (for screen readers "
@@ -230,39 +169,21 @@ class Section:
             _close(fig)
         png = buf.getvalue()
         width, height = _png_size(png)
-        data = base64.b64encode(png).decode("ascii")
         self.report._n_figures += 1
-        cap = f"<figcaption>{esc(caption)}</figcaption>" if caption else ""
-        size = f' width="{width}" height="{height}"' if width and height else ""
-        self._items.append(
-            f'<figure><img src="data:image/png;base64,{data}" alt="{esc(alt.strip())}"{size}>'
-            f"{cap}</figure>"
-        )
-        return self
+        src = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        return self._add("figure", src=src, alt=alt.strip(), width=width, height=height,
+                         caption=caption)
 
     def csv_export(self, name: str, data: pd.DataFrame, description: str) -> Section:
-        """Queue ``data`` to be written beside the report as ``<name>.csv``, linked from here.
+        """Queue ``data`` to be written beside the report as ``<name>.csv`` (made safe by
+        :func:`safe_filename` and unique in the report), linked from here."""
+        import pandas as pd
 
-        The file name is sanitized (:func:`safe_filename`) and made unique within the report.
-        """
         if not isinstance(data, pd.DataFrame):
             data = pd.DataFrame(data)
         fname = self.report._unique_csv(safe_filename(name, suffix=".csv"))
         self.report._csvs[fname] = data
-        self._items.append(
-            f'<p class="export">Data: <a href="{esc(fname)}">{esc(fname)}</a> '
-            f"({len(data)} rows) \u2014 {esc(description)}</p>"
-        )
-        return self
-
-    # -- rendering ---------------------------------------------------------------------------
-    def _html(self) -> str:
-        h = f"h{self.level}"
-        body = "".join(i if isinstance(i, str) else i._html() for i in self._items)
-        return (
-            f'<section class="level{self.level}" aria-labelledby="{self.id}">'
-            f'<{h} id="{self.id}">{esc(self.title)}</{h}>{body}</section>'
-        )
+        return self._add("csv", file=fname, n_rows=len(data), description=str(description))
 
 
 def _close(fig: Any) -> None:
@@ -280,71 +201,26 @@ def _png_size(png: bytes) -> tuple[int, int]:
     return int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
 
 
-def _table_html(
-    rows: Sequence[Mapping[str, Any]] | pd.DataFrame, caption: str | None, *, precision: int
-) -> str:
-    if isinstance(rows, pd.DataFrame):
-        df = rows
-        if df.index.name is not None or not isinstance(df.index, pd.RangeIndex):
-            df = df.reset_index()
-        columns = [str(c) for c in df.columns]
-        records = [dict(zip(columns, r, strict=True)) for r in df.itertuples(index=False)]
-    else:
-        records = [dict(r) for r in rows]
-        columns = []
-        for r in records:
-            for k in r:
-                if str(k) not in columns:
-                    columns.append(str(k))
-        records = [{str(k): v for k, v in r.items()} for r in records]
-    cap = f"<caption>{esc(caption)}</caption>" if caption else ""
-    if not columns:
-        return f'<div class="table-wrap"><table>{cap}<tbody><tr><th scope="row">(no rows)</th></tr></tbody></table></div>'
-    numeric = {
-        c: any(r.get(c) is not None for r in records)
-        and all(_is_number(r.get(c)) or r.get(c) is None for r in records)
-        for c in columns
-    }
-    num_cls = ' class="num"'
-    head = "".join(
-        f'<th scope="col"{num_cls if numeric[c] else ""}>{esc(c)}</th>' for c in columns
-    )
-    body = []
-    for r in records:
-        cells = []
-        for c in columns:
-            v = r.get(c)
-            cls = ' class="num"' if _is_number(v) else ""
-            cells.append(f"<td{cls}>{esc(format_value(v, precision=precision))}</td>")
-        body.append(f"<tr>{''.join(cells)}</tr>")
-    if not body:
-        body.append(f'<tr><td colspan="{len(columns)}">(no rows)</td></tr>')
-    return (
-        f'<div class="table-wrap"><table>{cap}<thead><tr>{head}</tr></thead>'
-        f"<tbody>{''.join(body)}</tbody></table></div>"
+@functools.cache
+def _environment() -> Any:
+    import jinja2
+
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("eegctl.report", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
     )
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    out: list[tuple[str, Any]] = []
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping) and v:
-            out.extend(_flatten(v, key + "."))
-        else:
-            out.append((key, v))
-    return out
+def _render_page(**context: Any) -> str:
+    """Render templates/report.html; the one place where text is marked safe (the stylesheet,
+    eegctl's own file: escaping would break its quoted font names)."""
+    from markupsafe import Markup
 
-
-def _kv_table(pairs: Sequence[tuple[str, Any]], caption: str | None, *, code: bool = False) -> str:
-    cap = f"<caption>{esc(caption)}</caption>" if caption else ""
-    rows = []
-    for k, v in pairs:
-        text = esc(format_value(v, precision=10))
-        if code:
-            text = f"<code>{text}</code>"
-        rows.append(f'<tr><th scope="row">{esc(k)}</th><td>{text}</td></tr>')
-    return f'<div class="table-wrap"><table class="kv">{cap}<tbody>{"".join(rows)}</tbody></table></div>'
+    css = resources.files("eegctl.report").joinpath("report.css").read_text(encoding="utf-8")
+    return str(_environment().get_template("report.html").render(css=Markup(css), **context))
 
 
 class Report:
@@ -356,12 +232,13 @@ class Report:
         Page title (h1).
     kind : str
         Result kind ("identify", "control", "validate", "batch").
-    result : dict
-        The loaded ``result.json`` (keys ``config``, ``input``, ``provenance``, ...). Used for the
-        header line and the Configuration and Provenance sections that close the report.
+    result : ResultLike or mapping
+        The result (a typed result with ``config``, ``input`` and ``provenance`` attributes, or
+        the ``result.json`` dictionary with those keys). Used for the header line and the
+        Configuration and Provenance sections that close the report.
     show_identifiers : bool
-        Show EDF header identifiers (``result["input"]["identifiers"]``) in the Provenance
-        section. Off by default: they identify a patient.
+        Show EDF header identifiers (``result.input.identifiers``) in the Provenance section.
+        Off by default: they identify a patient.
     result_path : str or Path, optional
         Where ``result.json`` lives; the report links to it relative to its own location
         (default: ``result.json`` in the report's folder).
@@ -379,25 +256,28 @@ class Report:
         self,
         title: str,
         kind: str,
-        result: Mapping[str, Any],
+        result: ResultLike | Mapping[str, Any],
         *,
         show_identifiers: bool = False,
         result_path: str | os.PathLike | None = None,
     ) -> None:
         self.title = str(title)
         self.kind = str(kind)
-        self.result: Mapping[str, Any] = result if isinstance(result, Mapping) else {}
+        self.result = result
+        get = result.get if isinstance(result, Mapping) else functools.partial(getattr, result)
+        self._config = _as_mapping(get("config", None))
+        self._input = _as_mapping(get("input", None))
+        self._provenance = _as_mapping(get("provenance", None))
+        self._versions = (get("eegctl_version", None), get("schema_version", None))
         self.show_identifiers = bool(show_identifiers)
         self.result_path = Path(result_path) if result_path is not None else None
-        self._summary: list[str] = []
+        self._summary: list[str] | None = None  # None: summary() never called
         self._warnings: list[str] = []
-        self._summary_called = False
         self._sections: list[Section] = []
         self._ids: set[str] = {"title", "summary", "contents"}
         self._csvs: dict[str, pd.DataFrame] = {}
         self._n_figures = 0
 
-    # -- building ----------------------------------------------------------------------------
     def summary(self, paragraphs: Iterable[str], warnings: Iterable[str] = ()) -> Report:
         """Set the clinician summary shown first: plain-language paragraphs and warnings.
 
@@ -407,8 +287,7 @@ class Report:
             paragraphs = [paragraphs]
         if isinstance(warnings, str):
             warnings = [warnings]
-        self._summary_called = True
-        self._summary.extend(str(p) for p in paragraphs)
+        self._summary = (self._summary or []) + [p for s in paragraphs for p in blocks.paragraphs(s)]
         self._warnings.extend(str(w) for w in warnings)
         return self
 
@@ -444,127 +323,53 @@ class Report:
     def _unique_csv(self, fname: str) -> str:
         stem = fname[:-4]
         out, n = fname, 2
-        reserved = {"result.json", "report.html", "arrays.npz"}
-        while out in self._csvs or out in reserved:
+        while out in self._csvs or out in _RESERVED_FILES:
             out, n = f"{stem}-{n}.csv", n + 1
         return out
 
-    # -- rendering ---------------------------------------------------------------------------
     def _header_line(self) -> str:
-        inp = self.result.get("input") or {}
-        prov = self.result.get("provenance") or {}
         parts = [f"Report kind: {self.kind}"]
-        if isinstance(inp, Mapping) and inp.get("path"):
-            parts.append(f"input: {Path(str(inp['path'])).name}")
-        version = self.result.get("eegctl_version")
-        if version:
-            parts.append(f"eegctl {version}")
-        if isinstance(prov, Mapping) and prov.get("created"):
-            parts.append(f"created {prov['created']}")
-        line = " \u00b7 ".join(str(p) for p in parts)
-        return f'<p class="meta">{esc(line)}</p>'
+        if self._input.get("path"):
+            parts.append(f"input: {Path(str(self._input['path'])).name}")
+        if self._versions[0]:
+            parts.append(f"eegctl {self._versions[0]}")
+        if self._provenance.get("created"):
+            parts.append(f"created {self._provenance['created']}")
+        return " \u00b7 ".join(str(p) for p in parts)
 
-    def _summary_html(self) -> str:
-        paras = "".join(f"<p>{esc(p)}</p>" for para in self._summary for p in _paragraphs(para))
-        if not self._summary_called:
-            paras = "<p>(This report has no summary.)</p>"
-        if self._warnings:
-            items = "".join(f"<li>{esc(w)}</li>" for w in self._warnings)
-            n = len(self._warnings)
-            warn = (
-                '<aside class="warnings" role="note" aria-labelledby="warnings-title">'
-                f'<h3 id="warnings-title">Warnings ({n})</h3><ul>{items}</ul></aside>'
-            )
-        elif self._summary_called:
-            warn = '<aside class="no-warnings" role="note"><p>No warnings were raised for this run.</p></aside>'
-        else:
-            warn = ""
-        return (
-            '<section class="summary" aria-labelledby="summary">'
-            f'<h2 id="summary">Summary</h2>{paras}{warn}</section>'
-        )
-
-    def _config_section(self) -> Section:
-        sec = Section(self, "Configuration", 2)
-        config = self.result.get("config")
-        if not isinstance(config, Mapping) or not config:
-            sec.text("No configuration was recorded in result.json.")
-            return sec
-        sec.text(
-            "The resolved configuration of this run (defaults, then the pipeline file, then the "
-            "command-line options). Re-running with these settings and seeds reproduces it."
-        )
-        top = [(k, v) for k, v in config.items() if not (isinstance(v, Mapping) and v)]
-        groups = [(k, v) for k, v in config.items() if isinstance(v, Mapping) and v]
-        parts = []
-        if top:
-            parts.append(_kv_rows(top))
-        for k, v in groups:
-            parts.append(
-                f'<tbody><tr class="group"><th scope="rowgroup" colspan="2">{esc(k)}</th></tr></tbody>'
-                + _kv_rows(_flatten(v))
-            )
-        sec._items.append(
-            '<div class="table-wrap"><table class="kv config"><caption>Resolved configuration'
-            '</caption><thead><tr><th scope="col">Setting</th><th scope="col">Value</th></tr>'
-            f"</thead>{''.join(parts)}</table></div>"
-        )
-        return sec
-
-    def _provenance_section(self, out: Path | None) -> Section:
-        sec = Section(self, "Provenance", 2)
-        prov = self.result.get("provenance")
-        prov = prov if isinstance(prov, Mapping) else {}
-        inp = self.result.get("input")
-        inp = inp if isinstance(inp, Mapping) else {}
-        run = [
-            ("eegctl version", self.result.get("eegctl_version")),
-            ("result schema version", self.result.get("schema_version")),
-            ("created", prov.get("created")),
-            ("seeds", prov.get("seeds")),
-        ]
-        sec._items.append(_kv_table([(k, v) for k, v in run], "Run"))
+    def _closing(self, out: Path | None) -> dict[str, Any]:
+        """What templates/closing.html shows in the Configuration and Provenance sections."""
+        prov, inp = self._provenance, self._input
+        nested = {k: v for k, v in self._config.items() if isinstance(v, Mapping) and v}
+        top = [(k, v) for k, v in self._config.items() if k not in nested]
+        config = ([(None, top)] if top else []) + [(k, blocks.flatten(v)) for k, v in nested.items()]
+        run = [("eegctl version", self._versions[0]), ("result schema version", self._versions[1]),
+               ("created", prov.get("created")), ("seeds", prov.get("seeds"))]
         cmd = prov.get("command_line")
-        if cmd:
-            if isinstance(cmd, list | tuple):
-                cmd = " ".join(str(c) for c in cmd)
-            sec._items.append(
-                f'<p class="label">Exact command line:</p><pre class="cmd"><code>{esc(cmd)}</code></pre>'
-            )
-        else:
-            sec.text("The command line was not recorded.")
+        if isinstance(cmd, list | tuple):
+            cmd = " ".join(str(c) for c in cmd)
         in_rows = [(_INPUT_LABELS.get(k, k), v) for k, v in inp.items() if k != "identifiers"]
-        if in_rows:
-            sec._items.append(_kv_table(in_rows, "Input recording", code=False))
         ids = inp.get("identifiers")
-        if ids:
-            if self.show_identifiers:
-                pairs = list(ids.items()) if isinstance(ids, Mapping) else [("identifiers", ids)]
-                sec._items.append(_kv_table(pairs, "EDF header identifiers (shown on request)"))
-            else:
-                sec.text(
-                    "EDF header identifiers (patient name, patient ID, birth date, recording ID) "
-                    "are hidden. Re-render with --show-identifiers to include them."
-                )
+        id_pairs = list(ids.items()) if isinstance(ids, Mapping) else [("identifiers", ids)]
         versions = prov.get("versions")
-        if isinstance(versions, Mapping) and versions:
-            sec._items.append(
-                _table_html(
-                    [{"package": k, "version": v} for k, v in versions.items()],
-                    "Software versions",
-                    precision=10,
-                )
-            )
+        versions = versions if isinstance(versions, Mapping) else {}
         files = [self._result_href(out)]
         if out is not None and (out.parent / "arrays.npz").exists():
             files.append("arrays.npz")
-        files.extend(self._csvs)
-        links = "".join(f'<li><a href="{esc(f)}">{esc(f)}</a></li>' for f in files)
-        sec._items.append(
-            '<p class="label">Files beside this report (the saved result it was rendered from, '
-            f'and CSV exports of the plotted data):</p><ul class="files">{links}</ul>'
-        )
-        return sec
+        return {
+            "ids": (self._unique_id("Configuration"), self._unique_id("Provenance")),
+            "config": blocks.kv(config, "Resolved configuration", css="kv config",
+                          head=("Setting", "Value")) if config else None,
+            "run": blocks.kv([(None, run)], "Run"),
+            "command": str(cmd) if cmd else None,
+            "input": blocks.kv([(None, in_rows)], "Input recording") if in_rows else None,
+            "identifiers": blocks.kv([(None, id_pairs)], "EDF header identifiers (shown on request)")
+            if ids and self.show_identifiers else None,
+            "identifiers_hidden": bool(ids) and not self.show_identifiers,
+            "versions": blocks.table([{"package": k, "version": v} for k, v in versions.items()],
+                               "Software versions", precision=10) if versions else None,
+            "files": files + list(self._csvs),
+        }
 
     def _result_href(self, out: Path | None) -> str:
         if self.result_path is None or out is None:
@@ -577,35 +382,15 @@ class Report:
 
     def to_html(self, out: str | os.PathLike | None = None) -> str:
         """Return the complete HTML page (``out``: where it will be written, for links)."""
-        out_path = Path(out) if out is not None else None
-        closing = [self._config_section(), self._provenance_section(out_path)]
-        sections = self._sections + closing
-        toc = "".join(f'<li><a href="#{s.id}">{esc(s.title)}</a></li>' for s in sections)
-        body = "".join(s._html() for s in sections)
-        return (
-            "<!DOCTYPE html>\n"
-            '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-            '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-            f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">\n'
-            '<meta name="generator" content="eegctl">\n'
-            f"<title>{esc(self.title)}</title>\n<style>\n{_load_css()}\n</style>\n</head>\n"
-            f'<body>\n<main>\n<header><h1 id="title">{esc(self.title)}</h1>'
-            f"{self._header_line()}</header>\n"
-            f"{self._summary_html()}\n"
-            '<nav class="toc" aria-labelledby="contents"><h2 id="contents">Contents</h2>'
-            f"<ol>{toc}</ol></nav>\n{body}\n"
-            "<footer><p>Generated by eegctl from the saved result alone; figures are embedded "
-            "and the page needs no network access.</p></footer>\n</main>\n</body>\n</html>\n"
-        )
+        closing = self._closing(Path(out) if out is not None else None)
+        return _render_page(title=self.title, meta=self._header_line(), summary=self._summary,
+                            warnings=self._warnings, sections=self._sections, closing=closing)
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write the report (atomically) and its queued CSV exports beside it; return the path."""
         path = Path(path)
         page = self.to_html(path)  # build everything first: a failure writes nothing
-        csvs = {}
-        for fname, df in self._csvs.items():
-            keep_index = df.index.name is not None or not isinstance(df.index, pd.RangeIndex)
-            csvs[fname] = df.to_csv(index=keep_index)
+        csvs = {name: df.to_csv(index=blocks.keeps_index(df)) for name, df in self._csvs.items()}
         path.parent.mkdir(parents=True, exist_ok=True)
         for fname, text in csvs.items():
             write_text_atomic(path.parent / fname, text)
@@ -613,11 +398,3 @@ class Report:
         log.info("report written to %s (%d figures, %d CSV files)", path, self._n_figures,
                  len(self._csvs))
         return path
-
-
-def _kv_rows(pairs: Sequence[tuple[str, Any]]) -> str:
-    rows = "".join(
-        f'<tr><th scope="row">{esc(k)}</th><td>{esc(format_value(v, precision=10))}</td></tr>'
-        for k, v in pairs
-    )
-    return f"<tbody>{rows}</tbody>"

@@ -24,6 +24,7 @@ from report_helpers import (  # noqa: E402
     static_problems,
 )
 
+from eegctl.io.paths import safe_name  # noqa: E402
 from eegctl.report.html import Report, format_value, safe_filename  # noqa: E402
 from eegctl.report.style import figure  # noqa: E402
 
@@ -110,18 +111,24 @@ def test_csv_file_name_sanitized(tmp_path):
     rep.section("S").csv_export(f"../../{HOSTILE} series", pd.DataFrame({"a": [1, 2]}), "d")
     out = rep.write(tmp_path / "sub" / "report.html")
     files = sorted(p.name for p in out.parent.iterdir())
-    assert files == ["report.html", "script_alert_1_script_series.csv"]
-    assert not (tmp_path / "script_alert_1_script_series.csv").exists()
-    assert 'href="script_alert_1_script_series.csv"' in out.read_text()
+    assert files[0] == "report.html" and len(files) == 2
+    assert re.fullmatch(r"script_alert_1_script_series-[0-9a-f]{6}\.csv", files[1])
+    assert list(tmp_path.iterdir()) == [tmp_path / "sub"]
+    assert f'href="{files[1]}"' in out.read_text()
 
 
 @pytest.mark.parametrize(
     ("name", "expected"),
-    [("../../etc/passwd", "etc_passwd.csv"), (".hidden", "hidden.csv"), ("", "data.csv"),
-     ("a b/c\\d", "a_b_c_d.csv"), ("drift.csv", "drift.csv"), ("x" * 300, "x" * 100 + ".csv")],
+    [("../../etc/passwd", "etc_passwd-#.csv"), (".hidden", "hidden-#.csv"), ("", "unnamed-#.csv"),
+     ("a b/c\\d", "a_b_c_d-#.csv"), ("drift.csv", "drift.csv"), ("T8-P8-0", "T8-P8-0.csv"),
+     ("x" * 300, "x" * 64 + "-#.csv")],
 )
 def test_safe_filename(name, expected):
-    assert safe_filename(name, suffix=".csv") == expected
+    """eegctl.io.paths.safe_name makes the name (a changed name gets a hash: '#')."""
+    got = safe_filename(name, suffix=".csv")
+    assert re.fullmatch(re.escape(expected).replace("\\#", "[0-9a-f]{6}"), got), got
+    assert got == safe_name(name.removesuffix(".csv")) + ".csv"
+    assert safe_filename("a b") != safe_filename("a/b")  # distinct names stay distinct
 
 
 def test_csv_names_unique_and_never_overwrite_result_files(tmp_path):
@@ -298,9 +305,10 @@ def test_missing_fields_render_gracefully():
 def test_write_is_atomic_and_writes_csv(tmp_path):
     out = build_sample_report(tmp_path)
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["report.html", "series_script_alert_1_script.csv"]
+    assert names[0] == "report.html" and len(names) == 2
+    assert re.fullmatch(r"series_script_alert_1_script-[0-9a-f]{6}\.csv", names[1])
     assert not any(n.startswith(".") or n.endswith(".tmp") for n in names)
-    df = pd.read_csv(tmp_path / "series_script_alert_1_script.csv")
+    df = pd.read_csv(tmp_path / names[1])
     assert list(df.columns) == ["t_s", "x"] and len(df) == 960
     assert out == tmp_path / "report.html"
 

@@ -10,12 +10,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .html import Report
 from .render import read_result_json
-from .style import PALETTE, figure
+from .style import PALETTE, box_strip, figure
 
 __all__ = ["render_batch", "load_rows"]
 
@@ -109,27 +108,9 @@ def _distributions(rep: Report, fitted: pd.DataFrame, coefs: list[str]) -> None:
 
 
 def _box_panel(ax, data: dict, title: str, *, points: bool = False) -> None:
-    """Box plots of ``data`` (label -> values) side by side on ``ax``, optionally with every
-    value as a dot (deterministic sideways spread); a symmetric-log axis when outliers span
-    orders of magnitude."""
-    labels = list(data)
-    values = [np.asarray(data[k], dtype=float) for k in labels]
-    box = ax.boxplot(values, tick_labels=labels, patch_artist=True, widths=0.55, showfliers=not points)
-    for patch, label in zip(box["boxes"], labels, strict=True):
-        patch.set_facecolor(_REGIME_COLORS[label])
-        patch.set_alpha(0.45)
-    if points:
-        for i, v in enumerate(values, start=1):
-            spread = ((np.arange(v.size) * 0.618034) % 1.0 - 0.5) * 0.4  # golden-ratio offsets
-            ax.plot(i + spread, v, "o", ms=2.5, color="0.25", alpha=0.7)
-    both = np.concatenate(values) if any(v.size for v in values) else np.zeros(1)
-    iqr = float(np.subtract(*np.percentile(both, [75, 25])))
-    nonzero = np.abs(both[both != 0])
-    # linear within one IQR of 0 (or, when most values are 0, up to the smallest other one)
-    lin = iqr if iqr > 0 else (float(nonzero.min()) if nonzero.size else 1.0)
-    if float(np.max(np.abs(both))) > 100 * lin:  # outliers span orders of magnitude
-        ax.set_yscale("symlog", linthresh=lin)
-        ax.set_ylabel("symmetric-log axis", fontsize=7)
+    """Box plots of ``data`` (regime -> values) side by side on ``ax``, optionally with every
+    value as a dot; a symmetric-log axis when outliers span orders of magnitude."""
+    box_strip(ax, data, colors=_REGIME_COLORS, points=points)
     ax.set_title(title, fontsize=8)
 
 

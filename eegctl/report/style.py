@@ -1,28 +1,37 @@
-"""One figure style for every eegctl report.
+"""One figure style for every eegctl report, applied per figure.
 
-Figures are created with :func:`figure`, which returns a :class:`matplotlib.figure.Figure`
-attached to an Agg canvas (no GUI backend, no pyplot global state), so reports render the same
-on a headless server, in a worker thread and on a laptop. :data:`PALETTE` is the Okabe-Ito
-colour-blind-safe palette, used as the default colour cycle.
+Figures are created with :func:`figure`, which returns a :class:`matplotlib.figure.Figure` on an
+Agg canvas (no GUI backend, no pyplot state), so reports render the same on a headless server,
+in a worker thread and on a laptop. :data:`PALETTE` is the Okabe-Ito colour-blind-safe palette,
+the default colour cycle.
 
-:func:`kde_plot` draws Gaussian kernel density estimates and states the bandwidth it used in the
-legend, because a KDE without its bandwidth cannot be read. It is the only computation here, and
-it is a display computation (a smoothed histogram of values the result already holds); nothing
-in this package recomputes the science of a run.
+The style (:data:`STYLE_RC`) never touches matplotlib's global ``rcParams`` outside a call:
+matplotlib reads rc settings when an artist is created (line widths, title and legend fonts)
+and when a figure is drawn (tick labels), so the figure and axes that :func:`figure` returns
+run exactly those calls inside :func:`context` (``matplotlib.rc_context``), which restores the
+previous settings on return. A renderer therefore gets the report style on its report figures
+and nowhere else.
+
+:func:`kde_plot` draws kernel density estimates with seaborn and states the bandwidth in the
+legend, because a KDE without its bandwidth cannot be read; :func:`box_strip` draws box plots
+with every value as a dot. Both only display values the result already holds.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from typing import Any
+import functools
+import threading
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any
 
-import matplotlib as mpl
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-__all__ = ["PALETTE", "STYLE_RC", "apply_style", "figure", "kde_plot", "color"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = ["PALETTE", "STYLE_RC", "box_strip", "color", "context", "figure", "kde_plot"]
 
 #: Okabe & Ito (2008) colour-blind-safe palette, most distinguishable colours first
 #: (blue, orange, bluish green, vermillion, reddish purple, sky blue, yellow, black).
@@ -62,14 +71,28 @@ STYLE_RC: dict[str, Any] = {
     "axes.spines.right": False,
     "axes.edgecolor": "#555555",
     "axes.linewidth": 0.8,
-    "axes.prop_cycle": mpl.cycler(color=list(PALETTE)),
+    "axes.prop_cycle": f"cycler('color', {list(PALETTE)!r})",
     "lines.linewidth": 1.3,
     "image.cmap": "viridis",
     "svg.fonttype": "none",
 }
 
-
+#: Methods of report axes and figures that create or draw artists (and so read rc settings):
+#: they run inside :func:`context`.
+_AXES_CALLS = (
+    "annotate", "axhline", "axhspan", "axline", "axvline", "axvspan", "bar", "barh", "boxplot",
+    "bxp", "clear", "contour", "contourf", "errorbar", "fill", "fill_between", "fill_betweenx",
+    "hexbin", "hist", "hlines", "imshow", "legend", "loglog", "matshow", "pcolormesh", "pie",
+    "plot", "scatter", "semilogx", "semilogy", "set_title", "set_xlabel", "set_ylabel", "stairs",
+    "stem", "step", "table", "text", "twinx", "twiny", "violinplot", "vlines",
+)
+_FIGURE_CALLS = (
+    "add_axes", "add_subplot", "colorbar", "draw", "legend", "savefig", "subplots", "suptitle",
+    "supxlabel", "supylabel", "text",
+)
 _RULE_NAMES = {"scott": "Scott's rule", "silverman": "Silverman's rule"}
+_LOCK = threading.RLock()  # rcParams are process-global: one styled call at a time
+_ACTIVE = threading.local()
 
 
 def color(i: int) -> str:
@@ -77,14 +100,57 @@ def color(i: int) -> str:
     return PALETTE[i % len(PALETTE)]
 
 
-def apply_style() -> None:
-    """Set the report style in the global matplotlib rcParams.
+@contextmanager
+def context() -> Iterator[None]:
+    """Apply the report style for the duration of a ``with`` block (re-entrant).
 
-    matplotlib reads some settings when an artist is created (font sizes, grid) and others when
-    a figure is saved, so the style is applied globally rather than in a context manager.
-    Calling it repeatedly is cheap and idempotent.
+    matplotlib's rcParams are restored on exit, and while the block runs no other thread holds
+    the style, so the global settings are never left changed.
     """
-    mpl.rcParams.update(STYLE_RC)
+    if getattr(_ACTIVE, "on", False):
+        yield
+        return
+    import matplotlib as mpl
+
+    rc: Any = STYLE_RC  # matplotlib types its keys as a Literal of every rc name
+    with _LOCK, mpl.rc_context(rc):
+        _ACTIVE.on = True
+        try:
+            yield
+        finally:
+            _ACTIVE.on = False
+
+
+def _styled(method: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(method)
+    def call(self: Any, *args: Any, **kwargs: Any) -> Any:
+        with context():
+            return method(self, *args, **kwargs)
+
+    return call
+
+
+@functools.cache
+def _report_classes() -> tuple[type[Figure], type[Axes]]:
+    """A Figure and an Axes class whose artist-creating methods run in the report style."""
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    axes_cls = type("ReportAxes", (Axes,), {n: _styled(getattr(Axes, n)) for n in _AXES_CALLS})
+
+    def _default_axes(method: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(method)
+        def add(self: Any, *args: Any, **kwargs: Any) -> Any:
+            if not {"axes_class", "projection", "polar"} & kwargs.keys():
+                kwargs["axes_class"] = axes_cls
+            return method(self, *args, **kwargs)
+
+        return add
+
+    attrs = {n: _styled(getattr(Figure, n)) for n in _FIGURE_CALLS}
+    for n in ("add_axes", "add_subplot"):
+        attrs[n] = _default_axes(attrs[n])
+    return type("ReportFigure", (Figure,), attrs), axes_cls
 
 
 def figure(
@@ -95,7 +161,7 @@ def figure(
     margins: Mapping[str, float] | None = None,
     **kw: Any,
 ) -> tuple[Figure, Any]:
-    """Create a styled figure and its axes, rendered with the Agg backend.
+    """Create a figure and its axes in the report style, rendered with the Agg backend.
 
     Parameters
     ----------
@@ -116,20 +182,38 @@ def figure(
     Returns
     -------
     fig : matplotlib.figure.Figure
+        Its axes, and axes added later, draw in the report style (see the module docstring).
     axes : Axes or numpy.ndarray of Axes
         As returned by ``Figure.subplots`` (a single Axes for a 1 x 1 grid by default).
     """
     if nrows < 1 or ncols < 1:
         raise ValueError(f"figure needs nrows >= 1 and ncols >= 1, got {nrows} x {ncols}.")
-    apply_style()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig_cls, _ = _report_classes()
     if figsize is None:
         figsize = (9.0, max(2.9, 2.9 * nrows))
-    fig = Figure(figsize=figsize, dpi=STYLE_RC["figure.dpi"], layout=None if margins else "constrained")
+    with context():
+        fig = fig_cls(figsize=figsize, dpi=STYLE_RC["figure.dpi"],
+                      layout=None if margins else "constrained")
     FigureCanvasAgg(fig)
     if margins:
         fig.subplots_adjust(**margins)
     axes = fig.subplots(nrows, ncols, **kw)
     return fig, axes
+
+
+def _bandwidth(values: np.ndarray, bw_method: Any) -> float | None:
+    """The kernel standard deviation that seaborn's KDE uses for ``values`` (it passes the rule
+    to ``scipy.stats.gaussian_kde``); None where no KDE can be drawn."""
+    from scipy.stats import gaussian_kde
+
+    if values.size < 2 or np.ptp(values) == 0:
+        return None
+    try:
+        return float(np.sqrt(gaussian_kde(values, bw_method=bw_method).covariance[0, 0]))
+    except np.linalg.LinAlgError:
+        return None
 
 
 def kde_plot(
@@ -144,7 +228,7 @@ def kde_plot(
     n_grid: int = 512,
     colors: Mapping[str, str] | None = None,
 ) -> dict[str, float | None]:
-    """Draw one Gaussian KDE per label on ``ax`` and state each bandwidth in the legend.
+    """Draw one Gaussian KDE per label on ``ax`` (``seaborn.kdeplot``), bandwidths in the legend.
 
     Parameters
     ----------
@@ -152,7 +236,7 @@ def kde_plot(
     data_by_label : mapping of str to array_like
         Values per curve (any shape, flattened; non-finite values are dropped).
     bw_method : {"scott", "silverman"} or float or callable
-        Bandwidth rule, as :class:`scipy.stats.gaussian_kde`.
+        Bandwidth rule, as :class:`scipy.stats.gaussian_kde` (which seaborn uses).
     xlabel : str, optional
         Label of the x axis, with units.
     ylabel : str
@@ -162,7 +246,7 @@ def kde_plot(
     fill : bool
         Shade the area under each curve.
     n_grid : int
-        Number of evaluation points on the common x grid.
+        Number of evaluation points per curve (over the data range plus 3 bandwidths).
     colors : mapping of str to colour, optional
         Colour per label (default: the palette in order).
 
@@ -173,56 +257,76 @@ def kde_plot(
         None where no KDE could be drawn (fewer than 2 finite values or constant data, drawn as
         a vertical line instead).
     """
-    from scipy.stats import gaussian_kde
+    import seaborn as sns
 
-    clean: dict[str, np.ndarray] = {}
-    for label, values in data_by_label.items():
-        arr = np.asarray(values, dtype=float).ravel()
-        clean[str(label)] = arr[np.isfinite(arr)]
-    kdes: dict[str, Any] = {}
     bandwidths: dict[str, float | None] = {}
-    for label, arr in clean.items():
-        if arr.size < 2 or np.ptp(arr) == 0:
-            bandwidths[label] = None
-            continue
-        try:
-            kde = gaussian_kde(arr, bw_method=bw_method)
-        except np.linalg.LinAlgError:
-            bandwidths[label] = None
-            continue
-        kdes[label] = kde
-        bandwidths[label] = float(np.sqrt(kde.covariance[0, 0]))
-    nonempty = [a for a in clean.values() if a.size]
-    if nonempty:
-        lo = min(float(a.min()) for a in nonempty)
-        hi = max(float(a.max()) for a in nonempty)
-        pad = max([3.0 * h for h in bandwidths.values() if h] + [0.05 * (hi - lo), 1e-12])
-        grid = np.linspace(lo - pad, hi + pad, n_grid)
-    else:
-        grid = np.linspace(-1.0, 1.0, n_grid)
-    for i, (label, arr) in enumerate(clean.items()):
-        c = colors[label] if colors and label in colors else color(i)
-        h = bandwidths[label]
-        if label in kdes:
-            dens = kdes[label](grid)
-            ax.plot(grid, dens, color=c, label=f"{label} (h = {h:.3g}, n = {arr.size})")
-            if fill:
-                ax.fill_between(grid, dens, color=c, alpha=0.18, linewidth=0)
-        elif arr.size:
-            ax.axvline(float(arr[0]) if np.ptp(arr) == 0 else float(np.median(arr)), color=c,
-                       linestyle="--", label=f"{label} (constant {arr[0]:.3g}: no KDE, n = {arr.size})")
-        else:
-            ax.plot([], [], color=c, label=f"{label} (no finite values)")
-    rule = _RULE_NAMES.get(str(bw_method).lower(), None) if isinstance(bw_method, str) else None
-    if rule is None:
-        rule = (f"factor {bw_method:g} x data std" if isinstance(bw_method, int | float)
-                else f"rule {bw_method!s}")
-    suffix = f"Gaussian KDE, bandwidth h by {rule}"
-    ax.set_title(f"{title}\n({suffix})" if title else f"({suffix})")
-    if xlabel:
-        ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_ylim(bottom=0)
-    if clean:
-        ax.legend(loc="best")
+    with context():
+        for i, (key, values) in enumerate(data_by_label.items()):
+            label = str(key)
+            arr = np.asarray(values, dtype=float).ravel()
+            arr = arr[np.isfinite(arr)]
+            c = colors[label] if colors and label in colors else color(i)
+            h = bandwidths[label] = _bandwidth(arr, bw_method)
+            if h is not None:
+                sns.kdeplot(x=arr, bw_method=bw_method, gridsize=n_grid, cut=3, color=c, ax=ax,
+                            label=f"{label} (h = {h:.3g}, n = {arr.size})")
+                if fill:
+                    ax.fill_between(*ax.lines[-1].get_data(), color=c, alpha=0.18, linewidth=0)
+            elif arr.size:
+                ax.axvline(float(arr[0]) if np.ptp(arr) == 0 else float(np.median(arr)), color=c,
+                           linestyle="--",
+                           label=f"{label} (constant {arr[0]:.3g}: no KDE, n = {arr.size})")
+            else:
+                ax.plot([], [], color=c, label=f"{label} (no finite values)")
+        rule = _RULE_NAMES.get(bw_method.lower()) if isinstance(bw_method, str) else None
+        if rule is None:
+            rule = (f"factor {bw_method:g} x data std" if isinstance(bw_method, int | float)
+                    else f"rule {bw_method!s}")
+        suffix = f"Gaussian KDE, bandwidth h by {rule}"
+        ax.set_title(f"{title}\n({suffix})" if title else f"({suffix})")
+        if xlabel:
+            ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_ylim(bottom=0)
+        if bandwidths:
+            ax.legend(loc="best")
     return bandwidths
+
+
+def box_strip(
+    ax: Axes,
+    data: Mapping[str, Any],
+    *,
+    colors: Mapping[str, str] | None = None,
+    points: bool = True,
+    symlog: bool = True,
+) -> None:
+    """Box plots of ``data`` (label -> values) side by side, optionally every value as a dot.
+
+    Boxes: quartiles, median line, whiskers at 1.5 IQR (values beyond are drawn as fliers when
+    ``points`` is off). The dots are spread sideways by golden-ratio offsets, so the same values
+    always give the same picture (seaborn's ``stripplot`` jitters from numpy's global random
+    state, and its ``boxplot`` passes an argument matplotlib 3.11 deprecates, hence matplotlib's
+    ``boxplot`` here). With ``symlog``, an axis whose values span orders of magnitude becomes
+    symmetric-log: linear within one IQR of 0 (or, when most values are 0, up to the smallest
+    other one).
+    """
+    labels = [str(k) for k in data]
+    values = [np.asarray(v, dtype=float).ravel() for v in data.values()]
+    with context():
+        box = ax.boxplot(values, tick_labels=labels, patch_artist=True, widths=0.55,
+                         showfliers=not points)
+        for i, (patch, label) in enumerate(zip(box["boxes"], labels, strict=True)):
+            patch.set_facecolor(colors[label] if colors and label in colors else color(i))
+            patch.set_alpha(0.45)
+        if points:
+            for i, v in enumerate(values, start=1):
+                spread = ((np.arange(v.size) * 0.618034) % 1.0 - 0.5) * 0.4
+                ax.plot(i + spread, v, "o", ms=2.5, color="0.25", alpha=0.7)
+        both = np.concatenate(values) if any(v.size for v in values) else np.zeros(1)
+        iqr = float(np.subtract(*np.percentile(both, [75, 25])))
+        nonzero = np.abs(both[both != 0])
+        lin = iqr if iqr > 0 else (float(nonzero.min()) if nonzero.size else 1.0)
+        if symlog and float(np.max(np.abs(both))) > 100 * lin:
+            ax.set_yscale("symlog", linthresh=lin)
+            ax.set_ylabel("symmetric-log axis", fontsize=7)

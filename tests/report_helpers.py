@@ -28,12 +28,14 @@ import subprocess
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
 __all__ = [
     "LOCAL_SCHEMES",
+    "make_typed_result",
     "browser_problems",
     "check_in_browser",
     "find_chromium",
@@ -521,6 +523,52 @@ def make_result(kind: str = "identify", *, hostile: str = HOSTILE) -> dict[str, 
             "created": "2025-05-01T12:00:00+00:00",
         },
     }
+
+
+@dataclass(frozen=True)
+class InputInfo:
+    """The shape of ``eegctl.results.InputInfo`` (the typed results contract)."""
+
+    path: str
+    sha256: str | None
+    sfreq: float | None
+    n_channels: int | None
+    duration_s: float | None
+    format: str | None
+    start_time: str | None
+    identifiers: dict[str, str]
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """The shape of ``eegctl.results.Provenance``."""
+
+    command_line: str | None
+    seeds: dict[str, Any]
+    versions: dict[str, str]
+    created: str
+    platform: str
+
+
+@dataclass(frozen=True)
+class TypedResult:
+    """A typed result as the report reads it: config, input, provenance (+ versions)."""
+
+    schema_version: int
+    eegctl_version: str
+    config: dict[str, Any]
+    input: InputInfo | None
+    provenance: Provenance
+
+
+def make_typed_result(kind: str = "identify", *, hostile: str = HOSTILE) -> TypedResult:
+    """:func:`make_result` as a typed result (same values; format and start time added)."""
+    d = make_result(kind, hostile=hostile)
+    inp = dict(d["input"], format="EDF", start_time="2000-01-01T10:00:00+00:00")
+    inp = {k: inp[k] for k in InputInfo.__dataclass_fields__}
+    prov = dict(d["provenance"], platform="Linux")
+    return TypedResult(schema_version=2, eegctl_version=d["eegctl_version"], config=d["config"],
+                       input=InputInfo(**inp), provenance=Provenance(**prov))
 
 
 def build_sample_report(out_dir: str | os.PathLike, *, hostile: str = HOSTILE,

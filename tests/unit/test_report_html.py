@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import base64
+import dataclasses
 import html
 import re
 import subprocess
@@ -18,8 +20,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from report_helpers import (  # noqa: E402
     HOSTILE,
     IDENTIFIERS,
+    InputInfo,
+    Provenance,
+    TypedResult,
     build_sample_report,
     make_result,
+    make_typed_result,
     parse_html,
     static_problems,
 )
@@ -52,7 +58,8 @@ def test_hostile_label_never_appears_unescaped(sample):
 @pytest.mark.parametrize(
     "where",
     ["title", "summary", "warning", "section", "text", "equation", "bullets", "note",
-     "table_cell", "table_column", "caption", "figure_alt", "figure_caption", "csv_description"],
+     "table_cell", "table_column", "caption", "figure_alt", "figure_caption", "csv_description",
+     "df_index"],
 )
 def test_each_entry_point_escapes(where, tmp_path):
     h = HOSTILE
@@ -80,9 +87,143 @@ def test_each_entry_point_escapes(where, tmp_path):
                    caption=h if where == "figure_caption" else None)
     if where == "csv_description":
         sec.csv_export("x", pd.DataFrame({"a": [1]}), h)
+    if where == "df_index":
+        sec.table(pd.DataFrame({"a": [1.0]}, index=pd.Index([h], name=h)))
     page = rep.to_html()
     assert HOSTILE not in page
     assert ESCAPED in page
+    assert static_problems(page) == []
+
+
+def _benign(typed: bool, h: str, where: str):
+    """A result with ``h`` in exactly one place of config, input or provenance."""
+    config = {"seed": 1, "normalize": "minmax", "identify": {"degree": 3}}
+    if where == "config_key":
+        config[h] = 1
+    if where == "config_value":
+        config["normalize"] = h
+    if where == "config_nested_key":
+        config["identify"][h] = 3
+    if where == "config_nested_value":
+        config["identify"]["label"] = [h, "x"]
+    inp = InputInfo(path=f"/data/{h}.edf" if where == "input_path" else "/data/a.edf",
+                    sha256="ab" * 32, sfreq=256.0, n_channels=2, duration_s=10.0,
+                    format=h if where == "input_format" else "EDF", start_time=None,
+                    identifiers={"patient": h if where == "identifiers" else "P"})
+    prov = Provenance(
+        command_line=f"eegctl identify '{h}'" if where == "command_line" else "eegctl identify a",
+        seeds={"seed": h} if where == "seeds" else {"seed": 1},
+        versions={"numpy": h} if where == "versions" else {"numpy": "2"},
+        created=h if where == "created" else "2025-05-01T12:00:00+00:00", platform="Linux")
+    res = TypedResult(schema_version=2, eegctl_version=h if where == "version" else "0.1.0",
+                      config=config, input=inp, provenance=prov)
+    if typed:
+        return res
+    return {**dataclasses.asdict(res), "kind": "identify"}
+
+
+@pytest.mark.parametrize("typed", [True, False], ids=["typed", "dict"])
+@pytest.mark.parametrize(
+    "where",
+    ["config_key", "config_value", "config_nested_key", "config_nested_value", "input_path",
+     "input_format", "identifiers", "command_line", "seeds", "versions", "created", "version"],
+)
+def test_result_strings_are_escaped_everywhere(where, typed):
+    """Configuration, input and provenance come from a file: a hostile value is text."""
+    rep = Report("T", "identify", _benign(typed, HOSTILE, where),
+                 show_identifiers=where == "identifiers")
+    rep.section("S", level=2).subsection(HOSTILE).text("sub")
+    page = rep.to_html()
+    assert HOSTILE not in page and "<script" not in page.lower()
+    assert page.count(ESCAPED) >= 2  # the subsection title (+ the table of contents) and `where`
+    text = "".join(parse_html(page).text)
+    assert text.count(HOSTILE) >= 2
+    assert static_problems(page) == []
+
+
+def test_page_has_csp_no_script_and_no_external_url():
+    rep = Report(HOSTILE, "identify", make_typed_result(), show_identifiers=True)
+    rep.summary([HOSTILE], warnings=[HOSTILE])
+    sec = rep.section(HOSTILE)
+    sec.text(f"see https://example.org/{HOSTILE}")  # a URL in text stays text
+    sec.bullets([HOSTILE]).note(HOSTILE).equation(HOSTILE)
+    sec.table([{HOSTILE: HOSTILE}], caption=HOSTILE)
+    sec.csv_export(HOSTILE, pd.DataFrame({"a": [1]}), HOSTILE)
+    page = rep.to_html()
+    doc = parse_html(page)
+    assert "<script" not in page.lower() and HOSTILE not in page
+    csp = [a["content"] for t, a in doc.tags
+           if t == "meta" and a.get("http-equiv") == "Content-Security-Policy"]
+    assert csp == ["default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
+                   "base-uri 'none'; form-action 'none'"]
+    urls = [v for _, a in doc.tags for k, v in a.items() if k in ("src", "href") and v]
+    for u in urls:  # in-page anchors, embedded PNGs, or files beside the report
+        assert u.startswith(("#", "data:image/png;base64,")) or not re.match(
+            r"\s*([a-z][a-z0-9+.-]*:|//)", u, re.I), u
+    assert static_problems(page) == []
+
+
+def test_escaping_is_the_templates_default_and_one_thing_is_marked_safe():
+    """Autoescaping is on for every template, no template opts out, and the builder marks
+    exactly one text safe (its own stylesheet)."""
+    from eegctl.report import html as html_mod
+
+    env = html_mod._environment()
+    assert env.autoescape is True
+    folder = Path(html_mod.__file__).parent
+    templates = sorted((folder / "templates").glob("*.html"))
+    assert {t.name for t in templates} >= {"report.html", "blocks.html", "closing.html"}
+    for t in templates:
+        src = t.read_text()
+        assert not re.search(r"\|\s*safe\b|autoescape\s+false|<script", src, re.I), t.name
+    code = "".join((folder / f).read_text() for f in ("html.py", "blocks.py"))
+    assert code.count("Markup(") == 1
+    assert "<p" not in (folder / "html.py").read_text()  # the markup lives in the templates
+
+
+def test_report_modules_import_heavy_libraries_lazily():
+    """html, blocks and style import pandas, jinja2, matplotlib, seaborn, scipy only inside
+    the functions that need them."""
+    heavy = {"pandas", "jinja2", "markupsafe", "matplotlib", "seaborn", "scipy", "pyarrow"}
+    folder = Path(__file__).resolve().parents[2] / "eegctl" / "report"
+    for name in ("html.py", "blocks.py", "style.py"):
+        tree = ast.parse((folder / name).read_text())
+        top = []
+        for node in tree.body:
+            if isinstance(node, ast.Import):
+                top += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                top.append(node.module)
+        assert not {m.split(".")[0] for m in top} & heavy, (name, top)
+
+
+# -- typed results ----------------------------------------------------------------------------
+def test_typed_result_renders_like_the_same_dict():
+    typed = make_typed_result()
+    as_dict = {"schema_version": 2, "eegctl_version": typed.eegctl_version, "config": typed.config,
+               "input": dataclasses.asdict(typed.input),
+               "provenance": dataclasses.asdict(typed.provenance)}
+    for show in (False, True):
+        page = Report("T", "identify", typed, show_identifiers=show).to_html()
+        assert page == Report("T", "identify", as_dict, show_identifiers=show).to_html()
+        assert all((v in page) == show for v in IDENTIFIERS.values())
+    text = "".join(parse_html(page).text)
+    for expected in ("SHA-256 of the file", "9f" * 32, "format", "EDF", "start_time",
+                     "2000-01-01T10:00:00+00:00", "--seed 12345", "identify: 12345", "2.1.0",
+                     "result schema version", "eegctl 0.1.0"):
+        assert expected in text, expected
+
+
+def test_typed_result_without_input_or_versions():
+    import types
+
+    prov = Provenance(command_line=None, seeds={}, versions={}, created="2025-05-01", platform="x")
+    page = Report("T", "validate", types.SimpleNamespace(config={}, input=None, provenance=prov)
+                  ).to_html()
+    text = "".join(parse_html(page).text)
+    assert "No configuration was recorded" in text and "command line was not recorded" in text
+    assert "Input recording" not in text and "Software versions" not in text
+    assert "created 2025-05-01" in text
     assert static_problems(page) == []
 
 

@@ -1,5 +1,6 @@
 """The content blocks of a report page: plain data (formatted text, flags) for the macros of
-``templates/blocks.html``, which escape it. Nothing here produces markup."""
+``templates/blocks.html``, which escape it. Nothing here produces markup (:func:`esc` is kept
+for callers that need escaped text outside the templates)."""
 
 from __future__ import annotations
 

@@ -112,13 +112,21 @@ def context() -> Iterator[None]:
         return
     import matplotlib as mpl
 
-    rc: Any = STYLE_RC  # matplotlib types its keys as a Literal of every rc name
-    with _LOCK, mpl.rc_context(rc):
+    with _LOCK, mpl.rc_context(_rc_settings()):
         _ACTIVE.on = True
         try:
             yield
         finally:
             _ACTIVE.on = False
+
+
+@functools.cache
+def _rc_settings() -> Any:  # matplotlib types the keys as a Literal of every rc name
+    """:data:`STYLE_RC` with the colour cycle as a Cycler object, which matplotlib validates
+    three times faster than the string (each :func:`context` validates the settings)."""
+    from matplotlib.rcsetup import cycler
+
+    return {**STYLE_RC, "axes.prop_cycle": cycler(color=list(PALETTE))}
 
 
 def _styled(method: Callable[..., Any]) -> Callable[..., Any]:

@@ -8,8 +8,8 @@ the default colour cycle.
 The style (:data:`STYLE_RC`) never touches matplotlib's global ``rcParams`` outside a call:
 matplotlib reads rc settings when an artist is created (line widths, title and legend fonts)
 and when a figure is drawn (tick labels), so the figure and axes that :func:`figure` returns
-run exactly those calls inside :func:`context` (``matplotlib.rc_context``), which restores the
-previous settings on return. A renderer therefore gets the report style on its report figures
+run exactly those calls inside :func:`context` (a light ``matplotlib.rc_context``), which
+restores the previous settings on return. A renderer therefore gets the report style on its report figures
 and nowhere else.
 
 :func:`kde_plot` draws kernel density estimates with seaborn and states the bandwidth in the
@@ -104,29 +104,37 @@ def color(i: int) -> str:
 def context() -> Iterator[None]:
     """Apply the report style for the duration of a ``with`` block (re-entrant).
 
-    matplotlib's rcParams are restored on exit, and while the block runs no other thread holds
-    the style, so the global settings are never left changed.
+    Like ``matplotlib.rc_context(STYLE_RC)``, but it saves and restores only the style's own
+    settings, already validated once (:func:`_validated_style`): entering costs microseconds,
+    not the millisecond of copying and validating every rc setting, and report figures enter
+    it on each call that creates an artist. While the block runs no other thread holds the
+    style, so the global settings are never left changed.
     """
     if getattr(_ACTIVE, "on", False):
         yield
         return
     import matplotlib as mpl
 
-    with _LOCK, mpl.rc_context(_rc_settings()):
+    rc: Any = mpl.rcParams  # (matplotlib types rc names as a Literal of every one)
+    style = _validated_style()
+    with _LOCK:
+        saved = {k: rc[k] for k in style}
+        dict.update(rc, style)  # without validating again, as rc_context restores
         _ACTIVE.on = True
         try:
             yield
         finally:
             _ACTIVE.on = False
+            dict.update(rc, saved)
 
 
 @functools.cache
-def _rc_settings() -> Any:  # matplotlib types the keys as a Literal of every rc name
-    """:data:`STYLE_RC` with the colour cycle as a Cycler object, which matplotlib validates
-    three times faster than the string (each :func:`context` validates the settings)."""
-    from matplotlib.rcsetup import cycler
+def _validated_style() -> dict[str, Any]:
+    """:data:`STYLE_RC` as matplotlib's validators turn it (e.g. the cycle into a Cycler)."""
+    import matplotlib as mpl
 
-    return {**STYLE_RC, "axes.prop_cycle": cycler(color=list(PALETTE))}
+    validated: Any = mpl.RcParams(STYLE_RC)
+    return {k: validated[k] for k in STYLE_RC}
 
 
 def _styled(method: Callable[..., Any]) -> Callable[..., Any]:

@@ -37,14 +37,29 @@ logger = logging.getLogger("eegctl")
 
 @dataclass(frozen=True)
 class Seizure:
-    """A seizure interval in seconds from the start of the recording, and its source."""
+    """A seizure interval in seconds from the start of the recording, and its source.
+
+    ``channels`` are the channels an annotator marked (BIDS ``events.tsv`` ``channels``
+    column, TUH per-channel rows; empty when not given), ``confidence`` the annotation's
+    confidence (0..1) when the source gives one, ``label`` the source's seizure type.
+    """
 
     start_s: float
     stop_s: float | None
     source: str
+    channels: tuple[str, ...] = ()
+    confidence: float | None = None
+    label: str | None = None
 
     def to_dict(self) -> dict:
-        return {"start_s": self.start_s, "stop_s": self.stop_s, "source": self.source}
+        out: dict = {"start_s": self.start_s, "stop_s": self.stop_s, "source": self.source}
+        if self.channels:
+            out["channels"] = list(self.channels)
+        if self.confidence is not None:
+            out["confidence"] = self.confidence
+        if self.label is not None:
+            out["label"] = self.label
+        return out
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import re
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,6 +44,8 @@ logger = logging.getLogger("eegctl")
 _NON_EEG = re.compile(r"(ECG|EKG|VNS|EMG|EOG|RESP|PHOTIC|PULSE|SPO2|STATUS|TRIGGER|LOC|ROC|EVENT)", re.I)
 _DUMMY = re.compile(r"^[-.\s]*$")
 _MAX_SIGNALS = 4096
+_BDF_VERSION = b"\xffBIOSEMI"
+ANNOTATION_LABELS = ("EDF Annotations", "BDF Annotations")
 
 
 @dataclass(frozen=True)
@@ -82,14 +85,19 @@ class EDFHeader:
     labels: tuple[str, ...]
     n_samples: tuple[int, ...]
     file_size: int
+    bytes_per_sample: int = 2  # 3 for BDF
+
+    @property
+    def is_bdf(self) -> bool:
+        return self.bytes_per_sample == 3
 
     @property
     def is_edf_plus(self) -> bool:
-        return self.reserved.startswith("EDF+")
+        return self.reserved.startswith(("EDF+", "BDF+"))
 
     @property
     def record_bytes(self) -> int:
-        return 2 * sum(self.n_samples)
+        return self.bytes_per_sample * sum(self.n_samples)
 
 
 @dataclass(frozen=True)
@@ -109,12 +117,16 @@ class RecordingInfo:
         Header labels of dropped dummy channels.
     start_time : datetime or None
         Recording start (from the header).
-    file_format : {"EDF", "EDF+"}
+    file_format : str
+        ``"EDF"``, ``"EDF+"``, ``"BDF"``, ``"BDF+"``, ``"GDF"``, ``"BrainVision"``,
+        ``"EEGLAB"``, ``"FIF"`` or ``"MNE Raw"`` (an in-memory ``mne.io.BaseRaw``).
     annotations : tuple of (onset_s, duration_s, description)
-        EDF+ annotations (empty for plain EDF).
+        The file's annotations (EDF+ TALs, markers, events; empty for plain EDF).
     identifiers : dict
-        Header fields that may identify a person (patient, recording). Never shown by
-        default.
+        Header fields that may identify a person (patient, recording, subject info, BIDS
+        participant age and sex). Never shown by default.
+    source : mne.io.BaseRaw or None
+        The in-memory recording when one was given instead of a path (not compared).
     """
 
     path: Path
@@ -126,6 +138,7 @@ class RecordingInfo:
     file_format: str = "EDF"
     annotations: tuple[tuple[float, float, str], ...] = ()
     identifiers: dict = field(default_factory=dict)
+    source: Any = field(default=None, repr=False, compare=False)
 
     @property
     def duration_s(self) -> float:
@@ -232,11 +245,12 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
     size = path.stat().st_size
     with open(path, "rb") as fh:
         fixed = fh.read(256)
-        if len(fixed) < 256 or fixed[:8] != b"0       ":
+        if len(fixed) < 256 or fixed[:8] not in (b"0       ", _BDF_VERSION):
             raise InputError(
                 f"{path.name} is not an EDF file (no EDF header: expected the version field '0' in "
-                "the first 8 bytes); give an EDF or EDF+ recording."
+                "the first 8 bytes, or BDF's '\\xffBIOSEMI'); give an EDF, EDF+ or BDF recording."
             )
+        bytes_per_sample = 3 if fixed[:8] == _BDF_VERSION else 2
         header_bytes = _number(_field(fixed[184:192], "header bytes", path), "header bytes", path)
         n_records = _number(_field(fixed[236:244], "number of records", path), "number of records", path)
         duration = _number(_field(fixed[244:252], "record duration", path), "record duration", path, float)
@@ -278,7 +292,7 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
                 f"{path.name}: a signal has a {what.split()[0]} range of zero width; the file is corrupt."
             )
     header = EDFHeader(
-        version="0",
+        version="0" if bytes_per_sample == 2 else "BIOSEMI",
         patient=_printable(fixed[8:88]),
         recording=_printable(fixed[88:168]),
         start=fixed[168:184].decode("ascii", "replace"),
@@ -289,6 +303,7 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
         labels=labels,
         n_samples=n_samples,
         file_size=size,
+        bytes_per_sample=bytes_per_sample,
     )
     expected = header_bytes + n_records * header.record_bytes
     if size < expected:
@@ -299,21 +314,22 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
     return header
 
 
-def _read_raw(path: Path):
+def _read_raw(path: Path, bdf: bool = False):
     import warnings
 
     import mne
 
+    reader, kind = (mne.io.read_raw_bdf, "BDF") if bdf else (mne.io.read_raw_edf, "EDF")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            return mne.io.read_raw_edf(path, preload=False, verbose="error")
+            return reader(path, preload=False, verbose="error")
         except Exception as exc:  # MNE raises many types for corrupt files
-            raise InputError(f"{path.name}: MNE could not read this EDF ({exc}); re-export the recording.") from None
+            raise InputError(f"{path.name}: MNE could not read this {kind} ({exc}); re-export the recording.") from None
 
 
 def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
-    labels = [lab for lab in header.labels if lab != "EDF Annotations"]
+    labels = [lab for lab in header.labels if lab not in ANNOTATION_LABELS]
     if len(labels) != len(raw.ch_names):  # cannot map header labels to MNE names
         labels = list(raw.ch_names)
     channels: list[ChannelInfo] = []
@@ -341,22 +357,22 @@ def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
         channels=tuple(channels),
         dropped=tuple(dropped),
         start_time=meas if isinstance(meas, datetime) else None,
-        file_format="EDF+" if header.is_edf_plus else "EDF",
+        file_format=("BDF" if header.is_bdf else "EDF") + ("+" if header.is_edf_plus else ""),
         annotations=annotations,
         identifiers={"patient": header.patient, "recording": header.recording},
     )
 
 
-def _open(path: str | os.PathLike):
-    path = Path(path)
-    header = read_edf_header(path)
-    raw = _read_raw(path)
-    return _info_from_raw(path, header, raw), raw
+def read_info(path: str | os.PathLike | Any) -> RecordingInfo:
+    """Read what a recording holds from its header (validated), without reading its samples.
 
+    ``path`` is any file ``mne.io.read_raw`` opens (EDF, BDF, GDF, BrainVision ``.vhdr``,
+    EEGLAB ``.set``, FIF) or an ``mne.io.BaseRaw``; see :mod:`eegctl.io.formats` for the
+    checks each format gets (a few short spans are read to recognize duplicated channels).
+    """
+    from .formats import open_recording
 
-def read_info(path: str | os.PathLike) -> RecordingInfo:
-    """Read what a recording holds from its header (validated), without reading samples."""
-    return _open(path)[0]
+    return open_recording(path)[0]
 
 
 def _key(name: str) -> str:
@@ -400,7 +416,8 @@ def read_recording(
 
     Parameters
     ----------
-    path : path or RecordingInfo
+    path : path, mne.io.BaseRaw or RecordingInfo
+        Any recording :func:`read_info` accepts.
     channels : list of str, optional
         Names as in :func:`resolve_channels`; default: the EEG channels.
     tmin, tmax : float, optional
@@ -414,10 +431,12 @@ def read_recording(
     Recording
         Samples-first data in ``units``.
     """
+    from .formats import open_recording, reopen
+
     if isinstance(path, RecordingInfo):
-        info, raw = path, _read_raw(path.path)
+        info, raw = path, reopen(path)
     else:
-        info, raw = _open(path)
+        info, raw = open_recording(path)
     names = resolve_channels(info, channels, include_non_eeg=include_non_eeg)
     start = 0 if tmin is None else int(round(tmin * info.sfreq))
     stop = info.n_times if tmax is None else int(round(tmax * info.sfreq))

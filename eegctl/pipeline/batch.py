@@ -44,6 +44,7 @@ from eegctl import __version__
 from eegctl.errors import EegctlError, InputError, ModelError, check_option
 from eegctl.io import read_info
 from eegctl.io.atomic import atomic_open, write_json_atomic
+from eegctl.io.formats import find_recordings, is_recording_name
 from eegctl.io.paths import output_dir, safe_name
 
 from .config import config_to_dict
@@ -63,7 +64,6 @@ REGIMES = ("window", "pre-ictal", "ictal")
 DEGENERATE_VERDICTS = ("collapses", "blows up")
 ROW_SCHEMA_VERSION = 1
 MANIFEST_KEY = b"eegctl.batch"
-_EDF_SUFFIXES = (".edf", ".edf+", ".bdf")
 _DIAG_NUMBERS = (
     "negative_g2_fraction", "collapse_fraction", "blowup_fraction", "collapse_time_s", "blowup_time_s",
     "log_growth_per_sample", "wasserstein", "wasserstein_rel", "kde_overlap", "acf1_data", "acf1_model",
@@ -124,7 +124,11 @@ def _is_url(s: str) -> bool:
 
 
 def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[str]:
-    """Recordings named by paths, folders (searched recursively for ``*.edf``) and glob patterns.
+    """Recordings named by paths, folders and glob patterns.
+
+    A folder is searched recursively for every format eegctl reads (``*.edf``, ``*.bdf``,
+    ``*.vhdr``, ...; :func:`eegctl.io.formats.find_recordings`); a BIDS root gives its EEG
+    recordings, without ``sourcedata/`` and ``derivatives/``.
 
     Local paths are made absolute (workers may run elsewhere: give paths on a shared
     filesystem). ``scheme://`` URLs (object stores, through fsspec) are kept as URLs.
@@ -143,11 +147,11 @@ def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[str]:
             fs, root = fsspec.core.url_to_fs(s)
             proto = s.split("://", 1)[0]
             hits = fs.glob(root) if glob.has_magic(root) else [root]
-            matched = [f"{proto}://{h}" for h in sorted(hits) if h.lower().endswith(_EDF_SUFFIXES)]
+            matched = [f"{proto}://{h}" for h in sorted(hits) if is_recording_name(h)]
         elif glob.has_magic(s):
             matched = [str(Path(p).resolve()) for p in sorted(glob.glob(s, recursive=True)) if Path(p).is_file()]
         elif Path(s).is_dir():
-            matched = [str(p.resolve()) for p in sorted(Path(s).rglob("*")) if p.suffix.lower() in _EDF_SUFFIXES and p.is_file()]
+            matched = find_recordings(s)
         elif Path(s).exists():
             matched = [str(Path(s).resolve())]
         else:

@@ -4,9 +4,18 @@ Precedence when several sources exist (first wins), as :func:`find_seizures` app
 
 1. an explicit onset (``--onset SECONDS``);
 2. a CHB-MIT ``chbNN-summary.txt`` given with ``--summary``, or found beside the recording or
-   one folder up;
-3. a WFDB annotation file ``<recording>.edf.seizures`` beside the recording;
-4. EDF+ annotations whose text mentions a seizure (``seizure``, ``sz``, ``ictal``).
+   one folder up (when it lists the recording);
+3. a WFDB annotation file ``<recording>.edf.seizures`` beside the recording (when it marks a
+   seizure);
+4. a BIDS ``*_events.tsv`` beside a BIDS recording (:mod:`eegctl.io.bids`; rows whose
+   ``eventType`` or ``trial_type`` starts with ``sz``);
+5. a Siena ``Seizures-list-PNxx.txt`` beside the recording or one folder up, when it lists
+   the recording (:mod:`eegctl.io.seizure_lists`);
+6. a TUH ``<recording>.csv_bi``, else ``<recording>.tse_bi``, beside the recording;
+7. annotations in the recording whose text mentions a seizure (``seizure``, ``sz``, ``ictal``).
+
+Sources 4 and 6 are the recording's own annotation files: when present they are authoritative
+even if they list no seizure (background only).
 """
 
 from __future__ import annotations
@@ -15,6 +24,7 @@ import logging
 import os
 import re
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -361,8 +371,12 @@ def find_seizures(
     onset: float | None = None,
     summary: str | os.PathLike | None = None,
     sfreq: float | None = None,
+    start_time: datetime | None = None,
 ) -> list[Seizure]:
     """Seizures of ``recording`` from the first source that has them (module docstring).
+
+    ``start_time`` is the recording's header start, used to place Siena clock times (read
+    from the EDF header when not given).
 
     Raises
     ------
@@ -396,6 +410,16 @@ def find_seizures(
     wf = read_wfdb_seizures(rec, sfreq)
     if wf:
         return _check_within(wf, duration_s, rec)
+    from .bids import read_events_seizures
+    from .seizure_lists import find_siena_list, read_tuh_seizures, siena_seizures
+
+    found = read_events_seizures(rec)
+    if found is None and (siena := find_siena_list(rec)) is not None:
+        found = siena_seizures(rec, siena, start_time)
+    if found is None:
+        found = read_tuh_seizures(rec)
+    if found is not None:
+        return _check_within(found, duration_s, rec)
     return edf_annotation_seizures(annotations)
 
 

@@ -10,8 +10,6 @@ are kept with the seizure. Nothing is ever written into the dataset.
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import numpy as np
 from eegctl.errors import InputError
 
 from .annotations import Seizure
+from .edf import _CONTROL
 
 __all__ = ["find_bids_root", "participant_identifiers", "read_events_seizures", "events_path", "EVENTS_SOURCE"]
 
@@ -49,9 +48,11 @@ def _read_tsv(path: Path) -> list[dict[str, str]]:
         raise InputError(f"cannot read {path.name}: {exc}") from None
     if b"\x00" in raw:
         raise InputError(f"{path.name} is not a text file (NUL bytes); a BIDS .tsv is tab-separated text.")
-    text = raw.decode("utf-8-sig", errors="replace")
-    rows = list(csv.DictReader(io.StringIO(text), delimiter="\t"))
-    return [{str(k).strip(): (v or "").strip() for k, v in r.items() if k is not None} for r in rows]
+    lines = [ln for ln in raw.decode("utf-8-sig", errors="replace").splitlines() if ln.strip()]
+    if not lines:
+        return []
+    names = [c.strip() for c in lines[0].split("\t")]
+    return [dict(zip(names, (v.strip() for v in ln.split("\t")), strict=False)) for ln in lines[1:]]
 
 
 def _subject(path: Path) -> str | None:
@@ -130,7 +131,9 @@ def read_events_seizures(recording: str | os.PathLike) -> list[Seizure] | None:
             raise InputError(f"{path.name} row {lineno}: a seizure needs an onset >= 0 and a duration >= 0 (got "
                              f"onset {row.get('onset')!r}, duration {row.get('duration')!r}).")
         confidence = _number(row.get("confidence", ""), "confidence", path, lineno)
-        chans = tuple(c.strip() for c in row.get("channels", "").split(",") if c.strip() and c.strip() != "n/a")
+        chans = tuple(_CONTROL.sub("?", c.strip()) for c in row.get("channels", "").split(",")
+                      if c.strip() and c.strip() != "n/a")
+        kind = _CONTROL.sub("?", kind)
         stop = onset + duration if duration else None
         out.append(Seizure(onset, stop, EVENTS_SOURCE, channels=chans, confidence=confidence, label=kind))
     return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 from .annotations import find_seizures
 from .edf import read_info
@@ -11,7 +12,7 @@ __all__ = ["describe_recording"]
 
 
 def describe_recording(
-    path: str | os.PathLike,
+    path: str | os.PathLike | Any,
     *,
     summary: str | os.PathLike | None = None,
     onset: float | None = None,
@@ -21,12 +22,13 @@ def describe_recording(
 
     Returns a JSON-ready dict with at least ``path``, ``sfreq``, ``n_channels``, ``channels``
     (names as eegctl exposes them), ``duration_s`` and ``seizures`` (list of ``{start_s,
-    stop_s, source}``). Header identifiers are included only with ``show_identifiers``.
+    stop_s, source}``, plus ``channels``, ``confidence`` and ``label`` when the source gives
+    them). ``path`` is any recording :func:`~eegctl.io.edf.read_info` accepts. Header identifiers are included only with ``show_identifiers``.
     """
     info = read_info(path)
     seizures = find_seizures(
         info.path, duration_s=info.duration_s, annotations=info.annotations, onset=onset,
-        summary=summary, sfreq=info.sfreq,
+        summary=summary, sfreq=info.sfreq, start_time=info.start_time,
     )
     out = {
         "path": os.fspath(info.path),

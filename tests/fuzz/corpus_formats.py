@@ -114,3 +114,48 @@ def inconsistent_edfs(folder: Path) -> list[tuple[str, dict[str, bytes]]]:
     buf[256 * (ns + 1) + 2 * 64 * 2: 256 * (ns + 1) + 2 * 64 * 2 + 8] = b"\x00" * 8
     out.append(("EDF+ record without TAL", {"rec.edf": bytes(buf)}))
     return out
+
+
+# ---- annotation files of other databases (Siena, TUH, BIDS events.tsv) --------------------
+
+def text_mutations(text: str, replacements: list[tuple[str, str]], rng: np.random.Generator,
+                   n_random: int) -> list[tuple[str, bytes]]:
+    """Replacements, encodings, binary junk and random line deletions/cuts of an annotation file."""
+    enc = lambda s: s.encode("utf-8", "surrogatepass")  # noqa: E731
+    out = [(f"replace {old!r}->{new[:24]!r}", enc(text.replace(old, new))) for old, new in replacements]
+    out += [("BOM", b"\xef\xbb\xbf" + enc(text)), ("utf-16", text.encode("utf-16")), ("CRLF", enc(text.replace("\n", "\r\n"))),
+            ("CR", enc(text.replace("\n", "\r"))), ("NUL", enc(text).replace(b"\n", b"\x00\n", 2)), ("empty", b""),
+            ("binary", bytes(rng.integers(0, 256, 2000, dtype=np.uint8))), ("huge line", b"x" * 300_000),
+            ("escape codes", enc(text.replace("\n", "\x1b[2J\n", 3))), ("doubled", enc(text + text))]
+    lines = text.splitlines()
+    for k in range(n_random):
+        idx = set(rng.choice(len(lines), size=min(len(lines), int(rng.integers(1, 4))), replace=False).tolist())
+        if k % 2:
+            new = [ln for i, ln in enumerate(lines) if i not in idx]
+        else:
+            new = [ln[: int(rng.integers(0, len(ln) + 1))] if i in idx else ln for i, ln in enumerate(lines)]
+        out.append((f"lines {k % 2} {sorted(idx)}", enc("\n".join(new))))
+    return out
+
+
+SIENA_REPLACEMENTS = [
+    ("19.58.36", "19.58"), ("19.58.36", "19.78.36"), ("19.58.36", "99.99.99"), ("19.58.36", "9" * 400),
+    ("19.58.36", "-1.00.00"), ("19.59.46", "19.50.00"), ("File name: PN00-1.edf", "File name:"),
+    ("File name: PN00-1.edf", "File name: ../../PN00-1.edf"), ("Registration start time: 19.39.33", ""),
+    ("Seizure start time: 19.58.36", ""), ("Seizure end time: 19.59.46", ""), ("Seizure start", "Seizure Start"),
+    ("time:", "time"), ("Seizure n 1", "Seizure n 1\nSeizure start time: 19.58.40"),
+]
+TUH_CSV_REPLACEMENTS = [
+    ("120.5000", "x"), ("120.5000", "-5"), ("120.5000", "1e999"), ("120.5000,190.2500", "190.2500,120.5000"),
+    ("0.9500", "high"), ("0.9500", "nan"), (",seiz,", ",seiz,extra,"), (",seiz,", ","), ("channel,", "chan,"),
+    ("190.2500,seiz", "99999,seiz"), ("TERM,120.5000", "\x1b[2J,120.5000"),
+]
+TUH_TSE_REPLACEMENTS = [
+    ("120.5000 190.2500", "190.2500 120.5000"), ("120.5000", "abc"), (" seiz ", " "), ("1.0000\n", "1.0000 extra\n"),
+    ("190.2500 seiz", "99999 seiz"), ("version = tse_v1.0.0", "version = tse_v9"),
+]
+EVENTS_REPLACEMENTS = [
+    ("\t5.0\t", "\tx\t"), ("\t5.0\t", "\t-5\t"), ("2.0\t", "n/a\t"), ("2.0\t", "inf\t"), ("onset", "start"),
+    ("sz_foc_ia", "SZ"), ("0.8", "very"), ("FP1-F7,F7-T7", "FP1-F7,,,"), ("2.0\t", "99999\t"),
+    ("\t", ","), ("eventType", "trial_type"),
+]

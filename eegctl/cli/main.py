@@ -64,6 +64,9 @@ def _register_commands() -> None:
 
     for module in (info, sample, identify, validate, control, report, batch, demo):
         module.register(app)
+    from eegctl.cli import fetch as fetch_command  # datasets: eegctl fetch
+
+    fetch_command.register(app)
 
 
 _register_commands()

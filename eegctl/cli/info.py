@@ -12,7 +12,7 @@ from eegctl.io import describe_recording
 
 
 def info(
-    recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
+    recording: Path = typer.Argument(..., help="Recording (EDF, BDF, GDF, BrainVision .vhdr, EEGLAB .set, FIF) or a BIDS folder holding one.", show_default=False),
     summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording or one folder up)."),
     onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of tables."),
@@ -46,7 +46,8 @@ def info(
     if desc["seizures"]:
         st = text_table("Seizures", ("start (s)", "stop (s)", "source"))
         for s in desc["seizures"]:
-            add_text_row(st, f"{s['start_s']:g}", "?" if s["stop_s"] is None else f"{s['stop_s']:g}", s["source"])
+            marked = f" (channels: {', '.join(s['channels'])})" if s.get("channels") else ""
+            add_text_row(st, f"{s['start_s']:g}", "?" if s["stop_s"] is None else f"{s['stop_s']:g}", s["source"] + marked)
         console.print(st)
     else:
         console.print("no seizure annotation found (give --summary FILE or --onset SECONDS)")

@@ -95,6 +95,23 @@ def find_recordings(folder: str | os.PathLike) -> list[str]:
     return [str(p.resolve()) for p in sorted(root.rglob("*")) if is_recording_name(p) and p.is_file()]
 
 
+def _single_recording(folder: Path) -> Path:
+    """The one recording of a BIDS dataset folder (its root, or a folder inside it)."""
+    from .bids import bids_recordings, find_bids_root
+
+    root = find_bids_root(folder)
+    if root is None:
+        raise InputError(f"{os.fspath(folder)!r} is a folder, not a recording; give a recording file (or a BIDS "
+                         "dataset folder), or run 'eegctl batch' on the folder.")
+    here = folder.resolve()
+    found = [p for p in bids_recordings(root) if p == here or here in p.parents]
+    if len(found) != 1:
+        names = ", ".join(p.name for p in found[:3]) + (" ..." if len(found) > 3 else "")
+        raise InputError(f"the BIDS folder {folder.name!r} holds {len(found)} EEG recordings ({names or 'none'}); "
+                         "give one recording, or run 'eegctl batch' on the folder.")
+    return found[0]
+
+
 def _regular_file(path: Path) -> None:
     if not path.exists():
         raise InputError(f"recording not found: {os.fspath(path)!r}; check the path.")
@@ -127,6 +144,8 @@ def open_recording(source: str | os.PathLike | Any) -> tuple[RecordingInfo, Any]
         info = _info_from_mne(source, None, "MNE Raw")
         return _finish(info, source), source
     path = Path(os.fspath(source))
+    if path.is_dir():
+        path = _single_recording(path)
     fmt = format_of(path)
     if fmt in ("EDF", "BDF"):
         header = read_edf_header(path)

@@ -103,3 +103,32 @@ def bdf(path: Path, data: np.ndarray, sfreq: int, labels: list[str]) -> Path:
     b = np.ascontiguousarray(d.astype("<i4")).view(np.uint8).reshape(n_rec, ns, sfreq, 4)[..., :3]
     path.write_bytes(header + b.tobytes())
     return path
+
+
+def gdf(path: Path, data: list[np.ndarray], samples_per_record: list[int], labels: list[str],
+        n_records: int) -> Path:
+    """A GDF 1.25 file (int16 samples, 1 s records) written by hand from the GDF specification.
+
+    ``data[i]`` holds ``n_records * samples_per_record[i]`` digital values of channel ``i``
+    (physical = digital / 10 uV). Channels may differ in rate (``samples_per_record``).
+    """
+    ns = len(labels)
+
+    def f(text: str, width: int) -> bytes:
+        return text.encode()[:width].ljust(width, b" ")
+
+    fixed = (f("GDF 1.25", 8) + f("X X", 80) + f("X", 80) + f("2000010110000000", 16)
+             + np.int64(256 * (ns + 1)).tobytes() + b"\x00" * 24 + b"\x00" * 20
+             + np.int64(n_records).tobytes() + np.array([1, 1], "<u4").tobytes() + np.uint32(ns).tobytes())
+    per = (b"".join(f(lab, 16) for lab in labels) + f("", 80) * ns + f("uV", 8) * ns
+           + np.full(ns, -3276.8, "<f8").tobytes() + np.full(ns, 3276.7, "<f8").tobytes()
+           + np.full(ns, -32768, "<i8").tobytes() + np.full(ns, 32767, "<i8").tobytes()
+           + f("", 80) * ns + np.array(samples_per_record, "<i4").tobytes() + np.full(ns, 3, "<i4").tobytes()
+           + b"\x00" * 32 * ns)
+    body = b"".join(
+        np.asarray(data[i][k * n: (k + 1) * n], "<i2").tobytes()
+        for k in range(n_records) for i, n in enumerate(samples_per_record)
+    )
+    events = bytes([1, 0, 0, 0]) + np.uint32(0).tobytes()  # an empty event table (mode 1)
+    path.write_bytes(fixed + per + body + events)
+    return path

@@ -204,6 +204,15 @@ def _check_header(path: Path, fmt: str) -> None:
             raise InputError(f"{path.name} is not a GDF file (no 'GDF' version field); give a GDF recording.")
         if size < 256:
             raise InputError(f"{path.name}: the GDF header is truncated ({size} bytes).")
+        with open(path, "rb") as fh:
+            fixed = fh.read(256)
+        v2 = magic[4:5] == b"2"  # GDF 2.x counts the header in 256-byte blocks, 1.x in bytes
+        head = int.from_bytes(fixed[184:186], "little") * 256 if v2 else int.from_bytes(fixed[184:192], "little", signed=True)
+        if head < 256 or size < head:
+            raise InputError(
+                f"{path.name}: the GDF header declares {head} header bytes but the file holds {size}; the file "
+                "is truncated or corrupt. Re-copy or re-export the recording."
+            )
     elif fmt == "BrainVision":
         if size > _MAX_TEXT_HEADER:
             raise InputError(f"{path.name}: {size} bytes is too large for a BrainVision header (.vhdr); give the .vhdr file.")

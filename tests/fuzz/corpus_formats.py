@@ -1,8 +1,8 @@
-"""Generators of corrupt inputs in the other formats eegctl reads (BDF, BrainVision, EEGLAB,
+"""Generators of corrupt inputs in the other formats eegctl reads (BDF, GDF, BrainVision, EEGLAB,
 FIF) and of recordings MNE would read wrongly (mixed rates, discontinuous EDF+).
 
 Seeds are the small synthetic EDF of :mod:`tests.fuzz.corpus` converted with MNE's writers
-(BrainVision, EEGLAB via ``mne.export``; FIF via ``raw.save``) and a hand-written BDF. Every
+(BrainVision, EEGLAB via ``mne.export``; FIF via ``raw.save``) and a hand-written BDF and GDF. Every
 case is ``(name, {file name: bytes})``: a recording may span several files.
 """
 
@@ -20,7 +20,7 @@ _CACHE: dict[str, dict[str, bytes]] = {}
 
 
 def seed_files(fmt: str) -> dict[str, bytes]:
-    """The files of the small seed recording in ``fmt`` ("fif", "brainvision", "eeglab", "bdf")."""
+    """The files of the small seed recording in ``fmt`` ("fif", "brainvision", "eeglab", "bdf", "gdf")."""
     if fmt not in _CACHE:
         with tempfile.TemporaryDirectory() as tmp:
             folder = Path(tmp)
@@ -29,6 +29,9 @@ def seed_files(fmt: str) -> dict[str, bytes]:
             if fmt == "bdf":
                 digital = (np.random.default_rng(4).standard_normal((64 * 8, 3)) * 1e4).astype(int)
                 fh.bdf(folder / "rec.bdf", digital, 64, ["FP1-F7", "F7-T7", "T7-P7"])
+            elif fmt == "gdf":
+                digital = (np.random.default_rng(5).standard_normal((3, 64 * 8)) * 1e3).astype(int)
+                fh.gdf(folder / "rec.gdf", list(digital), [64] * 3, ["FP1-F7", "F7-T7", "T7-P7"], 8)
             else:
                 fh.convert(edf, folder, fmt)
             edf.unlink()
@@ -39,7 +42,7 @@ def seed_files(fmt: str) -> dict[str, bytes]:
 def main_file(files: dict[str, bytes]) -> str:
     """The file eegctl is given (the .vhdr of a BrainVision set)."""
     for name in files:
-        if name.endswith((".vhdr", ".set", ".fif", ".bdf", ".edf")):
+        if name.endswith((".vhdr", ".set", ".fif", ".bdf", ".gdf", ".edf")):
             return name
     raise KeyError(files)
 

@@ -1,4 +1,4 @@
-"""Corrupt BDF, BrainVision, EEGLAB and FIF recordings, and EDFs that MNE reads wrongly
+"""Corrupt BDF, GDF, BrainVision, EEGLAB and FIF recordings, and EDFs that MNE reads wrongly
 (mixed rates, gaps), through ``eegctl info`` and ``eegctl identify``.
 
 Every input must end in a clear one-line error (exit 2) or a success (tests/fuzz/runner.py
@@ -13,7 +13,8 @@ import pytest
 from tests.fuzz import corpus_formats as cf
 from tests.fuzz.runner import Sandbox, run_cli
 
-BINARY = [c for fmt in ("bdf", "fif", "eeglab", "brainvision")
+FORMATS = ("bdf", "gdf", "fif", "eeglab", "brainvision")
+BINARY = [c for fmt in FORMATS
           for c in cf.binary_mutations(fmt, np.random.default_rng(len(fmt)), 12)]
 VHDR = cf.vhdr_mutations()
 
@@ -34,7 +35,7 @@ def _ids(cases):
     return [n.encode("ascii", "backslashreplace").decode()[:70] for n, _ in cases]
 
 
-@pytest.mark.parametrize("fmt", ["bdf", "fif", "eeglab", "brainvision"])
+@pytest.mark.parametrize("fmt", FORMATS)
 def test_seed_is_read(fmt):
     files = cf.seed_files(fmt)
     assert _run(files, f"{fmt} seed").kind == "successes"

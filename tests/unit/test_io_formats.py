@@ -208,3 +208,31 @@ def test_truncated_brainvision_data_is_refused(chb01_excerpt, tmp_path):
     eeg.write_bytes(eeg.read_bytes()[:-3])
     with pytest.raises(InputError, match="whole number of samples"):
         read_info(vhdr)
+
+
+def _gdf_channels(n_records: int = 20):
+    rng = np.random.default_rng(2)
+    return [(rng.standard_normal(64 * n_records) * 1000).astype(int) for _ in range(3)]
+
+
+def test_gdf_is_read(tmp_path):
+    import mne
+
+    path = fh.gdf(tmp_path / "rec.gdf", _gdf_channels(), [64, 64, 64], ["FP1-F7", "C3", "C4"], 20)
+    info = read_info(path)
+    assert info.file_format == "GDF" and info.sfreq == 64.0 and info.n_times == 1280
+    ref = mne.io.read_raw_gdf(path, preload=True, verbose="error").get_data(units="uV")
+    np.testing.assert_allclose(read_recording(path, tmin=2.0, tmax=4.0).data, ref[:, 128:256].T)
+    np.testing.assert_allclose(ref[0, :50], _gdf_channels()[0][:50] / 10, rtol=1e-12)
+
+
+def test_gdf_mixed_rates_and_truncation_are_refused(tmp_path):
+    x = _gdf_channels()
+    mixed = fh.gdf(tmp_path / "mixed.gdf", [x[0], x[1][: 32 * 20]], [64, 32], ["FP1-F7", "C3"], 20)
+    with pytest.raises(InputError, match=r"different rates \(64 Hz: FP1-F7; 32 Hz: C3\)"):
+        read_info(mixed)
+    path = fh.gdf(tmp_path / "rec.gdf", x, [64, 64, 64], ["FP1-F7", "C3", "C4"], 20)
+    cut = tmp_path / "cut.gdf"
+    cut.write_bytes(path.read_bytes()[: 256 * 4 + 1000])
+    with pytest.raises(InputError, match="truncated|could not read"):
+        read_info(cut)

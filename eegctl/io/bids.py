@@ -19,6 +19,7 @@ from eegctl.errors import InputError
 
 from .annotations import Seizure
 from .edf import _CONTROL
+from .seizure_lists import read_annotation_text
 
 __all__ = ["find_bids_root", "participant_identifiers", "read_events_seizures", "events_path", "EVENTS_SOURCE"]
 
@@ -37,18 +38,8 @@ def find_bids_root(path: str | os.PathLike) -> Path | None:
 
 
 def _read_tsv(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        raise InputError(f"{path.name} is not a regular file.")
-    size = path.stat().st_size
-    if size > _MAX_TSV_BYTES:
-        raise InputError(f"{path.name}: {size} bytes is more than a BIDS table holds ({_MAX_TSV_BYTES} at most).")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read {path.name}: {exc}") from None
-    if b"\x00" in raw:
-        raise InputError(f"{path.name} is not a text file (NUL bytes); a BIDS .tsv is tab-separated text.")
-    lines = [ln for ln in raw.decode("utf-8-sig", errors="replace").splitlines() if ln.strip()]
+    text = read_annotation_text(path, "BIDS table", _MAX_TSV_BYTES)
+    lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
         return []
     names = [c.strip() for c in lines[0].split("\t")]

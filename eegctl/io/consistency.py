@@ -29,11 +29,10 @@ import numpy as np
 
 from eegctl.errors import InputError
 
-from .edf import ANNOTATION_LABELS, EDFHeader
+from .edf import _DUMMY, ANNOTATION_LABELS, EDFHeader
 
 __all__ = ["check_edf_rates", "check_edf_continuity", "check_rates", "check_gap_annotations", "data_duplicates"]
 
-_DUMMY = re.compile(r"^[-.\s]*$")
 _TAL_ONSET = re.compile(rb"^([+-]\d+(?:\.\d*)?)\x14")
 _GAP_MARKS = re.compile(r"^(bad_acq_skip|edge boundary|bad boundary|boundary)$", re.I)
 _NEW_SEGMENT = re.compile(r"^new segment", re.I)

@@ -1,4 +1,4 @@
-"""Reading EDF/EDF+ recordings (the only module that talks to MNE).
+"""Reading EDF/EDF+ and BDF/BDF+ recordings (MNE is imported here and in :mod:`eegctl.io.formats`).
 
 Above this module every array is samples-first, ``(n_times, n_channels)``, in microvolts.
 
@@ -61,7 +61,8 @@ class ChannelInfo:
     kind : {"eeg", "non-eeg"}
         ``"non-eeg"`` channels (ECG, VNS, ...) are not in the default set.
     duplicate_of : str or None
-        Name of the earlier channel with the same header label.
+        Name of the earlier channel with the same header label, or with identical samples
+        (:func:`eegctl.io.consistency.data_duplicates`).
     """
 
     name: str

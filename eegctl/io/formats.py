@@ -45,6 +45,7 @@ from .consistency import (
 )
 from .edf import (
     _CONTROL,
+    _DUMMY,
     _NON_EEG,
     ChannelInfo,
     RecordingInfo,
@@ -63,7 +64,6 @@ FORMATS = {  # suffix -> format name
 }
 RECORDING_SUFFIXES = tuple(FORMATS)
 _MAX_TEXT_HEADER = 4 * 2**20  # a BrainVision .vhdr is a few kilobytes
-_DUMMY = re.compile(r"^[-.\s]*$")
 _EEG_TYPES = {"eeg", "seeg", "ecog", "dbs"}
 
 

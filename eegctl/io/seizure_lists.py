@@ -33,7 +33,7 @@ from eegctl.errors import InputError
 from .annotations import Seizure
 from .edf import _CONTROL
 
-__all__ = ["MAX_LIST_BYTES", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
+__all__ = ["MAX_LIST_BYTES", "read_annotation_text", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
 
 logger = logging.getLogger("eegctl")
 
@@ -45,12 +45,13 @@ _SIENA_FIELD = re.compile(r"^\s*(file\s*name|registration\s+start\s+time|registr
 _PATIENT = re.compile(r"^(PN\d+)", re.I)
 
 
-def _read_text(path: Path, what: str) -> str:
+def read_annotation_text(path: Path, what: str, limit: int = MAX_LIST_BYTES) -> str:
+    """The text of an annotation file: a regular file of at most ``limit`` bytes, without NULs."""
     if not path.is_file():
         raise InputError(f"{what} {os.fspath(path)!r} is not a regular file.")
     size = path.stat().st_size
-    if size > MAX_LIST_BYTES:
-        raise InputError(f"{path.name}: {size} bytes is more than a {what} holds ({MAX_LIST_BYTES} at most).")
+    if size > limit:
+        raise InputError(f"{path.name}: {size} bytes is more than a {what} holds ({limit} at most).")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -93,7 +94,7 @@ def parse_siena_list(path: str | os.PathLike) -> list[SienaEntry]:
         clock time; a seizure ending before it starts.
     """
     path = Path(path)
-    text = _read_text(path, "Siena seizure list")
+    text = read_annotation_text(path, "Siena seizure list")
     out: list[SienaEntry] = []
     block: dict[str, tuple[str, int]] = {}
 
@@ -231,7 +232,7 @@ def read_tuh_seizures(recording: str | os.PathLike) -> list[Seizure] | None:
             break
     else:
         return None
-    text = _read_text(path, "TUH annotation file")
+    text = read_annotation_text(path, "TUH annotation file")
     src = f"TUH {path.name}"
     rows: list[tuple[float, float, str, float | None, str | None, int]] = []
     header_seen = False

@@ -236,3 +236,12 @@ def test_gdf_mixed_rates_and_truncation_are_refused(tmp_path):
     cut.write_bytes(path.read_bytes()[: 256 * 4 + 1000])
     with pytest.raises(InputError, match="truncated|could not read"):
         read_info(cut)
+
+
+def test_brainvision_header_comment_is_an_identifier(chb01_excerpt, tmp_path):
+    from eegctl.io import describe_recording
+
+    vhdr = fh.convert(chb01_excerpt, tmp_path, "brainvision")
+    vhdr.write_text(vhdr.read_text().replace("[Comment]\n", "[Comment]\nPatient: Jane Roe, born 1970-01-01\n"))
+    assert "Jane Roe" not in repr(describe_recording(vhdr))
+    assert "Jane Roe" in describe_recording(vhdr, show_identifiers=True)["identifiers"]["header_comment"]

@@ -13,13 +13,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
-
 from eegctl.errors import InputError
 
 from .annotations import Seizure
 from .edf import _CONTROL
-from .seizure_lists import read_annotation_text
+from .seizure_lists import annotation_number, read_annotation_text
 
 __all__ = ["find_bids_root", "participant_identifiers", "read_events_seizures", "events_path", "EVENTS_SOURCE"]
 
@@ -84,15 +82,7 @@ def events_path(recording: str | os.PathLike) -> Path | None:
 
 
 def _number(text: str, what: str, path: Path, lineno: int) -> float | None:
-    if text in ("", "n/a"):
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(f"{path.name} row {lineno}: {what} {text[:30]!r} is not a number of seconds.") from None
-    if not np.isfinite(value):
-        raise InputError(f"{path.name} row {lineno}: {what} {text[:30]!r} is not finite.")
-    return value
+    return None if text in ("", "n/a") else annotation_number(text, path, f"row {lineno}", what)
 
 
 def read_events_seizures(recording: str | os.PathLike) -> list[Seizure] | None:

@@ -33,7 +33,7 @@ from eegctl.errors import InputError
 from .annotations import Seizure
 from .edf import _CONTROL
 
-__all__ = ["MAX_LIST_BYTES", "read_annotation_text", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
+__all__ = ["MAX_LIST_BYTES", "read_annotation_text", "annotation_number", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
 
 logger = logging.getLogger("eegctl")
 
@@ -201,13 +201,14 @@ def siena_seizures(recording: str | os.PathLike, list_path: str | os.PathLike,
     return out
 
 
-def _tuh_number(text: str, path: Path, lineno: int, what: str) -> float:
+def annotation_number(text: str, path: Path, where: str, what: str) -> float:
+    """A finite number from an annotation file (``where``: "line 3", "row 2")."""
     try:
         value = float(text)
     except ValueError:
-        raise InputError(f"{path.name} line {lineno}: {what} {text.strip()[:30]!r} is not a number.") from None
+        raise InputError(f"{path.name} {where}: {what} {text.strip()[:30]!r} is not a number.") from None
     if not np.isfinite(value):
-        raise InputError(f"{path.name} line {lineno}: {what} {text.strip()[:30]!r} is not finite.")
+        raise InputError(f"{path.name} {where}: {what} {text.strip()[:30]!r} is not finite.")
     return value
 
 
@@ -254,11 +255,11 @@ def read_tuh_seizures(recording: str | os.PathLike) -> list[Seizure] | None:
             if len(parts) not in (3, 4):
                 raise InputError(f"{path.name} line {lineno}: expected 'start stop label confidence'; got {line[:60]!r}.")
             channel, (start_t, stop_t, label), conf = None, parts[:3], (parts[3] if len(parts) == 4 else None)
-        start = _tuh_number(start_t, path, lineno, "start time")
-        stop = _tuh_number(stop_t, path, lineno, "stop time")
+        start = annotation_number(start_t, path, f"line {lineno}", "start time")
+        stop = annotation_number(stop_t, path, f"line {lineno}", "stop time")
         if start < 0 or stop < start:
             raise InputError(f"{path.name} line {lineno}: the interval [{start:g}, {stop:g}] s is not a valid span.")
-        confidence = _tuh_number(conf, path, lineno, "confidence") if conf not in (None, "") else None
+        confidence = annotation_number(conf, path, f"line {lineno}", "confidence") if conf else None
         rows.append((start, stop, label, confidence, channel, lineno))
     merged: dict[tuple[float, float, str], Seizure] = {}
     for start, stop, label, confidence, channel, _ in rows:

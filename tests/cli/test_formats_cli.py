@@ -30,3 +30,11 @@ def test_mixed_rates_one_error_line(tmp_path, run_cli):
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and "different rates" in lines[0]
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.json"))
+
+
+def test_control_on_eeglab(chb01_excerpt, tmp_path, run_cli):
+    path = fh.convert(chb01_excerpt, tmp_path, "eeglab")
+    code, out, err = run_cli("control", path, "--channel", "FP1-F7", "--onset", "20", "--out", tmp_path / "out")
+    assert code == 0, err
+    result = json.loads(next((tmp_path / "out").rglob("result.json")).read_text())
+    assert result["input"]["format"] == "EEGLAB"

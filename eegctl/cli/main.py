@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import sys
 
-from eegctl.cli import batch, control, demo, identify, info, report, sample, validate
+from eegctl.cli import batch, control, demo, fetch, identify, info, report, sample, validate
 from eegctl.cli.app import app, err_console, fail
 from eegctl.errors import EegctlError
 
 __all__ = ["app", "main"]
 
-for _module in (info, sample, identify, validate, control, report, batch, demo):
+for _module in (info, sample, identify, validate, control, report, batch, fetch, demo):
     _module.register(app)
 
 

@@ -15,10 +15,9 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from eegctl.errors import InputError
+from eegctl.io.formats import find_recordings, is_recording_name
 
-__all__ = ["EDF_SUFFIXES", "is_url", "expand_inputs", "local_copy"]
-
-EDF_SUFFIXES = (".edf", ".edf+", ".bdf")
+__all__ = ["is_url", "expand_inputs", "local_copy"]
 
 
 def is_url(s: str) -> bool:
@@ -27,7 +26,11 @@ def is_url(s: str) -> bool:
 
 
 def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
-    """Recordings named by paths, folders (searched recursively for ``*.edf``) and glob patterns.
+    """Recordings named by paths, folders and glob patterns.
+
+    A folder is searched recursively for every format eegctl reads (``*.edf``, ``*.bdf``,
+    ``*.vhdr``, ...; :func:`eegctl.io.formats.find_recordings`); a BIDS root gives its EEG
+    recordings, without ``sourcedata/`` and ``derivatives/``.
 
     Returns the recordings in order, each once.
 
@@ -45,11 +48,11 @@ def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
             fs, root = fsspec.core.url_to_fs(s)
             proto = s.split("://", 1)[0]
             hits = fs.glob(root) if glob.has_magic(root) else [root]
-            matched = [f"{proto}://{h}" for h in sorted(hits) if h.lower().endswith(EDF_SUFFIXES)]
+            matched = [f"{proto}://{h}" for h in sorted(hits) if is_recording_name(h)]
         elif glob.has_magic(s):
             matched = [str(Path(p).resolve()) for p in sorted(glob.glob(s, recursive=True)) if Path(p).is_file()]
         elif Path(s).is_dir():
-            matched = [str(p.resolve()) for p in sorted(Path(s).rglob("*")) if p.suffix.lower() in EDF_SUFFIXES and p.is_file()]
+            matched = find_recordings(s)
         elif Path(s).exists():
             matched = [str(Path(s).resolve())]
         else:

@@ -7,7 +7,8 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES"]
+__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+           "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
 """Kramers-Moyal estimators: ``corrected`` (dt- and block-average-aware, the default) and
@@ -16,6 +17,9 @@ ESTIMATORS = ("corrected", "paper")
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``
 (the exact coming noise: the paper's idealization, simulation only)."""
+
+VALIDATION_NOISE_MODES = (*NOISE_MODES, "both")
+"""Noise modes of ``eegctl validate``: each mode alone, or both side by side (the default)."""
 
 NORMALIZATIONS = ("minmax", "zscore", "none")
 """Per-channel normalizations of the analysis window (``minmax``: to [-0.5, 0.5])."""

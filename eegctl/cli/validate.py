@@ -11,7 +11,7 @@ from rich.table import Table
 
 from eegctl.cli.app import console
 from eegctl.cli.common import choices, command_line, progress_bar
-from eegctl.options import NOISE_MODES, VALIDATION_CASES
+from eegctl.options import VALIDATION_CASES, VALIDATION_NOISE_MODES
 
 if TYPE_CHECKING:  # members are built at run time (see eegctl.cli.common.choices)
     from eegctl.pipeline.validate import ValidateRun
@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # members are built at run time (see eegctl.cli.common.choice
     ValidateNoiseMode: TypeAlias = StrEnum
 else:
     Case = choices("Case", VALIDATION_CASES)
-    ValidateNoiseMode = choices("ValidateNoiseMode", (*NOISE_MODES, "both"))
+    ValidateNoiseMode = choices("ValidateNoiseMode", VALIDATION_NOISE_MODES)
 
 
 def _fmt(v: float | None, spec: str = ".4g") -> str:

@@ -1,12 +1,12 @@
 # The public names of eegctl.control and where each lives. __init__.py loads them lazily
 # (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
-from .closed_loop import ControlResult, run_closed_loop
+from .closed_loop import ClosedLoopRun, run_closed_loop
 from .inverse import NOISE_MODES, InverseController, check_gain
 from .phases import MIN_STEPS, PhaseC, PhasePlan, plan_phases, run_phase_c
 from .training import PERTURBATION_LAWS, NGRCTraining, TrainedNGRC, perturbation, train_ngrc
 
 __all__ = [
-    "MIN_STEPS", "NGRCTraining", "NOISE_MODES", "PERTURBATION_LAWS", "ControlResult", "InverseController",
+    "MIN_STEPS", "NGRCTraining", "NOISE_MODES", "PERTURBATION_LAWS", "ClosedLoopRun", "InverseController",
     "PhaseC", "PhasePlan", "TrainedNGRC", "check_gain", "perturbation", "plan_phases", "run_closed_loop",
     "run_phase_c", "train_ngrc",
 ]

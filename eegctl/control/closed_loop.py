@@ -17,11 +17,11 @@ from eegctl.errors import InputError
 
 from .inverse import InverseController
 
-__all__ = ["ControlResult", "run_closed_loop"]
+__all__ = ["ClosedLoopRun", "run_closed_loop"]
 
 
 @dataclass(frozen=True)
-class ControlResult:
+class ClosedLoopRun:
     """Outcome of one closed-loop run over ``n_paths`` paths.
 
     Time index 0 is the control start t0; the controller acts on steps 0 .. n_steps-1.
@@ -82,7 +82,7 @@ def run_closed_loop(
     *,
     bound: float = 1e3,
     progress: Callable[[int, int], None] | None = None,
-) -> ControlResult:
+) -> ClosedLoopRun:
     """Run the controlled plant from ``x_start`` for ``len(dw)`` steps.
 
     Parameters
@@ -106,7 +106,7 @@ def run_closed_loop(
 
     Returns
     -------
-    ControlResult
+    ClosedLoopRun
     """
     x = np.array(x_start, dtype=float, ndmin=2)
     xp = np.array(x_prev, dtype=float, ndmin=2)
@@ -204,7 +204,7 @@ def run_closed_loop(
                 progress(i + 1, n_steps)
     if progress is not None:
         progress(n_steps, n_steps)
-    return ControlResult(
+    return ClosedLoopRun(
         x=xs,
         u=us,
         e=xs - xd,

@@ -20,7 +20,7 @@ from eegctl.errors import InputError
 from eegctl.model import NGRC
 from eegctl.simulate import PolynomialSDE, SDEPaths, euler_maruyama
 
-from .closed_loop import ControlResult, run_closed_loop
+from .closed_loop import ClosedLoopRun, run_closed_loop
 from .inverse import InverseController
 
 __all__ = ["MIN_STEPS", "PhaseC", "PhasePlan", "PhaseSettings", "plan_phases", "run_phase_c"]
@@ -133,7 +133,7 @@ class PhaseC:
 
     Attributes
     ----------
-    controlled : eegctl.control.ControlResult
+    controlled : eegctl.control.ClosedLoopRun
         The closed-loop run (one path).
     uncontrolled : SDEPaths
         The same plant from the same start with the same Wiener increments, no control.
@@ -141,7 +141,7 @@ class PhaseC:
         The desired states (from the resting block).
     """
 
-    controlled: ControlResult
+    controlled: ClosedLoopRun
     uncontrolled: SDEPaths
     x_des: np.ndarray
 

@@ -31,7 +31,7 @@ from eegctl.errors import ModelError
 from eegctl.model import NGRC
 from eegctl.simulate import SDEPaths, VanDerPol, euler_maruyama
 
-from .closed_loop import ControlResult, run_closed_loop
+from .closed_loop import ClosedLoopRun, run_closed_loop
 from .inverse import InverseController
 from .training import perturbation
 from .vdp_config import SystemSection, VdPConfig
@@ -79,7 +79,7 @@ class VdPRuns:
         Per model and used seed, the one-step prediction errors on the test samples.
     ridge_alphas : dict of str -> ndarray, shape (P,)
         Per model, the ridge alpha chosen for each used seed.
-    runs : dict of (model, mode) -> ControlResult
+    runs : dict of (model, mode) -> ClosedLoopRun
         The closed-loop runs (NG-RC has no noise feature: causal only).
     """
 
@@ -100,7 +100,7 @@ class VdPRuns:
     x_des: np.ndarray
     one_step_errors: dict[str, list[np.ndarray]]
     ridge_alphas: dict[str, np.ndarray]
-    runs: dict[tuple[str, str], ControlResult]
+    runs: dict[tuple[str, str], ClosedLoopRun]
 
 
 def desired_trajectory(system: VanDerPol, x_start: np.ndarray, cfg: VdPConfig) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eegctl.control import ControlResult as ClosedLoop
+from eegctl.control import ClosedLoopRun as ClosedLoop
 from eegctl.errors import ModelError
 from eegctl.simulate import PolynomialSDE, SDEPaths
 
@@ -119,7 +119,7 @@ def control_metrics(
 
     Parameters
     ----------
-    controlled : eegctl.control.ControlResult
+    controlled : eegctl.control.ClosedLoopRun
         The closed-loop run (one path, one dimension).
     uncontrolled : SDEPaths
         The same plant from the same start with the same Wiener increments, no control.

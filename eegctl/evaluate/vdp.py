@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eegctl.control.closed_loop import ControlResult
+from eegctl.control.closed_loop import ClosedLoopRun
 from eegctl.control.vdp import VdPRuns
 
 from .metrics import causal_floor, causal_floor_additive, rmse
@@ -160,7 +160,7 @@ def causal_floor_window(gain: float, e0: np.ndarray, floor_sq: np.ndarray, n_ste
 
 
 def mode_stats(
-    res: ControlResult, one_step: np.ndarray, alphas: np.ndarray, floor_total: np.ndarray | None, used: np.ndarray
+    res: ClosedLoopRun, one_step: np.ndarray, alphas: np.ndarray, floor_total: np.ndarray | None, used: np.ndarray
 ) -> ModeStats:
     """Statistics over seeds of one closed-loop run (diverged seeds excluded and counted).
 

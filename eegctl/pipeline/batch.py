@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
-from eegctl import __version__
+from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError, ModelError, check_option
 from eegctl.io import read_info
 from eegctl.io.atomic import atomic_open

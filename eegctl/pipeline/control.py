@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eegctl import __version__
+from eegctl._version import __version__
 from eegctl.control import plan_phases, run_phase_c, train_ngrc
 from eegctl.errors import InputError, ModelError, suggest
 from eegctl.evaluate import ControlMetrics, clipped_fraction, control_metrics

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from eegctl.io import RecordingInfo, read_info
 from eegctl.io.sample import SAMPLE_EDF_NAME, write_sample_recording
+from eegctl.options import NOISE_MODES
 from eegctl.results.control import ControlResult
 from eegctl.results.identify import IdentifyResult
 
@@ -66,7 +67,7 @@ def run_demo(
     say("identifying every EEG channel")
     ident = run_identify(info, config=cfg, out=out, command_line=command_line)
     control: dict[str, RunOutput[ControlResult]] = {}
-    for mode in ("causal", "oracle"):
+    for mode in NOISE_MODES:
         say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
         mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
         control[mode] = run_control(info, DEMO_CHANNEL, config=mcfg, model=ident.result_path, out=out,

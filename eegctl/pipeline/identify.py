@@ -17,7 +17,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
-from eegctl import __version__
+from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
@@ -94,7 +94,7 @@ def _channel_arrays(fit: ChannelIdentification) -> dict[str, np.ndarray]:
 def _skip_reason(name: str, prep: Prepared, selected: list[str]) -> str | None:
     ch = next(c for c in prep.info.channels if c.name == name)
     if ch.duplicate_of and ch.duplicate_of in selected:
-        return f"duplicate of {ch.duplicate_of} (same header label, identical data)"
+        return f"duplicate of {ch.duplicate_of} (identical data)"
     if prep.nonfinite[name]:
         return f"{prep.nonfinite[name]} non-finite samples (NaN/inf) in the window"
     if prep.flat[name]:

@@ -10,12 +10,12 @@ from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-from eegctl import __version__
+from eegctl._version import __version__
 from eegctl.results.base import Provenance
 
 __all__ = ["file_sha256", "versions", "provenance"]
 
-_PACKAGES = ("numpy", "scipy", "scikit-learn", "mne", "pandas", "matplotlib", "seaborn", "edfio", "wfdb")
+_PACKAGES = ("numpy", "scipy", "scikit-learn", "mne", "pandas", "matplotlib", "seaborn", "edfio", "mne-bids", "jinja2")
 
 
 def file_sha256(path: str | os.PathLike, chunk: int = 1 << 20) -> str:

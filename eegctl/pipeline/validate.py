@@ -23,6 +23,7 @@ import numpy as np
 from eegctl.control.vdp import run_vdp_setting
 from eegctl.control.vdp_config import SystemSection, VdPConfig
 from eegctl.evaluate.vdp import score_setting
+from eegctl.options import VALIDATION_NOISE_MODES
 from eegctl.results.validate import (
     CaseResult,
     SettingResult,
@@ -125,7 +126,7 @@ def _write_result(
     progress: Callable[[int, int], None] | None,
     command_line: Sequence[str] | str | None,
 ) -> ValidateRun:
-    import eegctl
+    from eegctl._version import __version__
     from eegctl.io.paths import output_dir
     from eegctl.results.base import SCHEMA_VERSION, save
 
@@ -144,7 +145,7 @@ def _write_result(
     cmd = command_line if command_line is None or isinstance(command_line, str) else [str(c) for c in command_line]
     result = ValidateResult(
         schema_version=SCHEMA_VERSION,
-        eegctl_version=eegctl.__version__,
+        eegctl_version=__version__,
         config={"cases": {n: config_to_dict(c) for n, c in configs.items()}, "execution": config_to_dict(execution)},
         provenance=provenance(cmd, seeds),
         cases={n: CaseResult(settings=settings[n], base_seed=c.seed, paper=PAPER.get(n)) for n, c in configs.items()},
@@ -203,7 +204,7 @@ def run_validate(
     """
     from eegctl.errors import ConfigError, check_option
 
-    check_option("noise_mode", noise_mode, ("oracle", "causal", "both"))
+    check_option("noise_mode", noise_mode, VALIDATION_NOISE_MODES)
     modes = None if noise_mode == "both" else (typing.cast(Literal["oracle", "causal"], noise_mode),)
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds!r}.")

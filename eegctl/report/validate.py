@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from eegctl.evaluate.vdp import ModeStats
+from eegctl.options import NOISE_MODES
 from eegctl.report.html import Report
 from eegctl.report.style import PALETTE, figure
 from eegctl.results.validate import SettingParams, SettingResult, ValidateResult
@@ -277,7 +278,7 @@ def render_validate(
             _phase(csec, arr, case, dt)
             _perturbation(csec, arr, case, dt)
             _onestep(csec, arr, case)
-            for mode in ("causal", "oracle"):
+            for mode in NOISE_MODES:
                 _control(csec, arr, case, dt, p, mode)
             _divergence(csec, arr, case, dt)
         if len(entries) > 1:

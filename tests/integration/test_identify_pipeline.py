@@ -23,7 +23,7 @@ def test_identify_sample_result_schema(sample_edf, tmp_path):
     assert load(run.result_path) == res  # what was saved is what was returned
     assert len(res.input.sha256) == 64 and res.input.path == str(sample_edf) and res.input.n_channels == 23
     assert res.config["seed"] == 0 and res.config["identify"]["estimator"] == "corrected"
-    assert res.skipped == {"T8-P8-1": "duplicate of T8-P8-0 (same header label, identical data)"}
+    assert res.skipped == {"T8-P8-1": "duplicate of T8-P8-0 (identical data)"}
     assert res.recording.channels == ("FP1-F7", "T8-P8-0", "T8-P8-1")
     ch = res.channels["FP1-F7"]
     assert isinstance(ch, ChannelFit) and ch.index == 0 and res.channels["T8-P8-0"].index == 1

@@ -103,7 +103,7 @@ def test_batch_bids_root_with_regimes(bids_root, tmp_path, run_cli):
     code, stdout, err = run_cli("batch", bids_root, "--regimes", "-c", "T5", "-c", "Cz", "--workers", "1",
                                 "--out", out, "--no-report")
     assert code == 0, err
-    from eegctl.pipeline.batch import read_batch_results
+    from eegctl.pipeline.batch_rows import read_batch_results
 
     rows = read_batch_results(out)
     assert set(rows["recording_name"]) == {"sub-01_task-rest_eeg.edf"}

@@ -8,6 +8,7 @@ import pytest
 
 from eegctl.errors import InputError
 from eegctl.io import read_info, read_recording
+from eegctl.results.identify import IdentifyResult
 from tests import format_helpers as fh
 
 # float32 formats (BrainVision, EEGLAB) store the samples with 24 significant bits; the
@@ -33,17 +34,17 @@ def _identify(path, tmp_path):
     return run_identify(path, out=tmp_path / "out", report=False, save_arrays=False).result
 
 
-def _compare(base: dict, other: dict, rtol: float) -> float:
+def _compare(base: IdentifyResult, other: IdentifyResult, rtol: float) -> float:
     """Same channels, verdicts and selected terms; returns the worst relative coefficient change."""
-    assert list(other["channels"]) == list(base["channels"])
-    assert len(base["channels"]) == 22
-    assert list(other["skipped"]) == list(base["skipped"]) == ["T8-P8-1"]
+    assert list(other.channels) == list(base.channels)
+    assert len(base.channels) == 22
+    assert list(other.skipped) == list(base.skipped) == ["T8-P8-1"]
     worst = 0.0
-    for name, ref in base["channels"].items():
-        got = other["channels"][name]
-        assert got["diagnostics"]["verdict"] == ref["diagnostics"]["verdict"], name
+    for name, ref in base.channels.items():
+        got = other.channels[name]
+        assert got.diagnostics.verdict == ref.diagnostics.verdict, name
         for part in ("drift", "diffusion"):
-            a, b = np.asarray(ref[part]["coef"]), np.asarray(got[part]["coef"])
+            a, b = np.asarray(getattr(ref, part).coef), np.asarray(getattr(got, part).coef)
             np.testing.assert_array_equal(a != 0, b != 0, err_msg=f"{name} {part}: selected terms differ")
             scale = max(float(np.max(np.abs(a))), 1e-300)
             worst = max(worst, float(np.max(np.abs(a - b))) / scale)

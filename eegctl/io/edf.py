@@ -1,4 +1,5 @@
-"""Reading EDF/EDF+ and BDF/BDF+ recordings (MNE is imported here and in :mod:`eegctl.io.formats`).
+"""Reading EDF/EDF+ and BDF/BDF+ recordings (MNE is imported here and in :mod:`eegctl.io.formats`,
+only when samples are read: the header and annotations come from :mod:`eegctl.io.edf_fast`).
 
 Above this module every array is samples-first, ``(n_times, n_channels)``, in microvolts.
 
@@ -10,7 +11,7 @@ CHB-MIT quirks handled here:
 - dummy channels labelled ``-`` (or empty) are dropped.
 - non-EEG channels (ECG, VNS, EMG, ...) are exposed but left out of the default channel set.
 
-The header is validated before MNE touches the file, so a truncated file or one whose header
+The header is validated before MNE (or eegctl's reader) touches the file, so a truncated file or one whose header
 declares more data than it holds is rejected before any large allocation.
 """
 
@@ -126,10 +127,11 @@ class RecordingInfo:
     identifiers : dict
         Header fields that may identify a person (patient, recording, subject info, BIDS
         participant age and sex). Never shown by default.
-    reader : mne.io.BaseRaw or None
-        The MNE reader opened for the header (no samples loaded), or the in-memory recording
-        given instead of a path: :func:`read_recording` reads from it instead of opening the
-        file again (not compared).
+    reader : mne.io.BaseRaw, eegctl.io.edf_fast.EDFReader or None
+        The reader opened for the header (no samples loaded): for an EDF/BDF eegctl's own,
+        which opens MNE once when samples are first read; for other formats MNE's; or the
+        in-memory recording given instead of a path. :func:`read_recording` reads from it
+        instead of opening the file again (not compared).
     """
 
     path: Path
@@ -331,14 +333,17 @@ def _read_raw(path: Path, bdf: bool = False):
             raise InputError(f"{path.name}: MNE could not read this {kind} ({exc}); re-export the recording.") from None
 
 
-def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
+def _info_from_raw(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
+    """The RecordingInfo of an EDF/BDF from its header and a reader: an MNE raw, or an
+    :class:`eegctl.io.edf_fast.EDFReader` (names, rate, length, start and annotations as MNE's)."""
+    names = list(raw.ch_names)
     labels = [lab for lab in header.labels if lab not in ANNOTATION_LABELS]
-    if len(labels) != len(raw.ch_names):  # cannot map header labels to MNE names
-        labels = list(raw.ch_names)
+    if len(labels) != len(names):  # cannot map header labels to MNE names
+        labels = names
     channels: list[ChannelInfo] = []
     dropped: list[str] = []
     first_by_label: dict[str, str] = {}
-    for name, label in zip(raw.ch_names, labels, strict=True):
+    for name, label in zip(names, labels, strict=True):
         if _DUMMY.match(label):
             dropped.append(label)
             continue
@@ -349,13 +354,14 @@ def _info_from_raw(path: Path, header: EDFHeader, raw) -> RecordingInfo:
         channels.append(ChannelInfo(name=name, label=label, kind=kind, duplicate_of=dup))
     if not channels:
         raise InputError(f"{path.name}: the recording has no usable channels (only dummy channels).")
-    meas = raw.info["meas_date"]
-    annotations = tuple(
-        (float(a["onset"]), float(a["duration"]), str(a["description"])) for a in raw.annotations
-    )
+    if hasattr(raw, "info"):  # MNE
+        sfreq, meas = float(raw.info["sfreq"]), raw.info["meas_date"]
+        annotations = tuple((float(a["onset"]), float(a["duration"]), str(a["description"])) for a in raw.annotations)
+    else:
+        sfreq, meas, annotations = raw.sfreq, raw.meas_date, raw.annotations
     return RecordingInfo(
         path=path,
-        sfreq=float(raw.info["sfreq"]),
+        sfreq=sfreq,
         n_times=int(raw.n_times),
         channels=tuple(channels),
         dropped=tuple(dropped),
@@ -437,10 +443,8 @@ def read_recording(
     """
     from .formats import open_recording, reopen
 
-    if isinstance(path, RecordingInfo):
-        info, raw = path, reopen(path)
-    else:
-        info, raw = open_recording(path)
+    info = path if isinstance(path, RecordingInfo) else open_recording(path)[0]
+    raw = reopen(info)
     names = resolve_channels(info, channels, include_non_eeg=include_non_eeg)
     start = 0 if tmin is None else int(round(tmin * info.sfreq))
     stop = info.n_times if tmax is None else int(round(tmax * info.sfreq))

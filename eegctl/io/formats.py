@@ -7,7 +7,9 @@ then says what is wrong):
 suffix                    format       checks before or after MNE opens it
 ========================  ===========  ==========================================================
 ``.edf`` (and others)     EDF / EDF+   eegctl's header validation (:func:`~eegctl.io.edf.read_edf_header`:
-                                       fields, ranges, size declared vs held); record onsets
+                                       fields, ranges, size declared vs held); record onsets;
+                                       opened without MNE (:mod:`~eegctl.io.edf_fast`) until
+                                       samples are read
 ``.bdf``                  BDF / BDF+   the same, with 24-bit samples
 ``.gdf``                  GDF          ``GDF`` magic; size declared by the header vs held
 ``.vhdr``                 BrainVision  text header of bounded size; data file holds whole samples
@@ -53,6 +55,7 @@ from .edf import (
     _read_raw,
     read_edf_header,
 )
+from .edf_fast import EDFReader, NeedsMNE, mne_view
 
 __all__ = [
     "FORMATS", "RECORDING_SUFFIXES", "format_of", "is_recording_name", "find_recordings", "open_recording", "reopen",
@@ -127,7 +130,10 @@ def _is_base_raw(obj: Any) -> bool:
 
 
 def open_recording(source: str | os.PathLike | Any) -> tuple[RecordingInfo, Any]:
-    """Validate and open a recording: ``(RecordingInfo, mne raw)`` (samples not loaded).
+    """Validate and open a recording: ``(RecordingInfo, reader)`` (samples not loaded).
+
+    The reader is MNE's, except for an EDF/BDF: eegctl's :class:`~eegctl.io.edf_fast.EDFReader`
+    (MNE is not imported until :func:`reopen` asks for the samples).
 
     Parameters
     ----------
@@ -151,7 +157,10 @@ def open_recording(source: str | os.PathLike | Any) -> tuple[RecordingInfo, Any]
         header = read_edf_header(path)
         check_edf_rates(path, header)
         check_edf_continuity(path, header)
-        raw = _read_raw(path, bdf=header.is_bdf)
+        try:
+            raw = EDFReader(path, header)
+        except NeedsMNE:  # outside what eegctl rebuilds: MNE decides
+            raw = _read_raw(path, bdf=header.is_bdf)
         info = _info_from_raw(path, header, raw)
     else:
         _regular_file(path)
@@ -164,9 +173,9 @@ def open_recording(source: str | os.PathLike | Any) -> tuple[RecordingInfo, Any]
 
 def reopen(info: RecordingInfo) -> Any:
     """The MNE raw of a recording already validated by :func:`open_recording` (the reader it
-    kept, else the file opened again)."""
+    kept, opened by MNE on first use, else the file opened again)."""
     if info.reader is not None:
-        return info.reader
+        return mne_view(info.reader)
     fmt = format_of(info.path)
     if fmt in ("EDF", "BDF"):
         return _read_raw(info.path, bdf=info.file_format.startswith("BDF"))

@@ -47,11 +47,11 @@ def test_command_help_loads_no_heavy_library(command):
     assert _loaded_after(f"from eegctl.cli.main import main; main([{command!r}, '--help'])") == []
 
 
-def test_info_loads_only_what_reading_a_header_needs():
-    """``eegctl info`` needs the EDF reader (MNE, which brings scipy), nothing of the science."""
+def test_info_of_an_edf_loads_no_heavy_library():
+    """``eegctl info`` on an EDF reads its header with eegctl's own reader: no MNE, no scipy."""
     sample = Path(__file__).resolve().parents[2] / "data" / "chb00_01.edf"
-    loaded = _loaded_after(f"from eegctl.cli.main import main; main(['info', {str(sample)!r}])")
-    assert set(loaded) <= {"mne", "scipy"}, loaded
+    code = f"from eegctl.cli.main import main; assert main(['info', {str(sample)!r}]) == 0"
+    assert _loaded_after(code) == []
 
 
 def test_the_check_sees_a_heavy_import():

@@ -186,3 +186,27 @@ def test_reader_opens_mne_once_when_samples_are_read(tmp_path, monkeypatch):
     read_recording(info, ["FP1-F7"], tmax=2.0)
     read_recording(info, ["F7-T7"], tmin=2.0, tmax=4.0)
     assert calls == {"open": 1}
+
+
+def test_files_outside_the_rebuilt_rules_go_to_mne(tmp_path):
+    """Deferred files get MNE's answer: its error here (an impossible start time)."""
+    from eegctl.io import read_info
+
+    bad = _write(tmp_path, "late.edf", corpus.set_fixed(SMALL, "starttime", "25.61.61"))
+    with pytest.raises(NeedsMNE):
+        EDFReader(bad, read_edf_header(bad))
+    with pytest.raises(InputError, match="MNE could not read"):
+        read_info(bad)
+    auto = _edf(tmp_path / "auto.edf", ["FP1-F7", "auto"])
+    with pytest.raises(NeedsMNE):
+        EDFReader(auto, read_edf_header(auto))
+
+
+def test_other_formats_keep_the_mne_reader(tmp_path):
+    from eegctl.io import read_info
+
+    edf = _edf(tmp_path / "x.edf", ["FP1-F7", "F7-T7"])
+    fif = format_helpers.convert(edf, tmp_path, "fif")
+    info = read_info(fif)
+    assert info.file_format == "FIF" and hasattr(info.reader, "info")
+    assert read_info(info.reader).reader is info.reader  # an in-memory raw is its own reader

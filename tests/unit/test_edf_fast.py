@@ -210,3 +210,34 @@ def test_other_formats_keep_the_mne_reader(tmp_path):
     info = read_info(fif)
     assert info.file_format == "FIF" and hasattr(info.reader, "info")
     assert read_info(info.reader).reader is info.reader  # an in-memory raw is its own reader
+
+
+def _second_tal(path: Path, texts: dict[int, bytes]) -> Path:
+    """Add a second annotation signal to the EDF+ at ``path`` (``texts``: record -> its TALs)."""
+    buf = path.read_bytes()
+    ns = int(buf[252:256])
+    ann = [buf[256 + 16 * i: 256 + 16 * (i + 1)].strip() for i in range(ns)].index(b"EDF Annotations")
+    samples = [int(buf[256 + 216 * ns + 8 * i: 256 + 216 * ns + 8 * (i + 1)]) for i in range(ns)]
+    widths = (16, 80, 8, 8, 8, 8, 8, 80, 8, 32)
+    sig, pos = b"", 256
+    for k, w in enumerate(widths):  # each field: the old entries, then the annotation signal's
+        column = buf[pos: pos + w * ns]
+        sig += column + (b"32".ljust(8) if k == 8 else column[w * ann: w * (ann + 1)])  # 32 samples wide
+        pos += w * ns
+    head = buf[:184] + str(256 * (ns + 2)).encode().ljust(8) + buf[192:252] + str(ns + 1).encode().ljust(4)
+    rec, width = 2 * sum(samples), 64
+    body = b"".join(
+        buf[256 * (ns + 1) + k * rec: 256 * (ns + 1) + (k + 1) * rec] + texts.get(k, b"").ljust(width, b"\x00")
+        for k in range(int(buf[236:244]))
+    )
+    path.write_bytes(head + sig + body)
+    return path
+
+
+def test_two_annotation_signals_and_clipped_onsets(tmp_path):
+    path = format_helpers.edf_plus(tmp_path / "two.edf", seconds=30, annotations=((3.0, 1.0, "first"),))
+    texts = {0: b"-0.5\x151\x14clipped left\x14\x00-3\x151\x14dropped\x14\x00", 4: b"+29.5\x152\x14clipped right\x14\x00",
+             7: b"+3\x151\x14first\x14\x00+8.25\x14a\x14b\x14\x00"}
+    assert _compare(_second_tal(path, texts)) == "fast"
+    info = EDFReader(path, read_edf_header(path))
+    assert [t for _, _, t in info.annotations] == ["clipped left", "first", "first", "a", "b", "clipped right"]

@@ -122,6 +122,8 @@ class EDFReader:
         self.path = path
         self.is_bdf = header.is_bdf
         self._raw: Any = None
+        if path.suffix[1:].lower() != ("bdf" if self.is_bdf else "edf"):  # MNE's reader refuses it
+            raise NeedsMNE("a suffix MNE's reader does not take")
         with open(path, "rb") as fh:
             fixed = fh.read(256)
             sig = fh.read(256 * len(header.labels))

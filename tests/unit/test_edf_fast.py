@@ -197,6 +197,11 @@ def test_files_outside_the_rebuilt_rules_go_to_mne(tmp_path):
         EDFReader(bad, read_edf_header(bad))
     with pytest.raises(InputError, match="MNE could not read"):
         read_info(bad)
+    for name in ("rec.dat", "rec.bdf", "rec"):  # MNE reads an EDF only by the name .edf
+        other = _write(tmp_path, name, SMALL)
+        assert _compare(other) == "mne"
+        with pytest.raises(InputError, match="MNE could not read"):
+            read_info(other)
     auto = _edf(tmp_path / "auto.edf", ["FP1-F7", "auto"])
     with pytest.raises(NeedsMNE):
         EDFReader(auto, read_edf_header(auto))

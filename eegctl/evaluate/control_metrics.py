@@ -16,7 +16,15 @@ from eegctl.control import ClosedLoopRun as ClosedLoop
 from eegctl.errors import ModelError
 from eegctl.simulate import PolynomialSDE, SDEPaths
 
-from .metrics import amplitude_ratio, causal_floor, kde_overlap, rmse, wasserstein_1
+from .metrics import (
+    FLOOR_DEFINITION,
+    OLD_FLOOR_DEFINITION,
+    amplitude_ratio,
+    causal_floor,
+    kde_overlap,
+    rmse,
+    wasserstein_1,
+)
 
 __all__ = ["ControlMetrics", "ControlEvaluation", "clipped_fraction", "control_metrics"]
 
@@ -32,8 +40,10 @@ class ControlMetrics:
     rmse, uncontrolled_rmse : float
         RMSE to the desired trajectory over X_{t0+1}.. of the controlled and uncontrolled runs.
     causal_floor : float or None
-        The least RMSE a causal controller can reach (from the realized noise); None in oracle
+        The RMSE of the ideal causal controller (:func:`eegctl.evaluate.metrics.causal_floor`:
+        ``e*_(i+1) = k e*_i + eta_i`` from the realized initial error and noise); None in oracle
         mode, where it does not bound the error (``causal_floor_reference`` holds it).
+        ``floor_definition`` states it.
     rmse_over_floor : float or None
         ``rmse / causal_floor_reference`` (None when the floor is 0).
     amplitude_ratio : float or None
@@ -83,6 +93,7 @@ class ControlMetrics:
     uncontrolled_diverged_at: int | None
     gain: float
     trigger: float
+    floor_definition: str = OLD_FLOOR_DEFINITION
 
 
 @dataclass(frozen=True)
@@ -146,7 +157,7 @@ def control_metrics(
     if n < 2:
         raise ModelError(f"the controlled plant diverged at the first step of Phase C (|x| > {bound:g}); no metric "
                          "can be computed. Lower --gain, set --u-max, or use another model.")
-    floor = float(causal_floor(res.noise[: n - 1, 0, :], gain)["total"])
+    floor = float(causal_floor(res.e[0, 0], res.noise[: n - 1, 0, :], gain)["total"])
     ctl_rmse = float(rmse(e[:n, None])["total"])
     ov, bw = kde_overlap(x[1:n], x_des[1:n])
     ov_u, _ = kde_overlap(xu[1:nu], x_des[1:nu])
@@ -170,7 +181,7 @@ def control_metrics(
         n_steps=int(res.u.shape[0]), steps_evaluated=n - 1,
         diverged=d_at >= 0, diverged_at=d_at if d_at >= 0 else None,
         uncontrolled_diverged_at=du_at if du_at >= 0 else None,
-        gain=float(gain), trigger=float(trigger),
+        gain=float(gain), trigger=float(trigger), floor_definition=FLOOR_DEFINITION,
     )
     series = {"ctrl_x": x[:n], "ctrl_u": uu, "ctrl_e": e[:n], "ctrl_noise": res.noise[: n - 1, 0, 0],
               "unc_x": xu[:nu], "x_des": x_des}

@@ -12,6 +12,8 @@ from eegctl.errors import InputError
 
 __all__ = [
     "rmse",
+    "FLOOR_DEFINITION",
+    "OLD_FLOOR_DEFINITION",
     "causal_floor",
     "causal_floor_additive",
     "wasserstein_1",
@@ -47,7 +49,9 @@ def rmse(e: np.ndarray, *, start: int = 1) -> dict:
 
 
 def causal_floor_additive(sigma, dt: float, gain: float) -> np.ndarray:
-    """Causal floor per component for additive noise: ``sigma sqrt(dt) / sqrt(1 - k^2)``.
+    """Expected (stationary) causal floor per component for additive noise: ``sigma sqrt(dt) / sqrt(1 - k^2)``.
+
+    The expectation of :func:`causal_floor` far from the control start; not the realized floor.
 
     Parameters
     ----------
@@ -62,30 +66,60 @@ def causal_floor_additive(sigma, dt: float, gain: float) -> np.ndarray:
     return np.abs(sigma) * np.sqrt(dt) / np.sqrt(1.0 - float(gain) ** 2)
 
 
-def causal_floor(noise: np.ndarray, gain: float, *, axis_time: int = 0) -> dict:
-    """Causal floor from the realized per-step noise increments.
+FLOOR_DEFINITION = (
+    "causal floor = RMSE over X_t0+1..X_end of the ideal causal recursion e*_(i+1) = K e*_i + eta_i, "
+    "started from the realized initial error e*_0 = e_0, driven by the realized noise increments "
+    "eta_i = g(X_i) dW_i of each seed (exact for every gain k); expected floor = the stationary "
+    "sigma sqrt(dt) / sqrt(1 - k^2) per component"
+)
+"""How :func:`causal_floor` is defined, recorded in every result that reports a floor."""
 
-    A causal controller of the form u = W_u^{-1}[...] with K = k I cannot remove the noise of
-    the coming step, so the best error obeys ``e_{i+1} = k e_i + eta_i`` with
-    ``eta_i = g(X_i) dW_i``. The stationary floor per component is
-    ``sqrt(mean_i eta_i^2 / (1 - k^2))`` (for additive noise ``eta_i^2`` averages to
-    ``sigma^2 dt``, giving :func:`causal_floor_additive`).
+
+OLD_FLOOR_DEFINITION = (
+    "not recorded (eegctl <= 0.1): stationary floor, sigma sqrt(dt) / sqrt(1 - k^2) for additive noise "
+    "(expected), sqrt(mean eta^2 / (1 - k^2)) from the realized noise for multiplicative noise"
+)
+"""The floor definition of results written before it was recorded (schema 1, early schema 2)."""
+
+
+def causal_floor(e0: np.ndarray, noise: np.ndarray, gain) -> dict:
+    """Causal floor: the RMSE of the ideal causal controller from the realized noise.
+
+    A causal controller of the form ``u = W_u^{-1}[...]`` (:mod:`eegctl.control.inverse`) with
+    an exact model and the noise feature at its expectation (0) makes the tracking error obey
+    ``e_{i+1} = K e_i + eta_i`` with ``eta_i = g(X_i) dW_i``, the noise the plant applies. This
+    runs that recursion from the realized initial error ``e_0`` over the realized ``eta_i`` and
+    returns its RMSE over rows 1..N (as :func:`rmse`). It is exact for every gain (the
+    stationary ``sqrt(mean eta^2 / (1 - k^2))`` is exact only at k = 0) and equals the RMSE of
+    the controller itself when the model is exact.
 
     Parameters
     ----------
+    e0 : ndarray, shape (n_dim,) or (n_paths, n_dim)
+        Tracking error ``X_t0 - Xdes_t0`` at the control start.
     noise : ndarray, shape (n_steps, n_dim) or (n_steps, n_paths, n_dim)
-        Realized noise increments of the controlled steps.
-    gain : float
-        k of K = k I.
+        Realized noise increments of the controlled steps (state units).
+    gain : float or ndarray (n_dim, n_dim)
+        k of K = k I, or K.
 
     Returns
     -------
     dict
-        ``{"total": sqrt(mean over components of floor^2), "per_component": floor}``.
+        ``{"total": float or (n_paths,), "per_component": (n_dim,) or (n_paths, n_dim)}``
+        (:func:`rmse` of the ideal error).
     """
     noise = np.asarray(noise, dtype=float)
-    ms = np.mean(noise**2, axis=axis_time) / (1.0 - float(gain) ** 2)
-    return {"total": np.sqrt(np.mean(ms, axis=-1)), "per_component": np.sqrt(ms)}
+    e = np.array(e0, dtype=float)
+    if e.shape != noise.shape[1:]:
+        raise InputError(f"e0 must have shape {noise.shape[1:]} to match noise {noise.shape}, got {e.shape}.")
+    K = np.asarray(gain, dtype=float)
+    KT = K.T if K.ndim == 2 else None
+    ideal = np.empty((noise.shape[0] + 1, *e.shape))
+    ideal[0] = e
+    for i in range(noise.shape[0]):
+        e = (e @ KT if KT is not None else float(K) * e) + noise[i]
+        ideal[i + 1] = e
+    return rmse(ideal)
 
 
 def wasserstein_1(a: np.ndarray, b: np.ndarray) -> float:

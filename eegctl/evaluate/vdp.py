@@ -1,20 +1,26 @@
 """Scores of the Van der Pol validation runs of one setting (METHOD.md section 5).
 
 RMSE over X_{t0+1}..X_end per model and noise mode (statistics over seeds, diverged seeds
-excluded and counted), the causal floor (formula for additive noise, realized noise for
-multiplicative), its finite-window version, and the uncontrolled baseline.
+excluded and counted), the causal floor (the ideal causal recursion run on each seed's realized
+initial error and noise), its expected finite-window value, and the uncontrolled baseline.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from eegctl.control.closed_loop import ClosedLoopRun
 from eegctl.control.vdp import VdPRuns
 
-from .metrics import causal_floor, causal_floor_additive, rmse
+from .metrics import (
+    FLOOR_DEFINITION,
+    OLD_FLOOR_DEFINITION,
+    causal_floor,
+    causal_floor_additive,
+    rmse,
+)
 
 __all__ = [
     "MeanStd", "ComponentRMSE", "RidgeAlpha", "ModeStats", "XY", "SettingScores",
@@ -79,7 +85,9 @@ class ModeStats:
     noise_mode : str
         "oracle" or "causal".
     causal_floor : float or None
-        Causal floor of the total RMSE (causal mode only).
+        Causal floor of the total RMSE (causal mode only), mean over the non-diverged seeds;
+        ``causal_floor_per_seed`` each seed's (None: diverged; the field is None in oracle mode
+        and in results that predate it).
     """
 
     rmse: ComponentRMSE
@@ -94,6 +102,7 @@ class ModeStats:
     ridge_alpha: RidgeAlpha
     noise_mode: str
     causal_floor: float | None = None
+    causal_floor_per_seed: list[float | None] | None = None
 
 
 @dataclass(frozen=True)
@@ -103,10 +112,17 @@ class SettingScores:
     Attributes
     ----------
     causal_floor : float
-        Stationary causal floor of the total RMSE; ``causal_floor_per_component`` per state.
+        Causal floor of the total RMSE (:func:`eegctl.evaluate.metrics.causal_floor`: the RMSE
+        of the ideal causal recursion from each seed's realized initial error and noise), mean
+        over seeds; ``causal_floor_per_component`` per state. Results of eegctl <= 0.1 held the
+        stationary expected floor here instead (see ``causal_floor_definition``).
     causal_floor_window : float or None
-        The ideal causal controller's expected RMSE over this finite window from the realized
-        initial error (:func:`causal_floor_window`; None in results of eegctl <= 0.1 that lack it).
+        The expected floor: the ideal causal controller's expected RMSE over this finite window
+        from the realized initial error (:func:`causal_floor_window`; None in results of
+        eegctl <= 0.1 that lack it).
+    causal_floor_definition : str
+        How ``causal_floor`` was computed (:data:`eegctl.evaluate.metrics.FLOOR_DEFINITION`;
+        :data:`~eegctl.evaluate.metrics.OLD_FLOOR_DEFINITION` in results that predate the field).
     uncontrolled_rmse : float or None
         Mean RMSE of the uncontrolled baseline against the desired trajectory (finite seeds);
         ``uncontrolled_diverged`` the baseline seeds that diverged.
@@ -119,6 +135,7 @@ class SettingScores:
     uncontrolled_rmse: float | None
     uncontrolled_diverged: int
     models: dict[str, dict[str, ModeStats]]
+    causal_floor_definition: str = field(default=OLD_FLOOR_DEFINITION, kw_only=True)
 
 
 def _finite_mean(v: np.ndarray) -> float | None:
@@ -184,39 +201,42 @@ def mode_stats(
         ridge_alpha=RidgeAlpha(float(np.median(alphas)), [float(a) for a in alphas]),
         noise_mode=res.noise_mode,
         causal_floor=None if floor_total is None else (float(np.mean(floor_total[ok])) if ok.any() else None),
+        causal_floor_per_seed=None if floor_total is None else [
+            float(v) if o else None for v, o in zip(floor_total, ok, strict=True)],
     )
 
 
 def score_setting(runs: VdPRuns) -> SettingScores:
-    """Floors, baseline RMSE and per model/mode statistics of one setting's runs."""
-    k, system, P = runs.gain, runs.system, runs.used.size
-    if system.multiplicative:
-        ref = runs.runs.get(("sngrc", "causal")) or next(iter(runs.runs.values()))
-        fl = causal_floor(ref.noise, k)
-        floor_total_seeds = fl["total"]
-        floor = float(np.mean(floor_total_seeds))
-        floor_comp = np.mean(fl["per_component"], axis=0)
-        floor_sq = np.mean(fl["per_component"] ** 2, axis=0)
+    """Floors, baseline RMSE and per model/mode statistics of one setting's runs.
+
+    Each causal run's floor is :func:`~eegctl.evaluate.metrics.causal_floor` of its own seeds
+    (realized initial error and noise); the setting's floor is that of the S-NGRC causal run
+    (else the first run), mean over its non-diverged seeds.
+    """
+    k, system = runs.gain, runs.system
+    floors = {key: causal_floor(res.e[0], res.noise, k) for key, res in runs.runs.items()}
+    ref_key = ("sngrc", "causal") if ("sngrc", "causal") in runs.runs else next(iter(runs.runs))
+    ok = ~runs.runs[ref_key].diverged
+    ok = ok if ok.any() else np.ones_like(ok)
+    floor = float(np.mean(floors[ref_key]["total"][ok]))
+    floor_comp = np.mean(floors[ref_key]["per_component"][ok], axis=0)
+    if system.multiplicative:  # stationary mean square from the realized noise (no closed form)
+        floor_sq = np.mean(np.mean(runs.runs[ref_key].noise[:, ok] ** 2, axis=0), axis=0) / (1.0 - k**2)
     else:
-        floor_comp = causal_floor_additive(system.noise_scale(), runs.dt, k)
-        floor = float(np.sqrt(np.mean(floor_comp**2)))
-        floor_total_seeds = np.full(P, floor)
-        floor_sq = floor_comp**2
+        floor_sq = causal_floor_additive(system.noise_scale(), runs.dt, k) ** 2
     window = causal_floor_window(k, runs.x_start - runs.x_des[0], floor_sq, runs.end - runs.start)
 
     models: dict[str, dict[str, ModeStats]] = {name: {} for name in runs.one_step_errors}
     for (name, mode), res in runs.runs.items():
         one = np.array([np.sqrt(np.mean(e**2)) for e in runs.one_step_errors[name]])
-        if mode == "causal":
-            fts = causal_floor(res.noise, k)["total"] if system.multiplicative else floor_total_seeds
-        else:
-            fts = None
+        fts = floors[(name, mode)]["total"] if mode == "causal" else None
         models[name][mode] = mode_stats(res, one, runs.ridge_alphas[name], fts, runs.used)
     u_base = rmse(runs.baseline.x[runs.start : runs.end + 1, runs.used] - runs.x_des)["total"]
     return SettingScores(
         causal_floor=floor,
         causal_floor_per_component=XY(float(floor_comp[0]), float(floor_comp[1])),
         causal_floor_window=window,
+        causal_floor_definition=FLOOR_DEFINITION,
         uncontrolled_rmse=_finite_mean(u_base),
         uncontrolled_diverged=int(np.sum(~np.isfinite(u_base))),
         models=models,

@@ -27,6 +27,9 @@ __all__ = ["render_control"]
 
 Arrays = Mapping[str, np.ndarray]
 
+ON_FLOOR = 1.05
+"""Causal control within this factor of its floor "sits on the floor" (the report says so)."""
+
 _MODE_WORDS = {
     "causal": "causal: the controller does not know the noise of the coming step, as a real device would not",
     "oracle": "oracle: the controller is given the exact coming noise, an idealization possible only in simulation",
@@ -49,17 +52,27 @@ def _summary(rep: Report, res: ControlResult) -> None:
         bound = f"within the bound {c.u_max:g}"
     else:
         bound = f"at the bound {c.u_max:g} on {c.saturated} of {c.n_steps} steps"
+    lead = "In the idealized oracle mode (the controller is given the coming noise, possible only in simulation), " \
+        if mode == "oracle" else "In simulation, "
+    on_floor = mode == "causal" and c.rmse_over_floor is not None and c.rmse_over_floor <= ON_FLOOR
     paras = [
-        f"In simulation, control {change}; the control signal peaked at {c.max_abs_u:.2g}, {bound}. "
+        f"{lead}control {change}; the control signal peaked at {c.max_abs_u:.2g}, {bound}. "
         f"Amplitude is the standard deviation over {dur:.2f} s of control, compared with the same model left "
         "uncontrolled from the same seizure state with the same noise.",
         f"Noise mode {_MODE_WORDS[mode]}. The tracking error to the resting-state target was {c.rmse:.3g} "
-        f"(uncontrolled {c.uncontrolled_rmse:.3g}); the causal floor, the least error any controller of this "
-        f"kind can reach without knowing the coming noise, is {c.causal_floor_reference:.3g}"
-        + (f", so the controller reached {100 * c.rmse_over_floor:.0f} % of it." if mode == "causal" and c.rmse_over_floor else "."),
-        f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
-        f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.",
+        f"(uncontrolled {c.uncontrolled_rmse:.3g}); the causal floor, the error the ideal causal controller "
+        f"(exact model, same gain k = {c.gain:g}) reaches from the same start with the same noise, is "
+        f"{c.causal_floor_reference:.3g}"
+        + (f", so the controller reached {c.rmse_over_floor:.3f} times it." if mode == "causal" and c.rmse_over_floor else "."),
     ]
+    if on_floor and ratio is not None and ratio > 1:
+        paras.append(
+            f"Note: causal control sits on its floor, yet the controlled amplitude grew by {100 * (ratio - 1):.0f} % "
+            "against the uncontrolled model: tracking the target as closely as the unpredictable noise allows did "
+            "not make the seizure amplitude smaller here.")
+    paras.append(
+        f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
+        f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.")
     if c.diverged:
         paras.append(f"The controlled simulation diverged at step {c.diverged_at}; figures stop there.")
     rep.summary(paras, res.warnings)
@@ -155,7 +168,8 @@ def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
         row("one-step RMSE, Phase B (noise feature 0)", ng.one_step_rmse_causal, None, "what a causal predictor gets"),
         row("control RMSE vs target", c.rmse, p.control_rmse, f"noise mode {mode}"),
         row("causal floor", c.causal_floor_reference, None,
-            "from the realized noise" + ("" if mode == "causal" else "; reference only in oracle mode")),
+            "RMSE of the ideal causal controller (exact model, same gain) from the realized start and noise"
+            + ("" if mode == "causal" else "; reference only in oracle mode")),
         row("control RMSE / causal floor", c.rmse_over_floor),
         row("uncontrolled RMSE vs target", c.uncontrolled_rmse, None, "same start, same Wiener increments"),
         row("amplitude ratio (std controlled / uncontrolled)", c.amplitude_ratio),

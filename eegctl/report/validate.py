@@ -143,24 +143,32 @@ def _robustness(rep, entries: list[SettingResult]) -> None:
         st = e.models["sngrc"].get("causal")
         if st is None:
             return
-        rows.append({"sigma": e.params.s1, "eps": e.params.eps, "total": _mean(st), "x": _mean(st, "x"),
-                     "y": _mean(st, "y"), "floor": e.causal_floor})
+        floor = _floor(st, e)
+        total = _mean(st)
+        rows.append({"sigma": e.params.s1, "eps": e.params.eps, "total": total, "x": _mean(st, "x"),
+                     "y": _mean(st, "y"), "floor": floor,
+                     "total / floor": total / floor if total is not None and floor else None})
     df = pd.DataFrame(rows)
     sec = rep.section("Robustness over noise level and time-scale ratio")
     sigmas, epss = sorted(df.sigma.unique()), sorted(df.eps.unique(), reverse=True)
-    fig, ax = figure(1, 3, figsize=(10.0, 3.4))
-    for a, comp in zip(ax, ("total", "x", "y"), strict=True):
-        grid = df.pivot(index="eps", columns="sigma", values=comp).loc[epss, sigmas]
-        im = a.imshow(grid.to_numpy(dtype=float), cmap="viridis", aspect="auto")
+    fig, axes = figure(2, 2, figsize=(10.0, 6.8))
+    panels = (("total / floor", "causal RMSE / causal floor (total)", "{:.4f}"), ("total", "total RMSE (a.u.)", "{:.3f}"),
+              ("x", "x RMSE (a.u.)", "{:.3f}"), ("y", "y RMSE (a.u.)", "{:.3f}"))
+    for a, (comp, title, fmt) in zip(np.ravel(axes), panels, strict=True):
+        grid = df.pivot(index="eps", columns="sigma", values=comp).loc[epss, sigmas].to_numpy(dtype=float)
+        im = a.imshow(grid, cmap="viridis", aspect="auto")
         a.grid(False)
         a.set_xticks(range(len(sigmas)), [f"{s:g}" for s in sigmas])
         a.set_yticks(range(len(epss)), [f"{v:g}" for v in epss])
-        for (r, c), v in np.ndenumerate(grid.to_numpy(dtype=float)):
-            a.text(c, r, f"{v:.3f}", ha="center", va="center", fontsize=7, color="white" if v < grid.to_numpy().mean() else "black")
-        a.set(xlabel="sigma = s1 = s2 (1/sqrt(s))", ylabel="eps", title=f"{comp} RMSE (a.u.)")
+        for (r, c), v in np.ndenumerate(grid):
+            a.text(c, r, fmt.format(v), ha="center", va="center", fontsize=7,
+                   color="white" if v < np.nanmean(grid) else "black")
+        a.set(xlabel="sigma = s1 = s2 (1/sqrt(s))", ylabel="eps", title=title)
         fig.colorbar(im, ax=a, shrink=0.8)
-    sec.figure(fig, alt="Heatmaps of the S-NGRC causal control RMSE (total, x, y) over sigma and eps.",
-               caption="S-NGRC, causal noise mode, mean over seeds.")
+    sec.figure(fig, alt="Heatmaps over sigma and eps of the S-NGRC causal control RMSE divided by the causal floor "
+               "(what the controller achieves), and of the raw total, x and y RMSE (mostly the noise level).",
+               caption="S-NGRC, causal noise mode, mean over seeds. Top left: RMSE / causal floor (1 = the ideal "
+               "causal controller with the same gain); the raw RMSE grows with the noise level sigma.")
     fig, ax = figure(1, 2, figsize=(9.0, 3.4))
     for a, ev in zip(ax, (0.5, 0.1), strict=True):
         sub = df[np.isclose(df.eps, ev)].sort_values("sigma")
@@ -173,20 +181,25 @@ def _robustness(rep, entries: list[SettingResult]) -> None:
     sec.csv_export("robustness", df, "S-NGRC causal RMSE per (sigma, eps) cell")
 
 
+def _floor(st: ModeStats | None, e: SettingResult) -> float | None:
+    """The causal floor a mode is compared with: its own (from its runs), else the setting's."""
+    return st.causal_floor if st is not None and st.causal_floor is not None else e.causal_floor
+
+
 def _table_rows(result: ValidateResult) -> list[dict[str, Any]]:
     rows = []
     for case, e in result.settings():
         p, m = e.params, e.models
         cau, ng = m["sngrc"].get("causal"), m["ngrc"].get("causal")
-        ratio = _mean(cau)
+        ratio, floor = _mean(cau), _floor(cau, e)
         rows.append({
             "case": case,
             "s1": p.s1, "s2": p.s2, "eps": p.eps, "noise": p.noise, "k": p.gain,
             "paper RMSE (reported)": e.paper_rmse,
             "ours S-NGRC oracle": _mean(m["sngrc"].get("oracle")),
             "ours S-NGRC causal": _mean(cau),
-            "causal floor": e.causal_floor,
-            "causal / floor": ratio / e.causal_floor if ratio else None,
+            "causal floor": floor,
+            "causal / floor": ratio / floor if ratio and floor else None,
             "ours NG-RC causal": _mean(ng),
             "NG-RC diverged": f"{ng.diverged}/{p.n_seeds}" if ng else "n/a",
             "seeds excluded": e.seeds_excluded.count,
@@ -208,9 +221,9 @@ def _outcome_sentence(result: ValidateResult) -> str:
             oracle.append(best)
         if "causal" in sn:
             diverged += sn["causal"].diverged
-            mean = _mean(sn["causal"])
-            if mean is not None and e.causal_floor:
-                ratios.append(mean / e.causal_floor)
+            mean, floor = _mean(sn["causal"]), _floor(sn["causal"], e)
+            if mean is not None and floor:
+                ratios.append(mean / floor)
     parts = [f"Over {n} setting(s):"]
     if oracle:
         parts.append(f"oracle control reached an RMSE of at most {max(oracle):.2g} (gain k = "
@@ -249,9 +262,11 @@ def render_validate(
         "the true system is known. A model (S-NGRC) learns from a perturbed trajectory how the control "
         "input moves the system; a controller then uses it to make the system follow a target trajectory.",
         "Two ways of using the model are shown. 'Oracle' knows the random kick of the coming step, which "
-        "is only possible in a simulation; 'causal' does not, as in any real use. A causal controller "
-        "cannot do better than the 'causal floor' (the size of the unpredictable random kicks); the "
-        "table compares our result with it and with the value the paper reports.",
+        "is only possible in a simulation; 'causal' does not, as in any real use. The 'causal floor' is "
+        "the error of the ideal causal controller: an exact model with the same gain k, run from the same "
+        "start through the same random kicks (e*_(i+1) = k e*_i + eta_i). On average a causal controller "
+        "with gain k cannot do better; with an exact model it lands on the floor to rounding (ratio 1). "
+        "The table compares our result with it and with the value the paper reports.",
     ]
     paras.append(_outcome_sentence(result))
     if n_div:
@@ -273,7 +288,11 @@ def render_validate(
         csec = rep.section(f"Case {case}")
         pert = {"law": p.perturbation.law, "amplitude": p.perturbation.amplitude, "hold": p.perturbation.hold}
         csec.text(f"Setting shown: s1 = {p.s1}, s2 = {p.s2}, eps = {p.eps}, noise {p.noise}, "
-                  f"training perturbation {pert}, base seed {c.base_seed}.")
+                  f"training perturbation {pert}, base seed {c.base_seed}. "
+                  f"Causal floor {entries[0].causal_floor:.4g}"
+                  + (f"; expected floor (mean over noise draws from the realized start) {entries[0].causal_floor_window:.4g}"
+                     if entries[0].causal_floor_window is not None else "")
+                  + f". Floor definition: {entries[0].causal_floor_definition}.")
         if f"{case}__original" in arr:
             _phase(csec, arr, case, dt)
             _perturbation(csec, arr, case, dt)

@@ -5,7 +5,8 @@ Layout of ``result.json`` (schema_version 2)::
     {kind, schema_version, eegctl_version, config: {cases, execution}, input: null, provenance,
      cases: {<case>: {base_seed, paper: PaperValues | null,
                       settings: [SettingResult: params, causal_floor, causal_floor_per_component,
-                                 causal_floor_window, uncontrolled_rmse, uncontrolled_diverged,
+                                 causal_floor_window, causal_floor_definition,
+                                 uncontrolled_rmse, uncontrolled_diverged,
                                  seeds_used, seeds_excluded, paper_rmse,
                                  models: {sngrc|ngrc: {oracle|causal: ModeStats}}]}}}
 

@@ -61,7 +61,25 @@ def test_outputs_written_in_both_modes(causal, oracle):
 def test_causal_rmse_on_causal_floor(causal):
     c = causal.result.control
     assert c.causal_floor is not None and c.causal_floor > 0
-    assert abs(c.rmse / c.causal_floor - 1) <= 0.10
+    # the S-NGRC model of a polynomial SDE is exact: the error obeys the ideal recursion
+    assert c.rmse == pytest.approx(c.causal_floor, rel=1e-9) and c.rmse >= c.causal_floor * (1 - 1e-12)
+    assert "ideal causal recursion" in c.floor_definition
+
+
+def test_report_says_it_sits_on_the_floor_yet_the_amplitude_grows(causal):
+    c = causal.result.control
+    html = causal.report_path.read_text()
+    assert c.amplitude_ratio is not None and c.amplitude_ratio > 1  # the bundled sample, FP1-F7
+    pct = f"{100 * (c.amplitude_ratio - 1):.0f} %"
+    assert f"causal control sits on its floor, yet the controlled amplitude grew by {pct}" in html
+
+
+def test_oracle_summary_starts_with_the_mode(oracle):
+    import re
+
+    html = oracle.report_path.read_text()
+    first = re.search(r"<section class=\"summary\"[^>]*>.*?<p>(.*?)</p>", html, re.S)
+    assert first is not None and first.group(1).startswith("In the idealized oracle mode"), html[:3000]
 
 
 def test_control_error_below_uncontrolled(causal):
@@ -89,7 +107,10 @@ def test_oracle_at_default_bound_saturates_and_says_so(tmp_path):
 def test_gain_raises_floor_and_is_met(tmp_path):
     run = run_control(SAMPLE, CH, config=_cfg(gain=0.5, u_max=float("inf")), out=tmp_path, report=False)
     c = run.result.control
-    assert c.causal_floor is not None and abs(c.rmse / c.causal_floor - 1) <= 0.10
+    assert c.causal_floor is not None and c.rmse == pytest.approx(c.causal_floor, rel=1e-9)
+    # k = 0.5: the stationary formula is not the floor of this 100-step window; the recursion is
+    stationary = np.sqrt(np.mean(np.load(run.out_dir / "arrays.npz")["ctrl_noise"] ** 2) / (1 - 0.5**2))
+    assert abs(stationary / c.causal_floor - 1) > 1e-3
 
 
 def test_model_is_identify_model(tmp_path, causal):

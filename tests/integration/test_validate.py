@@ -43,7 +43,7 @@ def _check_causal(entries):
         st = e.models["sngrc"]["causal"]
         assert st.diverged == 0
         ratio = st.rmse.total.mean / e.causal_floor
-        assert abs(ratio - 1.0) <= 0.05, (e.params, ratio)
+        assert 1.0 - 1e-9 <= ratio <= 1.0 + 1e-6, (e.params, ratio)  # exact model: on the floor
 
 
 # ------------------------------------------------------------------ fast, one per criterion
@@ -88,6 +88,7 @@ def test_result_schema_and_report(tmp_path):
         assert a["low-noise__onestep_err_sngrc"].shape == (500, 2)
     html = (path.parent / "report.html").read_text()
     assert "Paper vs ours" in html and "causal floor" in html and "base seed 20250514" in html
+    assert "expected floor" in html and "Floor definition: causal floor = RMSE over X_t0+1..X_end of the ideal" in html
     assert run.result.cases["low-noise"].base_seed == 20250514
 
 
@@ -107,6 +108,7 @@ def test_version_1_fixture_loads_and_renders(tmp_path):
     out = render_result(V1 / "result.json", tmp_path / "report.html")
     html = out.read_text()
     assert "Robustness over noise level" in html and "diverges at control step 59" in html
+    assert "Floor definition: not recorded (eegctl &lt;= 0.1): stationary floor" in html  # v1: the old floor, named
     assert "Paper vs ours" in html and "0.2359" in html
 
 
@@ -143,3 +145,17 @@ def test_full_suite_acceptance(tmp_path):
     r0 = run_validate(out_dir=tmp_path / "k0", gain=0.0, noise_mode="oracle").result
     for case in CASES:
         _check_oracle(r0.cases[case].settings)
+
+
+def test_robustness_heatmaps_show_rmse_over_floor(tmp_path):
+    """The robustness section shows what the controller achieves (RMSE / floor) beside the raw RMSE."""
+    import pandas as pd
+
+    run = run_validate(["robustness"], seeds=1, noise_mode="causal", out_dir=tmp_path,
+                       overrides=["sweep.sigma=[0.5, 2.0]", "sweep.eps=[1.0]"])
+    html = run.report_path.read_text()
+    assert "RMSE divided by the causal floor" in html and "raw total, x and y RMSE" in html
+    csv = next(run.report_path.parent.glob("*robustness*.csv"))
+    df = pd.read_csv(csv)
+    np.testing.assert_allclose(df["total / floor"], df["total"] / df["floor"])
+    np.testing.assert_allclose(df["total / floor"], 1.0, rtol=1e-6)  # S-NGRC causal: on the floor

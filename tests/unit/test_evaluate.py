@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from eegctl.errors import InputError
 from eegctl.evaluate import (
     amplitude_ratio,
     causal_floor,
@@ -26,23 +27,41 @@ def test_rmse_skips_the_start_state_and_averages_components():
     assert r3["per_component"].shape == (2, 2)
 
 
-def test_causal_floor_formula_and_realized_agree_for_additive_noise():
+def test_causal_floor_expected_formula_is_the_long_run_mean_of_the_realized_floor():
     sigma, dt, k = np.array([1.0, 2.0]), 0.02, 0.5
     f = causal_floor_additive(sigma, dt, k)
     np.testing.assert_allclose(f, sigma * np.sqrt(dt) / np.sqrt(1 - k**2))
     noise = np.random.default_rng(0).standard_normal((200_000, 2)) * sigma * np.sqrt(dt)
-    real = causal_floor(noise, k)
+    real = causal_floor(np.zeros(2), noise, k)
     np.testing.assert_allclose(real["per_component"], f, rtol=0.01)
     assert real["total"] == pytest.approx(np.sqrt(np.mean(f**2)), rel=0.01)
 
 
-def test_ar1_error_reaches_the_floor():
-    k, n = 0.5, 200_000
-    eta = np.random.default_rng(1).standard_normal((n, 1)) * 0.1
-    e = np.zeros((n + 1, 1))
+@pytest.mark.parametrize("k", [0.0, 0.5, -0.3, 0.9])
+def test_causal_floor_is_the_ideal_recursion_exactly(k):
+    """e_(i+1) = k e_i + eta_i from e_0: the floor equals its RMSE to rounding, for any k and
+    a short window with a large initial error (where the stationary formula is off)."""
+    rng = np.random.default_rng(1)
+    n, paths = 50, 3
+    eta = rng.standard_normal((n, paths, 2)) * 0.1
+    e0 = rng.standard_normal((paths, 2))
+    e = np.zeros((n + 1, paths, 2))
+    e[0] = e0
     for i in range(n):
         e[i + 1] = k * e[i] + eta[i]
-    assert rmse(e)["total"] == pytest.approx(causal_floor(eta, k)["total"], rel=0.01)
+    fl = causal_floor(e0, eta, k)
+    np.testing.assert_allclose(fl["total"], rmse(e)["total"], rtol=1e-13)
+    np.testing.assert_allclose(fl["per_component"], rmse(e)["per_component"], rtol=1e-13)
+    # the matrix form K = k I gives the same
+    np.testing.assert_allclose(causal_floor(e0, eta, k * np.eye(2))["total"], fl["total"], rtol=1e-13)
+    if k != 0:  # the stationary formula is not the floor of a finite window from e_0
+        stationary = np.sqrt(np.mean(np.mean(eta**2, axis=0) / (1 - k**2), axis=-1))
+        assert np.max(np.abs(stationary / fl["total"] - 1)) > 0.01
+
+
+def test_causal_floor_checks_shapes():
+    with pytest.raises(InputError, match="e0 must have shape"):
+        causal_floor(np.zeros(3), np.zeros((10, 2)), 0.5)
 
 
 def test_distribution_metrics():

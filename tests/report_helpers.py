@@ -84,8 +84,23 @@ _PAGE_PROBE = r"""
       .map(h => ({level: Number(h.tagName[1]), text: h.textContent.trim().slice(0, 80)}));
   const tables = Array.from(document.querySelectorAll('table'))
       .map(t => t.querySelectorAll('th').length);
+  // a table is clipped when its right edge passes its box and the box does not scroll, or
+  // when the box itself passes the page's right edge
+  const page = document.documentElement.clientWidth;
+  const clipped = Array.from(document.querySelectorAll('table')).map((t, i) => {
+    const r = t.getBoundingClientRect();
+    const box = t.parentElement;
+    const b = box.getBoundingClientRect();
+    const ox = getComputedStyle(box).overflowX;
+    const scrolls = (ox === 'auto' || ox === 'scroll') && box.scrollWidth > box.clientWidth;
+    const within = r.right <= Math.min(b.right, page) + 1;
+    return {index: i, caption: (t.caption ? t.caption.textContent : '').slice(0, 60),
+            table_right: Math.round(r.right), box_right: Math.round(b.right), page: page,
+            ok: b.right <= page + 1 && (within || scrolls)};
+  }).filter(t => !t.ok);
   return {
     title: document.title,
+    clipped_tables: clipped,
     lang: document.documentElement.lang,
     images: imgs,
     forbidden_elements: forbidden,
@@ -380,6 +395,8 @@ def browser_problems(info: dict[str, Any], *, min_images: int = 0) -> list[str]:
         problems.append(f"figures may split across printed pages: {info['print_break_inside']}")
     if any(n == 0 for n in info.get("table_header_counts", [])):
         problems.append("a table has no header cells")
+    if info.get("clipped_tables"):
+        problems.append(f"tables cut off at the page's right edge (neither fit nor scroll): {info['clipped_tables']}")
     if info.get("scroll_width", 0) > info.get("client_width", 1) + 1:
         problems.append(
             f"the page scrolls horizontally ({info['scroll_width']} > {info['client_width']} px)")

@@ -69,13 +69,16 @@ def test_checker_catches_a_bad_page(chromium, tmp_path):
         "<img src='http://127.0.0.1:9/remote.png' alt='remote'>"
         "<img src='missing.png' alt=''>"
         "<script>console.error('boom'); alert(1);</script>"
-        "<table><tr><td>no header</td></tr></table></body></html>",
+        "<table><tr><td>no header</td></tr></table>"
+        "<div style='width:300px;overflow:hidden'><table><tr><th>wide</th>"
+        + "<td>0.123456789</td>" * 40 + "</tr></table></div></body></html>",
         encoding="utf-8",
     )
     info = check_in_browser(bad, tmp_path / "bad.png", hostile_text=HOSTILE, chromium=chromium)
     problems = " | ".join(browser_problems(info))
     for expected in ("did not load", "no alt text", "left the machine", "console errors",
                      "JavaScript dialog", "forbidden elements", "external references",
-                     "not visible as text", "lang", "exactly one h1", "no header cells"):
+                     "not visible as text", "lang", "exactly one h1", "no header cells",
+                     "tables cut off"):
         assert expected in problems, (expected, problems)
     assert "http://127.0.0.1:9/remote.png" in info["external_requests"]

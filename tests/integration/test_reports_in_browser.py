@@ -44,7 +44,8 @@ def reports(sample_edf, tmp_path_factory) -> dict:
 def test_report_in_browser(kind, reports, chromium, tmp_path):
     html = reports[kind]
     info = check_in_browser(html, tmp_path / f"{kind}.png", full_page_path=tmp_path / f"{kind}-full.png", chromium=chromium)
-    assert browser_problems(info, min_images=1) == []
+    assert browser_problems(info, min_images=1) == []  # includes: no table cut off at 1280 px
+    assert info["clipped_tables"] == [] and info["client_width"] == 1280
     assert all(im["naturalWidth"] > 0 for im in info["images"])
     assert info["external_requests"] == [] and info["console_errors"] == []
     assert (tmp_path / f"{kind}.png").stat().st_size > 10_000

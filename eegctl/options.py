@@ -7,12 +7,16 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
            "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
 """Kramers-Moyal estimators: ``corrected`` (dt- and block-average-aware, the default) and
 ``paper`` (the naive method of the paper)."""
+
+ESTIMATOR_LABELS = {"corrected": "corrected estimator", "paper": "naive estimator (the paper's method)"}
+"""How reports and the CLI name each estimator: ``paper`` is the paper's *method* run by eegctl,
+not the paper's published coefficients (those are labelled "paper, reported")."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

@@ -23,6 +23,7 @@ from eegctl.cli.common import (
     progress_bar,
     text_table,
 )
+from eegctl.options import ESTIMATOR_LABELS
 
 
 def identify(
@@ -65,7 +66,7 @@ def identify(
     rec, win = res.recording, res.recording.window
     console.print(
         f"window {win.start_s:.2f}-{win.stop_s:.2f} s ({win.placement}), dt = {rec.dt:g} s, "
-        f"estimator {res.config['identify']['estimator']}",
+        f"{ESTIMATOR_LABELS.get(res.config['identify']['estimator'], res.config['identify']['estimator'])}",
         highlight=False, markup=False,
     )
     name = Path(res.input.path).name if res.input else Path(recording).name

@@ -76,7 +76,10 @@ def keeps_index(df: pd.DataFrame) -> bool:
 def table(
     rows: Sequence[Mapping[str, Any]] | pd.DataFrame, caption: str | None, *, precision: int
 ) -> dict[str, Any]:
-    """The table block: column names with a numeric flag, and the cells as formatted text."""
+    """The table block: column names with a numeric flag, and the cells as formatted text.
+
+    Numbers are right-aligned and text left-aligned, cell by cell; an empty cell of a numeric
+    column ("-") aligns with the numbers."""
     pd = sys.modules.get("pandas")  # a DataFrame means pandas is loaded already
     if pd is not None and isinstance(rows, pd.DataFrame):
         df = rows.reset_index() if keeps_index(rows) else rows
@@ -91,8 +94,9 @@ def table(
         for c in columns
     ]
     cells = [
-        [{"text": format_value(r.get(c), precision=precision), "num": is_number(r.get(c))}
-         for c in columns]
+        [{"text": format_value(r.get(c), precision=precision),
+          "num": is_number(r.get(c)) or (r.get(c) is None and col["num"])}
+         for c, col in zip(columns, cols, strict=True)]
         for r in records
     ]
     return {"kind": "table", "caption": caption, "css": "", "columns": cols, "rows": cells}

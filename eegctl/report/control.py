@@ -150,6 +150,37 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     return fig
 
 
+def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
+    """Phase C alone (the result): state, control and error over the controlled steps."""
+    c, t0, tj, n_c, n_u = res.control, ax_.t0, ax_.tj, ax_.n_c, ax_.n_u
+    fig, axes = figure(3, 1, figsize=(9.0, 6.4), sharex=True)
+    ax = axes[0]
+    jc = t0 + np.arange(arrays["x_des"].size)
+    ax.plot(tj(jc), arrays["x_des"], color="k", lw=1.0, ls=":", label="desired (resting-state target)")
+    ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"], color=PALETTE[3], lw=0.9, alpha=0.8, label="uncontrolled (same noise)")
+    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.3, label=f"controlled ({res.noise_mode})")
+    ax.set(ylabel="state X (normalized)", title="Phase C (control), zoomed")
+    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax = axes[1]
+    ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0,
+            label="control u")
+    if c.u_max is not None:
+        for s in (-1, 1):
+            ax.axhline(s * c.u_max, color="k", lw=0.7, ls="--")
+    ax.set(ylabel="u (normalized / s)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax = axes[2]
+    ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"] - arrays["x_des"][:n_u], color=PALETTE[3], lw=0.8, alpha=0.8,
+            label="uncontrolled error")
+    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_e"], color=PALETTE[2], lw=1.2, label="tracking error e")
+    f = c.causal_floor_reference
+    ax.axhline(f, color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g} (an RMSE)")
+    ax.axhline(-f, color="k", lw=0.7, ls="--")
+    ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
+    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    return fig
+
+
 def _g(v: float | None) -> str:
     return "-" if v is None else f"{v:.3g}"
 
@@ -212,6 +243,10 @@ def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis)
                     "training trajectory, one-step predictions, desired target, controlled and uncontrolled trajectories), "
                     "the perturbation and control signal, and the prediction and tracking errors with the causal floor."),
                caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); u in normalized units / s.")
+    sec.figure(_phase_c_figure(res, arrays, ax_),
+               alt=(f"Phase C of {res.channel} alone: desired, uncontrolled and controlled state, the control signal, and "
+                    "the tracking error beside the uncontrolled error and the causal floor."),
+               caption=f"Phase C ({c.n_steps} steps, {c.n_steps * ph.dt:.2f} s), the result of control, on its own time axis.")
 
 
 def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from eegctl.options import ESTIMATOR_LABELS
 from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
 from .html import Report
@@ -33,6 +34,11 @@ _VERDICT_WORDS = {
 }
 
 
+def _est(name: str) -> str:
+    """The reader's name of an estimator (``paper`` is the paper's method, run by eegctl)."""
+    return ESTIMATOR_LABELS.get(name, name)
+
+
 def _input_name(result: IdentifyResult) -> str:
     return Path(result.input.path).name if result.input is not None else "the recording"
 
@@ -43,8 +49,8 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
     chans = result.channels
     if rec.seizures:
         s0 = rec.seizures[0]
-        stop = "unknown end" if s0.stop_s is None else f"{s0.stop_s:g} s"
-        where = f"The seizure starts at {s0.start_s:g} s ({stop}), taken from {s0.source}."
+        end = "its end is not known" if s0.stop_s is None else f"ends at {s0.stop_s:g} s"
+        where = f"The seizure starts at {s0.start_s:g} s and {end} (from {s0.source})."
     else:
         where = "No seizure time was known for this recording, so the window starts at the beginning."
     paras = [
@@ -114,10 +120,10 @@ def _coef_rows(d: SeriesFit) -> list[dict[str, Any]]:
     rows = []
     for k, term in enumerate(d.basis):
         row: dict[str, Any] = {"term": term,
-                               f"f ({d.estimator})": d.drift.coef[k],
-                               f"g^2 ({d.estimator})": d.diffusion.coef[k],
-                               f"f ({o.estimator})": o.drift.coef[k],
-                               f"g^2 ({o.estimator})": o.diffusion.coef[k]}
+                               f"f ({_est(d.estimator)})": d.drift.coef[k],
+                               f"g^2 ({_est(d.estimator)})": d.diffusion.coef[k],
+                               f"f ({_est(o.estimator)})": o.drift.coef[k],
+                               f"g^2 ({_est(o.estimator)})": o.diffusion.coef[k]}
         if k < len(PAPER_COEFFICIENTS["drift"]):
             row["f (paper, reported)"] = PAPER_COEFFICIENTS["drift"][k]
             row["g^2 (paper, reported)"] = PAPER_COEFFICIENTS["diffusion"][k]
@@ -136,21 +142,22 @@ def _channel_figure(ch: str, d: ChannelFit, arrays: Arrays, dt: float) -> tuple[
     t = idx * dt
     fig, axes = figure(2, 2, figsize=(9.0, 6.2), margins=_CHANNEL_MARGINS)
     ax = axes[0, 0]
-    ax.plot(t, a["f_true"], lw=0.5, color="0.55", label="f_true = dX/dt")
-    ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({d.estimator})")
+    ax.plot(t, a["f_true"], lw=0.5, color="0.55", label="increment target dX/dt (data)")
+    ax.plot(t, a["f"], lw=1.2, color=PALETTE[0], label=f"f_pred ({_est(d.estimator)})")
     to = a["other_index"] * dt
-    ax.plot(to, a["other_f"], lw=1.0, ls="--", color=PALETTE[1], label=f"f_pred ({d.other.estimator})")
+    ax.plot(to, a["other_f"], lw=1.0, ls="--", color=PALETTE[1], label=f"f_pred ({_est(d.other.estimator)})")
     ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":", label="train | test")
     ax.set(xlabel="time in window (s)", ylabel="drift (normalized units / s)", title="Drift over time")
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[0, 1]
-    ax.plot(t, a["g2_true"], lw=0.5, color="0.55", label="g2_true")
-    ax.plot(t, a["g2_fit"], lw=1.2, color=PALETTE[0], label=f"g2_pred ({d.estimator})")
-    ax.plot(to, a["other_g2_fit"], lw=1.0, ls="--", color=PALETTE[1], label=f"g2_pred ({d.other.estimator})")
+    ax.plot(t, a["g2_true"], lw=0.5, color="0.55", label="squared-increment target (data)")
+    ax.plot(t, a["g2_fit"], lw=1.2, color=PALETTE[0], label=f"g2_pred ({_est(d.estimator)})")
+    ax.plot(to, a["other_g2_fit"], lw=1.0, ls="--", color=PALETTE[1], label=f"g2_pred ({_est(d.other.estimator)})")
     ax.axvline(t[n_train - 1], color="k", lw=0.8, ls=":")
     ax.set(xlabel="time in window (s)", ylabel="g^2 (normalized units^2 / s)", title="Squared diffusion over time")
     ax.legend(fontsize=7, loc="upper right")
-    bw = kde_plot(axes[1, 0], {"f_true": a["f_true"], "f_pred": a["f"], "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]},
+    bw = kde_plot(axes[1, 0], {"dX/dt target (data)": a["f_true"], "f_pred": a["f"],
+                               "g2 target (data)": a["g2_true"], "g2_pred": a["g2_fit"]},
                   xlabel="value (normalized units / s)", title="KDE of targets and fits")
     sim = a["simulated"]
     ax = axes[1, 1]
@@ -167,7 +174,7 @@ def _channel_figure(ch: str, d: ChannelFit, arrays: Arrays, dt: float) -> tuple[
 
 def _corrections(d: SeriesFit) -> list[str]:
     corr = d.corrections
-    items = [f"Corrections applied ({d.estimator} estimator): {corr.summary}."]
+    items = [f"Corrections applied ({_est(d.estimator)}): {corr.summary}."]
     items += [f"Fallback: {f}." for f in corr.fallbacks]
     if corr.diffusion.reason:
         items.append(f"Diffusion: {corr.diffusion.method}: {corr.diffusion.reason}.")
@@ -200,13 +207,13 @@ def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: fl
     sec.equation("\n".join(d.equations))
     sec.bullets(_corrections(d))
     sec.table(_coef_rows(d), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
-    penalties = [{"part": name, "estimator": d.estimator, "Lasso alpha": part.alpha, "RMSE train": part.rmse_train,
+    penalties = [{"part": name, "estimator": _est(d.estimator), "Lasso alpha": part.alpha, "RMSE train": part.rmse_train,
                   "RMSE test": part.rmse_test} for name, part in (("drift", d.drift), ("diffusion", d.diffusion))]
     sec.table(penalties, caption="Penalties and regression RMSE (targets: dX/dt and (dX)^2/dt)")
     fig, bw, a = _channel_figure(ch, d, arrays, dt)
     bws = ", ".join(f"{k} h = {v:.3g}" for k, v in bw.items() if v is not None)
     sec.figure(fig, alt=f"Four panels for channel {ch}: drift and squared diffusion over time, true versus predicted with the "
-               "train/test split; their kernel density estimates; the data beside simulated paths of the model.",
+               "train/test split (the grey targets are the data's increments, not a true f); their kernel density estimates; the data beside simulated paths of the model.",
                caption=f"KDE bandwidths (Scott's rule): {bws}.")
     sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
     sec.table(_diagnostic_rows(d), caption=f"Diagnostics of {ch}")
@@ -214,8 +221,8 @@ def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: fl
     if rrows:
         sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")
     sec.csv_export(f"series-{ch}", pd.DataFrame({
-        "time_s": a["index"] * dt, "x": a["x"], "f_true": a["f_true"], "f_pred": a["f"],
-        "g2_true": a["g2_true"], "g2_pred": a["g2_fit"]}), f"the plotted drift and diffusion series of {ch}")
+        "time_s": a["index"] * dt, "x": a["x"], "dxdt_target": a["f_true"], "f_pred": a["f"],
+        "dx2dt_target": a["g2_true"], "g2_pred": a["g2_fit"]}), f"the plotted drift and diffusion series of {ch}")
 
 
 def render_identify(
@@ -238,7 +245,9 @@ def render_identify(
     table.text(
         f"Each channel is modelled as dX = f(X) dt + g(X) dW with f and g^2 polynomials in the normalized "
         f"amplitude x, fitted by Kramers-Moyal regression with a cross-validated Lasso penalty. Estimator: "
-        f"{result.config['identify']['estimator']} (the other estimator is shown beside it). dt = {rec.dt:g} s."
+        f"{_est(result.config['identify']['estimator'])} (the other estimator is shown beside it; "
+        "'paper, reported' columns hold the coefficients the paper publishes for its own EEG channel). "
+        f"dt = {rec.dt:g} s."
     )
     rows: list[dict[str, Any]] = [
         {"channel": ch, "f(x)": d.equations[0], "g^2(x)": d.equations[1], "drift test RMSE": d.drift.rmse_test,

@@ -74,6 +74,11 @@ def test_report_says_it_sits_on_the_floor_yet_the_amplitude_grows(causal):
     assert f"causal control sits on its floor, yet the controlled amplitude grew by {pct}" in html
 
 
+def test_phase_c_has_its_own_figure(causal):
+    html = causal.report_path.read_text()
+    assert f"Phase C of {CH} alone" in html and html.count("<figure>") >= 3
+
+
 def test_oracle_summary_starts_with_the_mode(oracle):
     import re
 

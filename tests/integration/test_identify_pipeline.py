@@ -185,3 +185,19 @@ def test_identify_recording_writes_nothing(sample_edf, tmp_path, monkeypatch):
     result, arrays = identify_recording(read_info(sample_edf), channels=["FP1-F7"], sha256="given")
     assert isinstance(result, IdentifyResult) and result.input.sha256 == "given"
     assert "ch0/simulated" in arrays and list(tmp_path.iterdir()) == []
+
+
+def test_report_wording_names_estimators_and_targets(sample_edf, tmp_path):
+    """Issue 12 item 6: the paper's method is not the paper's coefficients; targets are data."""
+    import html as html_mod
+
+    import pandas as pd
+
+    run = run_identify(sample_edf, channels=["FP1-F7"], out=tmp_path)
+    text = html_mod.unescape(run.report_path.read_text())
+    assert "f (naive estimator (the paper's method))" in text and "f (paper, reported)" in text
+    assert "f (paper)" not in text and "g^2 (paper)" not in text
+    assert "The seizure starts at 100 s and ends at 180 s (from" in text and "100 s (180 s)" not in text
+    assert "(1 rows)" not in text
+    csv = pd.read_csv(run.out_dir / "series-FP1-F7.csv")
+    assert {"dxdt_target", "dx2dt_target"} <= set(csv.columns) and "f_true" not in csv.columns

@@ -485,3 +485,16 @@ def test_report_package_imports_no_cli_or_mne():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_numbers_right_aligned_text_left_aligned():
+    from eegctl.report import blocks
+
+    t = blocks.table([{"metric": "rmse", "value": 0.5}, {"metric": "diverged", "value": None},
+                      {"metric": "note", "value": "at step 3"}], None, precision=4)
+    cols = {c["name"]: c["num"] for c in t["columns"]}
+    assert cols == {"metric": False, "value": False}  # a mixed column
+    cells = [[c["num"] for c in row] for row in t["rows"]]
+    assert cells == [[False, True], [False, False], [False, False]]
+    t = blocks.table([{"metric": "rmse", "value": 0.5}, {"metric": "floor", "value": None}], None, precision=4)
+    assert [[c["num"] for c in row] for row in t["rows"]] == [[False, True], [False, True]]  # "-" with the numbers

@@ -25,6 +25,7 @@ from eegctl.io.paths import output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
 from eegctl.results.identify import (
+    NO_ONSET,
     REGIMES,
     ChannelFit,
     IdentifiedRecording,
@@ -106,7 +107,7 @@ def _regimes(x: np.ndarray, prep: Prepared, cfg: EEGConfig, rng: np.random.Gener
     """The pre-ictal and ictal parts of one channel's window, fitted separately."""
     onset = prep.onset_index
     if onset is None or not 0 < onset < x.size:
-        return RegimeFits.of({}, dict.fromkeys(REGIMES, "no seizure onset inside the window"))
+        return RegimeFits.of({}, dict.fromkeys(REGIMES, NO_ONSET))
     fits: dict[str, SeriesFit] = {}
     skipped: dict[str, str] = {}
     for label, part in zip(REGIMES, (x[:onset], x[onset:]), strict=True):

@@ -22,17 +22,20 @@ from typing import Any, ClassVar, Literal
 
 from .base import SCHEMA_VERSION, Result, register
 from .control import ControlResult
-from .identify import IdentifyResult, SeriesFit
+from .identify import NO_ONSET, IdentifyResult, SeriesFit
 
 __all__ = [
     "ROW_SCHEMA_VERSION", "REGIMES", "DIAGNOSTIC_NUMBERS", "DIAGNOSTIC_TEXT", "BatchRow", "identify_rows",
     "control_row", "RecordingOutcome", "Failure", "Counts", "BatchRun", "BatchResult", "upgrade_v1",
 ]
 
-ROW_SCHEMA_VERSION = 1
+ROW_SCHEMA_VERSION = 2
 """Version of the Parquet row layout (part of the config hash: a new layout recomputes)."""
 
-REGIMES = ("window", "pre-ictal", "ictal")
+REGIMES = ("window", "pre-ictal", "ictal", "none")
+"""Row regimes: the analysis window, its pre-ictal and ictal parts (``--regimes``), and ``none``:
+regimes were asked for but no seizure onset is known inside the window (one row per channel, the
+reason in ``skipped``, no numbers; never counted as pre-ictal or ictal)."""
 DIAGNOSTIC_NUMBERS = (
     "negative_g2_fraction", "collapse_fraction", "blowup_fraction", "collapse_time_s", "blowup_time_s",
     "log_growth_per_sample", "wasserstein", "wasserstein_rel", "kde_overlap", "acf1_data", "acf1_model",
@@ -136,7 +139,10 @@ def _fit_fields(fit: SeriesFit) -> dict[str, Any]:
 def identify_rows(result: IdentifyResult, *, recording: str, config_hash: str) -> list[BatchRow]:
     """Rows of an identify result: one per channel x regime (window, pre-ictal, ictal).
 
-    Skipped channels and regimes get a row with the reason in ``skipped`` and no numbers.
+    Skipped channels and regimes get a row with the reason in ``skipped`` and no numbers. A
+    channel whose window holds no known seizure onset gets no pre-ictal / ictal rows but one
+    row of regime ``none`` (reason :data:`~eegctl.results.identify.NO_ONSET`): a reader who
+    filters ``regime == "ictal"`` gets only ictal rows.
     """
     base: dict[str, Any] = {"recording": recording, "recording_name": Path(recording).name, "config_hash": config_hash,
             "stage": "identify", "sha256": result.input.sha256 if result.input else None}
@@ -146,7 +152,11 @@ def identify_rows(result: IdentifyResult, *, recording: str, config_hash: str) -
         rows.append(BatchRow(**base, **where, channel=name, regime="window", **_fit_fields(ch)))
         if ch.regimes is None:
             continue
-        for label, part in ch.regimes.fits().items():
+        fits = ch.regimes.fits()
+        if all(part is None for part in fits.values()) and set(ch.regimes.skipped.values()) == {NO_ONSET}:
+            rows.append(BatchRow(**base, **where, channel=name, regime="none", skipped=NO_ONSET))
+            continue
+        for label, part in fits.items():
             if part is not None:
                 rows.append(BatchRow(**base, **where, channel=name, regime=label, **_fit_fields(part)))
             else:

@@ -34,9 +34,13 @@ __all__ = [
     "Corrections",
     "DiffusionCorrection",
     "upgrade_v1",
+    "NO_ONSET",
 ]
 
 REGIMES = ("pre-ictal", "ictal")
+
+NO_ONSET = "no seizure onset inside the window"
+"""Why no regime is fitted when the window holds no known seizure onset."""
 
 
 @dataclass(frozen=True)

@@ -277,3 +277,22 @@ def test_task_in_process_hashes_once_and_needs_no_warning_filter(monkeypatch):
     skipped, none = batch.process_recording(sample, stage="identify", channels=["FP1-F7"], config=cfg,
                                             config_hash="h", known_sha256=outcome.sha256)
     assert skipped.status == "skipped" and none == []
+
+
+def test_regimes_without_a_known_seizure_give_regime_none_and_are_not_counted(make_edf, sample_edf, tmp_path):
+    """Issue 12 item 9: no onset -> no pre-ictal / ictal rows, one ``none`` row, not in the cohort counts."""
+    rng = np.random.default_rng(4)
+    x = np.cumsum(rng.normal(size=256 * 120)) * 0.5
+    quiet = make_edf("rec_03.edf", (40 * (x - x.mean()) / x.std())[:, None], ["FP1-F7"])
+    cfg = load_eeg_config(data={"identify": {"regimes": True, **FAST}})
+    res = run_batch([quiet, sample_edf], channels=["FP1-F7"], config=cfg, out=tmp_path / "out", n_workers=1)
+    rows = pd.read_parquet(res.results_dir)
+    mine = rows[rows["recording"] == str(quiet.resolve())]
+    assert sorted(mine["regime"]) == ["none", "window"]
+    none = mine[mine["regime"] == "none"].iloc[0]
+    assert none["skipped"] == "no seizure onset inside the window" and pd.isna(none["drift_c0"])
+    ictal = rows[rows["regime"] == "ictal"]
+    assert len(ictal) == 1 and ictal["onset_s"].notna().all() and ictal["skipped"].isna().all()
+    html = res.report_path.read_text()
+    assert "pre-ictal: 1 channel model(s) from 1 recording(s)" in html
+    assert "ictal: 1 channel model(s) from 1 recording(s)" in html and "none: " not in html

@@ -32,7 +32,7 @@ def _fmt(v: float | int | bool | None) -> str:
 
 def control(
     recording: Path = typer.Argument(..., help="EDF/EDF+ recording with a known seizure.", show_default=False),
-    channel: str = typer.Option(..., "--channel", "-c", help="Channel to control, e.g. FP1-F7.", show_default=False),
+    channel: str | None = typer.Option(None, "--channel", "-c", help="Channel to control, e.g. P8-O2 (default: the channel with the largest ictal / pre-ictal power ratio in the window).", show_default=False),
     model: Path | None = typer.Option(None, "--model", help="Identify result.json holding the channel (default: identify it now)."),
     force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
     onset: OnsetOption = None,
@@ -56,7 +56,7 @@ def control(
     (Phase A), checks one-step prediction (Phase B) and drives the seizure state toward the
     resting-state target (Phase C), beside an uncontrolled baseline with the same noise.
 
-    Example: eegctl control data/chb00_01.edf --channel FP1-F7 --noise-mode causal
+    Example: eegctl control data/chb00_01.edf --channel P8-O2 --noise-mode causal
     """
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import load_eeg_config
@@ -76,6 +76,8 @@ def control(
         )
     res = run.result
     c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
+    if res.channel_choice:
+        console.print(res.channel_choice, markup=False, highlight=False)
     for w in res.warnings:
         err_console.print(f"warning: {' '.join(w.split())}", markup=False)
     table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",

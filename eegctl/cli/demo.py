@@ -17,7 +17,7 @@ def demo(
 
     Example: eegctl demo --out reports
     """
-    from eegctl.pipeline.demo import DEMO_CHANNEL, run_demo
+    from eegctl.pipeline.demo import run_demo
 
     res = run_demo(out, progress=lambda msg: err_console.print(f"demo: {msg}", markup=False, highlight=False),
                    command_line=command_line())
@@ -35,7 +35,7 @@ def demo(
     for mode, run in res.control.items():
         c = run.result.control
         extra = f", causal floor {c.causal_floor:.4g}" if c.causal_floor is not None and mode == "causal" else ""
-        console.print(f"control {DEMO_CHANNEL} ({mode} mode): RMSE {c.rmse:.4g} vs uncontrolled "
+        console.print(f"control {res.channel} ({mode} mode): RMSE {c.rmse:.4g} vs uncontrolled "
                       f"{c.uncontrolled_rmse:.4g}{extra}, max |u| {c.max_abs_u:.3g}", markup=False, highlight=False)
         console.print(f"  report: {run.report_path}", markup=False, highlight=False)
 

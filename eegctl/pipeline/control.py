@@ -66,7 +66,7 @@ from .eeg_config import EEGConfig
 from .identify import RunOutput, channel_seed, identify_channel, load_eeg_config, write_run
 from .provenance import file_sha256, provenance
 
-__all__ = ["ControlRun", "check_model", "control_channel", "run_control"]
+__all__ = ["ControlRun", "check_model", "choose_channel", "control_channel", "run_control"]
 
 logger = logging.getLogger("eegctl")
 
@@ -124,14 +124,23 @@ def _load_model(path: str | os.PathLike, channel: str, dt: float, sha: str) -> t
     return fit, [f"The model in {os.fspath(path)} was identified on another file ({res.input.path})."]
 
 
-def _prepare(info, channel: str, cfg: EEGConfig, summary) -> Prepared:
+def _prepare_window(info, names: list[str] | None, cfg: EEGConfig, summary) -> Prepared:
     pp = cfg.preprocess
-    name = resolve_channels(info, [channel])[0]
-    prep = prepare_recording(
-        info, [name], onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
+    return prepare_recording(
+        info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
         onset_sample=pp.onset_sample,
     )
+
+
+def _seizure_stop(prep: Prepared) -> int | None:
+    """Index in the window of the first seizure's end (None if unknown)."""
+    stop_s = prep.seizures[0].stop_s if prep.seizures else None
+    return None if stop_s is None else int(round((stop_s - prep.window.start_s) / prep.dt))
+
+
+def _onset_index(info, prep: Prepared) -> int:
+    """The seizure onset's index in the window; InputError when unknown or outside it."""
     onset = prep.onset_index
     if onset is None:
         raise InputError(
@@ -142,6 +151,13 @@ def _prepare(info, channel: str, cfg: EEGConfig, summary) -> Prepared:
     if not 0 < onset < prep.data.shape[0]:
         raise InputError(f"the seizure onset ({prep.window.onset_s:g} s) lies outside the analysis window "
                          f"[{prep.window.start_s:g}, {prep.window.stop_s:g}) s; check --onset, --start and --duration.")
+    return onset
+
+
+def _prepare(info, channel: str, cfg: EEGConfig, summary) -> Prepared:
+    name = resolve_channels(info, [channel])[0]
+    prep = _prepare_window(info, [name], cfg, summary)
+    _onset_index(info, prep)
     if prep.flat[name] or prep.nonfinite[name]:
         raise InputError(f"channel {name} is {'flat' if prep.flat[name] else 'not finite'} in the analysis window: "
                          "nothing to control. Pick another channel.")
@@ -175,7 +191,7 @@ class ControlRun:
 
 def run_control(
     recording: str | os.PathLike | RecordingInfo,
-    channel: str,
+    channel: str | None,
     *,
     config: EEGConfig | None = None,
     model: str | os.PathLike | None = None,
@@ -191,7 +207,9 @@ def run_control(
     """Simulate closed-loop seizure suppression on one channel and save it (module docstring).
 
     ``recording`` is an EDF/EDF+ file with a known seizure (annotations, a CHB-MIT summary, or
-    ``config.preprocess.onset``); ``channel`` a label (case-insensitive); ``config`` defaults to
+    ``config.preprocess.onset``); ``channel`` a label (case-insensitive), or None for the channel
+    that carries the most of the seizure (:func:`choose_channel`; the result says why in
+    ``channel_choice``); ``config`` defaults to
     ``pipelines/eeg.toml`` (``config.control`` holds the control settings); ``model`` an identify
     ``result.json`` holding the channel (default: identify it here); ``force`` runs even on a
     model that collapses or blows up (with a warning); ``progress(done, total)`` is called after
@@ -222,7 +240,7 @@ def run_control(
 
 def control_channel(
     recording: str | os.PathLike | RecordingInfo,
-    channel: str,
+    channel: str | None,
     *,
     config: EEGConfig | None = None,
     model: str | os.PathLike | None = None,
@@ -240,16 +258,52 @@ def control_channel(
     """
     cfg = config or load_eeg_config()
     info = recording if isinstance(recording, RecordingInfo) else read_info(recording)
+    choice = None
+    if channel is None:
+        channel, choice = choose_channel(info, cfg, summary)
+        logger.info("%s", choice)
     if sha256 is not None:
-        return _compute(_prepare(info, channel, cfg, summary), cfg, sha256, model, force, progress, command_line)
+        return _compute(_prepare(info, channel, cfg, summary), cfg, sha256, model, force, progress, command_line, choice)
     with ThreadPoolExecutor(max_workers=1) as pool:  # the input's SHA-256 while the recording is read
         sha_job = pool.submit(file_sha256, info.path)
         prep = _prepare(info, channel, cfg, summary)
         sha = sha_job.result()
-    return _compute(prep, cfg, sha, model, force, progress, command_line)
+    return _compute(prep, cfg, sha, model, force, progress, command_line, choice)
 
 
-def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, command_line) -> ControlRun:
+def choose_channel(info: RecordingInfo, cfg: EEGConfig, summary: str | os.PathLike | None = None) -> tuple[str, str]:
+    """The channel that carries the most of the seizure, and why it was chosen (one sentence).
+
+    The measure is :func:`eegctl.preprocess.involvement.seizure_involvement` (the ictal /
+    pre-ictal power ratio in the analysis window, in dB) over the EEG channels, leaving out
+    duplicates and flat or non-finite channels.
+
+    Raises
+    ------
+    InputError
+        No known seizure onset in the window, or no channel to compare.
+    """
+    from eegctl.preprocess.involvement import INVOLVEMENT_MEASURE, seizure_involvement
+
+    prep = _prepare_window(info, None, cfg, summary)
+    onset = _onset_index(info, prep)
+    dup = {c.name for c in info.channels if c.duplicate_of}
+    db = seizure_involvement(prep.raw_overview, onset, _seizure_stop(prep))
+    ok = [j for j, n in enumerate(prep.ch_names)
+          if n not in dup and not prep.flat[n] and not prep.nonfinite[n] and np.isfinite(db[j])]
+    if not ok:
+        raise InputError(f"no EEG channel of {info.path.name} can be compared around the seizure onset; "
+                         "give the channel with --channel.")
+    ranked = sorted(ok, key=lambda j: -db[j])
+    best = prep.ch_names[ranked[0]]
+    others = ", ".join(f"{prep.ch_names[j]} {db[j]:+.1f} dB" for j in ranked[1:3])
+    why = (f"channel {best} was chosen because no --channel was given: it carries the most of the seizure, "
+           f"{db[ranked[0]]:+.1f} dB ({INVOLVEMENT_MEASURE})" + (f"; next: {others}" if others else "") + ".")
+    return best, why
+
+
+def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, command_line,
+             choice: str | None = None) -> ControlRun:
     cc, name = cfg.control, prep.ch_names[0]
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare
@@ -264,8 +318,7 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
     if progress:
         progress(1, 4)
     warnings += check_model(name, fit, force=force)
-    stop_s = prep.seizures[0].stop_s if prep.seizures else None
-    seizure_stop = None if stop_s is None else int(round((stop_s - prep.window.start_s) / dt))
+    seizure_stop = _seizure_stop(prep)
     plan, w = plan_phases(cc, x.size, onset, seizure_stop)
     warnings += w
     for msg in w:
@@ -298,5 +351,6 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
         phases=Phases(**vars(plan), dt=dt, window_samples=int(x.size), onset_index=onset, seizure_stop_index=seizure_stop,
                       data_offset=L, window_start_s=prep.window.start_s, window=prep.window, seizures=prep.seizures),
         warnings=(*warnings, *_run_warnings(ev.metrics, clipped)),
+        channel_choice=choice,
     )
     return ControlRun(result=result, arrays=arrays)

@@ -14,22 +14,20 @@ from eegctl.options import NOISE_MODES
 from eegctl.results.control import ControlResult
 from eegctl.results.identify import IdentifyResult
 
-from .control import run_control
+from .control import choose_channel, run_control
 from .identify import RunOutput, load_eeg_config, run_identify
 
-__all__ = ["DemoOutput", "find_sample", "run_demo", "DEMO_CHANNEL"]
+__all__ = ["DemoOutput", "find_sample", "run_demo"]
 
 logger = logging.getLogger("eegctl")
-
-DEMO_CHANNEL = "FP1-F7"
-
 
 @dataclass(frozen=True)
 class DemoOutput:
     """What the demo did: the sample used, its header and each stage's outputs.
 
     ``identify.result`` holds the seizures found (``recording.seizures``); ``control`` maps the
-    noise mode (``"causal"``, ``"oracle"``) to that run's output.
+    noise mode (``"causal"``, ``"oracle"``) to that run's output, on the channel that carries
+    the most of the seizure (``channel``; ``channel_choice`` says why).
     """
 
     sample: Path
@@ -37,6 +35,8 @@ class DemoOutput:
     info: RecordingInfo
     identify: RunOutput[IdentifyResult]
     control: dict[str, RunOutput[ControlResult]] = field(default_factory=dict)
+    channel: str = ""
+    channel_choice: str = ""
 
 
 def find_sample(out: str | os.PathLike) -> tuple[Path, bool]:
@@ -58,7 +58,8 @@ def run_demo(
     progress: Callable[[str], None] | None = None,
     command_line: list[str] | None = None,
 ) -> DemoOutput:
-    """info + identify (all EEG channels) + control of :data:`DEMO_CHANNEL` in both noise modes."""
+    """info + identify (all EEG channels) + control, in both noise modes, of the channel that
+    carries the most of the seizure (:func:`~eegctl.pipeline.control.choose_channel`)."""
     sample, regenerated = find_sample(out)
     say = progress or (lambda msg: None)
     say(f"sample recording: {sample}" + (" (regenerated)" if regenerated else ""))
@@ -67,10 +68,13 @@ def run_demo(
     say("identifying every EEG channel")
     ident = run_identify(info, config=cfg, out=out, command_line=command_line)
     control: dict[str, RunOutput[ControlResult]] = {}
+    channel, why = choose_channel(info, cfg)
+    say(why)
     for mode in NOISE_MODES:
-        say(f"control of {DEMO_CHANNEL} ({mode} noise mode)")
+        say(f"control of {channel} ({mode} noise mode)")
         mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
-        control[mode] = run_control(info, DEMO_CHANNEL, config=mcfg, model=ident.result_path, out=out,
+        control[mode] = run_control(info, None, config=mcfg, model=ident.result_path, out=out,
                                     command_line=command_line,
                                     sha256=ident.result.input.sha256 if ident.result.input else None)
-    return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control)
+    return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control,
+                      channel=channel, channel_choice=why)

@@ -65,6 +65,8 @@ def _summary(rep: Report, res: ControlResult) -> None:
         f"{c.causal_floor_reference:.3g}"
         + (f", so the controller reached {c.rmse_over_floor:.3f} times it." if mode == "causal" and c.rmse_over_floor else "."),
     ]
+    if res.channel_choice:
+        paras.append(res.channel_choice[0].upper() + res.channel_choice[1:])
     if on_floor and ratio is not None and ratio > 1:
         paras.append(
             f"Note: causal control sits on its floor, yet the controlled amplitude grew by {100 * (ratio - 1):.0f} % "

@@ -128,6 +128,9 @@ class ControlResult(Result):
         What the reader must know about this run.
     paper : PaperFigures
         The paper's reported figures, for comparison only.
+    channel_choice : str or None
+        Why this channel was controlled when none was given (the most involved channel, by
+        :data:`eegctl.preprocess.involvement.INVOLVEMENT_MEASURE`); None when it was given.
     """
 
     KIND: ClassVar[str] = "control"
@@ -138,6 +141,7 @@ class ControlResult(Result):
     phases: Phases
     warnings: tuple[str, ...] = ()
     paper: PaperFigures = PAPER_FIGURES
+    channel_choice: str | None = None
 
     @property
     def noise_mode(self) -> str:

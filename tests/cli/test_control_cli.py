@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eegctl.results import load
 from tests.helpers import ROOT, shared_file
 
 SAMPLE = ROOT / "data" / "chb00_01.edf"
@@ -58,9 +59,20 @@ def test_bad_gain_and_mode(run_cli, tmp_path):
     assert code == 2 and "psychic" in err
 
 
-def test_missing_channel_option(run_cli, tmp_path):
-    code, _, err = run_cli("control", SAMPLE, "--out", tmp_path)
-    assert code == 2 and "--channel" in err
+def test_without_channel_controls_the_most_involved_and_says_why(run_cli, tmp_path):
+    code, out, err = run_cli("control", SAMPLE, "--out", tmp_path, "--no-report")
+    assert code == 0, err
+    assert "P8-O2 was chosen because no --channel was given" in " ".join(out.split())
+    assert load(tmp_path / "chb00_01" / "control-P8-O2").channel_choice is not None
+
+
+def test_without_channel_and_no_seizure_asks_for_onset(run_cli, make_edf, tmp_path):
+
+
+    x = np.random.default_rng(4).normal(size=(256 * 120, 2)) * 20
+    rec = make_edf("quiet.edf", x, ["C3-P3", "C4-P4"])
+    code, _, err = run_cli("control", rec, "--out", tmp_path)
+    _one_line_error(code, err, "no seizure", "--onset")
 
 
 def test_no_seizure_asks_for_onset(run_cli, tmp_path):

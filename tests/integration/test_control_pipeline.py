@@ -230,3 +230,38 @@ def test_short_real_recording_scales_phases(tmp_path):
     assert run.result.phases.scale < 1
     assert any("scaled" in w for w in run.result.warnings)
     assert run.result.control.rmse < run.result.control.uncontrolled_rmse
+
+
+def test_without_a_channel_the_most_involved_one_is_controlled(tmp_path):
+    """Issue 12 item 10: FP1-F7 carries almost none of the sample's seizure; P8-O2 and F8-T8 do."""
+    from eegctl.io import read_info
+    from eegctl.pipeline.control import choose_channel
+    from eegctl.preprocess import prepare_recording
+    from eegctl.preprocess.involvement import seizure_involvement
+
+    name, why = choose_channel(read_info(SAMPLE), _cfg())
+    assert name in ("P8-O2", "F8-T8")
+    assert "no --channel was given" in why and "ictal / pre-ictal power ratio" in why and " dB" in why
+    # the stated reason is true: the chosen channel has the largest ratio, FP1-F7 about 0 dB
+    prep = prepare_recording(SAMPLE)
+    db = dict(zip(prep.ch_names, seizure_involvement(prep.raw_overview, prep.onset_index, None), strict=True))
+    assert db[name] == max(db.values()) and db[name] > 10 and abs(db["FP1-F7"]) < 1
+    assert f"{name} was chosen" in why and f"{db[name]:+.1f} dB" in why
+    run = run_control(SAMPLE, None, config=_cfg(), out=tmp_path, report=True)
+    assert run.result.channel == name and run.result.channel_choice == why
+    assert run.out_dir.name == f"control-{name}" and f"{name} was chosen" in run.report_path.read_text()
+    assert load(run.result_path) == run.result
+
+
+def test_seizure_involvement_known_values():
+    import numpy as np
+
+    from eegctl.preprocess.involvement import seizure_involvement
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((2000, 3))
+    x[1000:, 0] *= 10  # +20 dB
+    x[:, 2] = 0.0  # flat: no ratio
+    db = seizure_involvement(x, 1000)
+    assert db[0] == pytest.approx(20, abs=0.5) and abs(db[1]) < 0.5 and np.isnan(db[2])
+    assert seizure_involvement(x, 1000, stop=1500)[0] == pytest.approx(20, abs=0.7)

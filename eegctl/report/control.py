@@ -60,7 +60,8 @@ def _summary(rep: Report, res: ControlResult) -> None:
         f"Amplitude is the standard deviation over {dur:.2f} s of control, compared with the same model left "
         "uncontrolled from the same seizure state with the same noise.",
         f"Noise mode {_MODE_WORDS[mode]}. The tracking error to the resting-state target was {c.rmse:.3g} "
-        f"(uncontrolled {c.uncontrolled_rmse:.3g}); the causal floor, the error the ideal causal controller "
+        f"(uncontrolled {c.uncontrolled_rmse:.3g}"
+        + ("; control made it larger" if c.rmse > c.uncontrolled_rmse else "") + "); the causal floor, the error the ideal causal controller "
         f"(exact model, same gain k = {c.gain:g}) reaches from the same start with the same noise, is "
         f"{c.causal_floor_reference:.3g}"
         + (f", so the controller reached {c.rmse_over_floor:.3f} times it." if mode == "causal" and c.rmse_over_floor else "."),

@@ -27,6 +27,9 @@ __all__ = ["render_control"]
 
 Arrays = Mapping[str, np.ndarray]
 
+ON_FLOOR = 1.05
+"""Causal control within this factor of its floor "sits on the floor" (the report says so)."""
+
 _MODE_WORDS = {
     "causal": "causal: the controller does not know the noise of the coming step, as a real device would not",
     "oracle": "oracle: the controller is given the exact coming noise, an idealization possible only in simulation",
@@ -49,17 +52,30 @@ def _summary(rep: Report, res: ControlResult) -> None:
         bound = f"within the bound {c.u_max:g}"
     else:
         bound = f"at the bound {c.u_max:g} on {c.saturated} of {c.n_steps} steps"
+    lead = "In the idealized oracle mode (the controller is given the coming noise, possible only in simulation), " \
+        if mode == "oracle" else "In simulation, "
+    on_floor = mode == "causal" and c.rmse_over_floor is not None and c.rmse_over_floor <= ON_FLOOR
     paras = [
-        f"In simulation, control {change}; the control signal peaked at {c.max_abs_u:.2g}, {bound}. "
+        f"{lead}control {change}; the control signal peaked at {c.max_abs_u:.2g}, {bound}. "
         f"Amplitude is the standard deviation over {dur:.2f} s of control, compared with the same model left "
         "uncontrolled from the same seizure state with the same noise.",
         f"Noise mode {_MODE_WORDS[mode]}. The tracking error to the resting-state target was {c.rmse:.3g} "
-        f"(uncontrolled {c.uncontrolled_rmse:.3g}); the causal floor, the least error any controller of this "
-        f"kind can reach without knowing the coming noise, is {c.causal_floor_reference:.3g}"
-        + (f", so the controller reached {100 * c.rmse_over_floor:.0f} % of it." if mode == "causal" and c.rmse_over_floor else "."),
-        f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
-        f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.",
+        f"(uncontrolled {c.uncontrolled_rmse:.3g}"
+        + ("; control made it larger" if c.rmse > c.uncontrolled_rmse else "") + "); the causal floor, the error the ideal causal controller "
+        f"(exact model, same gain k = {c.gain:g}) reaches from the same start with the same noise, is "
+        f"{c.causal_floor_reference:.3g}"
+        + (f", so the controller reached {c.rmse_over_floor:.3f} times it." if mode == "causal" and c.rmse_over_floor else "."),
     ]
+    if res.channel_choice:
+        paras.append(res.channel_choice[0].upper() + res.channel_choice[1:])
+    if on_floor and ratio is not None and ratio > 1:
+        paras.append(
+            f"Note: causal control sits on its floor, yet the controlled amplitude grew by {100 * (ratio - 1):.0f} % "
+            "against the uncontrolled model: tracking the target as closely as the unpredictable noise allows did "
+            "not make the seizure amplitude smaller here.")
+    paras.append(
+        f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
+        f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.")
     if c.diverged:
         paras.append(f"The controlled simulation diverged at step {c.diverged_at}; figures stop there.")
     rep.summary(paras, res.warnings)
@@ -137,6 +153,37 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     return fig
 
 
+def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
+    """Phase C alone (the result): state, control and error over the controlled steps."""
+    c, t0, tj, n_c, n_u = res.control, ax_.t0, ax_.tj, ax_.n_c, ax_.n_u
+    fig, axes = figure(3, 1, figsize=(9.0, 6.4), sharex=True)
+    ax = axes[0]
+    jc = t0 + np.arange(arrays["x_des"].size)
+    ax.plot(tj(jc), arrays["x_des"], color="k", lw=1.0, ls=":", label="desired (resting-state target)")
+    ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"], color=PALETTE[3], lw=0.9, alpha=0.8, label="uncontrolled (same noise)")
+    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.3, label=f"controlled ({res.noise_mode})")
+    ax.set(ylabel="state X (normalized)", title="Phase C (control), zoomed")
+    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax = axes[1]
+    ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0,
+            label="control u")
+    if c.u_max is not None:
+        for s in (-1, 1):
+            ax.axhline(s * c.u_max, color="k", lw=0.7, ls="--")
+    ax.set(ylabel="u (normalized / s)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax = axes[2]
+    ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"] - arrays["x_des"][:n_u], color=PALETTE[3], lw=0.8, alpha=0.8,
+            label="uncontrolled error")
+    ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_e"], color=PALETTE[2], lw=1.2, label="tracking error e")
+    f = c.causal_floor_reference
+    ax.axhline(f, color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g} (an RMSE)")
+    ax.axhline(-f, color="k", lw=0.7, ls="--")
+    ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
+    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    return fig
+
+
 def _g(v: float | None) -> str:
     return "-" if v is None else f"{v:.3g}"
 
@@ -155,7 +202,8 @@ def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
         row("one-step RMSE, Phase B (noise feature 0)", ng.one_step_rmse_causal, None, "what a causal predictor gets"),
         row("control RMSE vs target", c.rmse, p.control_rmse, f"noise mode {mode}"),
         row("causal floor", c.causal_floor_reference, None,
-            "from the realized noise" + ("" if mode == "causal" else "; reference only in oracle mode")),
+            "RMSE of the ideal causal controller (exact model, same gain) from the realized start and noise"
+            + ("" if mode == "causal" else "; reference only in oracle mode")),
         row("control RMSE / causal floor", c.rmse_over_floor),
         row("uncontrolled RMSE vs target", c.uncontrolled_rmse, None, "same start, same Wiener increments"),
         row("amplitude ratio (std controlled / uncontrolled)", c.amplitude_ratio),
@@ -198,6 +246,10 @@ def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis)
                     "training trajectory, one-step predictions, desired target, controlled and uncontrolled trajectories), "
                     "the perturbation and control signal, and the prediction and tracking errors with the causal floor."),
                caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); u in normalized units / s.")
+    sec.figure(_phase_c_figure(res, arrays, ax_),
+               alt=(f"Phase C of {res.channel} alone: desired, uncontrolled and controlled state, the control signal, and "
+                    "the tracking error beside the uncontrolled error and the causal floor."),
+               caption=f"Phase C ({c.n_steps} steps, {c.n_steps * ph.dt:.2f} s), the result of control, on its own time axis.")
 
 
 def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:

@@ -61,7 +61,30 @@ def test_outputs_written_in_both_modes(causal, oracle):
 def test_causal_rmse_on_causal_floor(causal):
     c = causal.result.control
     assert c.causal_floor is not None and c.causal_floor > 0
-    assert abs(c.rmse / c.causal_floor - 1) <= 0.10
+    # the S-NGRC model of a polynomial SDE is exact: the error obeys the ideal recursion
+    assert c.rmse == pytest.approx(c.causal_floor, rel=1e-9) and c.rmse >= c.causal_floor * (1 - 1e-12)
+    assert "ideal causal recursion" in c.floor_definition
+
+
+def test_report_says_it_sits_on_the_floor_yet_the_amplitude_grows(causal):
+    c = causal.result.control
+    html = causal.report_path.read_text()
+    assert c.amplitude_ratio is not None and c.amplitude_ratio > 1  # the bundled sample, FP1-F7
+    pct = f"{100 * (c.amplitude_ratio - 1):.0f} %"
+    assert f"causal control sits on its floor, yet the controlled amplitude grew by {pct}" in html
+
+
+def test_phase_c_has_its_own_figure(causal):
+    html = causal.report_path.read_text()
+    assert f"Phase C of {CH} alone" in html and html.count("<figure>") >= 3
+
+
+def test_oracle_summary_starts_with_the_mode(oracle):
+    import re
+
+    html = oracle.report_path.read_text()
+    first = re.search(r"<section class=\"summary\"[^>]*>.*?<p>(.*?)</p>", html, re.S)
+    assert first is not None and first.group(1).startswith("In the idealized oracle mode"), html[:3000]
 
 
 def test_control_error_below_uncontrolled(causal):
@@ -89,7 +112,10 @@ def test_oracle_at_default_bound_saturates_and_says_so(tmp_path):
 def test_gain_raises_floor_and_is_met(tmp_path):
     run = run_control(SAMPLE, CH, config=_cfg(gain=0.5, u_max=float("inf")), out=tmp_path, report=False)
     c = run.result.control
-    assert c.causal_floor is not None and abs(c.rmse / c.causal_floor - 1) <= 0.10
+    assert c.causal_floor is not None and c.rmse == pytest.approx(c.causal_floor, rel=1e-9)
+    # k = 0.5: the stationary formula is not the floor of this 100-step window; the recursion is
+    stationary = np.sqrt(np.mean(np.load(run.out_dir / "arrays.npz")["ctrl_noise"] ** 2) / (1 - 0.5**2))
+    assert abs(stationary / c.causal_floor - 1) > 1e-3
 
 
 def test_model_is_identify_model(tmp_path, causal):
@@ -204,3 +230,38 @@ def test_short_real_recording_scales_phases(tmp_path):
     assert run.result.phases.scale < 1
     assert any("scaled" in w for w in run.result.warnings)
     assert run.result.control.rmse < run.result.control.uncontrolled_rmse
+
+
+def test_without_a_channel_the_most_involved_one_is_controlled(tmp_path):
+    """Issue 12 item 10: FP1-F7 carries almost none of the sample's seizure; P8-O2 and F8-T8 do."""
+    from eegctl.io import read_info
+    from eegctl.pipeline.control import choose_channel
+    from eegctl.preprocess import prepare_recording
+    from eegctl.preprocess.involvement import seizure_involvement
+
+    name, why = choose_channel(read_info(SAMPLE), _cfg())
+    assert name in ("P8-O2", "F8-T8")
+    assert "no --channel was given" in why and "ictal / pre-ictal power ratio" in why and " dB" in why
+    # the stated reason is true: the chosen channel has the largest ratio, FP1-F7 about 0 dB
+    prep = prepare_recording(SAMPLE)
+    db = dict(zip(prep.ch_names, seizure_involvement(prep.raw_overview, prep.onset_index, None), strict=True))
+    assert db[name] == max(db.values()) and db[name] > 10 and abs(db["FP1-F7"]) < 1
+    assert f"{name} was chosen" in why and f"{db[name]:+.1f} dB" in why
+    run = run_control(SAMPLE, None, config=_cfg(), out=tmp_path, report=True)
+    assert run.result.channel == name and run.result.channel_choice == why
+    assert run.out_dir.name == f"control-{name}" and f"{name} was chosen" in run.report_path.read_text()
+    assert load(run.result_path) == run.result
+
+
+def test_seizure_involvement_known_values():
+    import numpy as np
+
+    from eegctl.preprocess.involvement import seizure_involvement
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((2000, 3))
+    x[1000:, 0] *= 10  # +20 dB
+    x[:, 2] = 0.0  # flat: no ratio
+    db = seizure_involvement(x, 1000)
+    assert db[0] == pytest.approx(20, abs=0.5) and abs(db[1]) < 0.5 and np.isnan(db[2])
+    assert seizure_involvement(x, 1000, stop=1500)[0] == pytest.approx(20, abs=0.7)

@@ -10,6 +10,7 @@ import typer
 
 from eegctl.cli.app import console, err_console
 from eegctl.cli.common import Estimator, command_line, drop_none
+from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
     from eegctl.results.batch import RecordingOutcome
@@ -39,6 +40,7 @@ def batch(
 
     Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
     """
+    check_out_folder(out)
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

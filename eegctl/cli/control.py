@@ -18,6 +18,7 @@ from eegctl.cli.common import (
     ShowIdentifiersOption,
     SummaryOption,
 )
+from eegctl.io.paths import check_out_folder
 
 
 def _fmt(v: float | int | bool | None) -> str:
@@ -58,6 +59,7 @@ def control(
 
     Example: eegctl control data/chb00_01.edf --channel FP1-F7 --noise-mode causal
     """
+    check_out_folder(out)
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import load_eeg_config
 

@@ -8,6 +8,7 @@ import typer
 
 from eegctl.cli.app import console, err_console
 from eegctl.cli.common import command_line
+from eegctl.io.paths import check_out_folder
 
 
 def demo(
@@ -17,6 +18,7 @@ def demo(
 
     Example: eegctl demo --out reports
     """
+    check_out_folder(out)
     from eegctl.pipeline.demo import DEMO_CHANNEL, run_demo
 
     res = run_demo(out, progress=lambda msg: err_console.print(f"demo: {msg}", markup=False, highlight=False),

@@ -23,6 +23,7 @@ from eegctl.cli.common import (
     progress_bar,
     text_table,
 )
+from eegctl.io.paths import check_out_folder
 
 
 def identify(
@@ -47,6 +48,7 @@ def identify(
 
     Example: eegctl identify data/chb00_01.edf --channel FP1-F7
     """
+    check_out_folder(out)
     from eegctl.pipeline.identify import load_eeg_config, run_identify
 
     data = drop_none({

@@ -34,10 +34,11 @@ def info(
         f"({desc['n_times']} samples), start {desc['start_time'] or 'unknown'}",
         highlight=False,
     )
+    default = set(desc["default_channels"])
     table = text_table("Channels", ("#", "name", "header label", "kind", "note"))
     for i, ch in enumerate(desc["channel_details"], start=1):
         note = f"duplicate of {ch['duplicate_of']}" if ch["duplicate_of"] else ""
-        if ch["kind"] != "eeg":
+        if ch["name"] not in default:
             note = (note + "; " if note else "") + "not in the default channel set"
         add_text_row(table, i, ch["name"], ch["label"], ch["kind"], note)
     console.print(table)

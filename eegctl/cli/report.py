@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from eegctl.cli.app import console
+from eegctl.io.paths import check_out_file
 
 
 def report(
@@ -18,6 +19,8 @@ def report(
 
     Example: eegctl report reports/chb00_01/identify/result.json --out /tmp/identify.html
     """
+    if out is not None:
+        check_out_file(out)
     from eegctl.report.render import render_result
 
     path = render_result(result, out, show_identifiers=show_identifiers)

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from eegctl.io.paths import check_out_folder
 from eegctl.options import SAMPLE_SEED
 
 DEFAULT_OUT = Path("data")
@@ -36,6 +37,7 @@ def register(app: typer.Typer) -> None:
 
         Example: eegctl sample-data --out data/
         """
+        check_out_folder(out)
         from eegctl.io.sample import write_sample_recording
 
         paths = write_sample_recording(out, seed=seed, duration_s=duration)

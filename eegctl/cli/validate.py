@@ -11,6 +11,7 @@ from rich.table import Table
 
 from eegctl.cli.app import console
 from eegctl.cli.common import choices, command_line, progress_bar
+from eegctl.io.paths import check_out_folder
 from eegctl.options import VALIDATION_CASES, VALIDATION_NOISE_MODES
 
 if TYPE_CHECKING:  # members are built at run time (see eegctl.cli.common.choices)
@@ -69,6 +70,7 @@ def validate(
 
     Example: eegctl validate ngrc-vs-sngrc --seeds 10 --noise-mode causal --gain 0.5
     """
+    check_out_folder(out)
     from eegctl.pipeline.validate import run_validate
 
     names = [c.value for c in cases] if cases else None
@@ -91,6 +93,8 @@ def run(
 
     Example: eegctl run pipelines/ngrc-vs-sngrc.toml --set n_seeds=10 --set control.gain=0
     """
+    if out is not None:
+        check_out_folder(out)
     from eegctl.pipeline.validate import run_pipeline
 
     with progress_bar("running pipeline") as update:

@@ -127,12 +127,13 @@ def _write_result(
     command_line: Sequence[str] | str | None,
 ) -> ValidateRun:
     from eegctl._version import __version__
-    from eegctl.io.paths import output_dir
+    from eegctl.io.paths import check_out_folder, output_dir
     from eegctl.results.base import SCHEMA_VERSION, save
 
     from .config import config_to_dict
     from .provenance import provenance
 
+    check_out_folder(execution.out_dir, flag="out_dir")
     tasks = [(name, i, cfg, sysc) for name, cfg in configs.items() for i, sysc in enumerate(cfg.settings())]
     outputs = _run_tasks(tasks, int(execution.workers), progress)
     settings: dict[str, list[SettingResult]] = {name: [] for name in configs}

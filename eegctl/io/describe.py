@@ -8,7 +8,15 @@ from typing import Any
 from .annotations import find_seizures
 from .edf import read_info
 
-__all__ = ["describe_recording"]
+__all__ = ["describe_recording", "modelled_channels"]
+
+
+def modelled_channels(info: Any) -> list[str]:
+    """The channels ``eegctl identify`` models by default: the EEG channels without the
+    duplicates of another of them (identify skips those as identical data)."""
+    eeg = info.default_channels
+    by_name = {c.name: c for c in info.channels}
+    return [n for n in eeg if by_name[n].duplicate_of not in eeg]
 
 
 def describe_recording(
@@ -40,7 +48,7 @@ def describe_recording(
             {"name": c.name, "label": c.label, "kind": c.kind, "duplicate_of": c.duplicate_of}
             for c in info.channels
         ],
-        "default_channels": info.default_channels,
+        "default_channels": modelled_channels(info),
         "dropped_channels": list(info.dropped),
         "n_times": info.n_times,
         "duration_s": info.duration_s,

@@ -62,3 +62,13 @@ def test_console_script_installed():
     exe = shutil.which("eegctl") or str(__import__("pathlib").Path(sys.executable).with_name("eegctl"))
     res = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and res.stdout.startswith("eegctl ")
+
+
+def test_info_default_channels_are_what_identify_models(run_cli):
+    """``default_channels`` of ``info --json`` is the set identify models: the duplicated
+    ``T8-P8-1`` (identical data, skipped by identify) is not in it (issue 12, item 11)."""
+    path = shared_file("chbmit", "chb01_03_NonSeizure.edf")
+    code, out, err = run_cli("info", path, "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["default_channels"] == [c for c in d["channels"] if c != "T8-P8-1"]

@@ -29,7 +29,15 @@ class InputError(EegctlError):
 
 
 class ConfigError(EegctlError):
-    """A configuration value or pipeline file is invalid."""
+    """A configuration value or pipeline file is invalid.
+
+    ``key`` is the dotted setting the message is about (``control.gain``), when there is one:
+    the CLI names the flag instead (``--gain``) when the value came from a flag.
+    """
+
+    def __init__(self, message: str, *, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 class ModelError(EegctlError):
@@ -56,6 +64,7 @@ def check_option(name: str, value: str, allowed: Iterable[str]) -> str:
     if value not in allowed:
         raise ConfigError(
             f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}."
-            + suggest(str(value), allowed)
+            + suggest(str(value), allowed),
+            key=name,
         )
     return value

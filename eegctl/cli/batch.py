@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from eegctl.cli.app import console, err_console
-from eegctl.cli.common import Estimator, command_line, drop_none
+from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
 from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
@@ -54,7 +54,8 @@ def batch(
     from eegctl.pipeline.identify import load_eeg_config
 
     data = drop_none({"identify": {"estimator": estimator, "regimes": True if regimes else None}})
-    cfg = load_eeg_config(config, data=data)
+    with naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
     counts = {"done": 0, "skipped": 0, "failed": 0}
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),

@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from enum import Enum, StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, TypeAlias, cast
+from typing import TYPE_CHECKING, Annotated, Any, TypeAlias, cast
 
 import typer
 from rich.table import Table
 from rich.text import Text
 
 from eegctl.cli.app import err_console
+from eegctl.errors import ConfigError
 from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
 
 
@@ -42,6 +43,44 @@ OutOption = Annotated[Path, typer.Option("--out", help="Output folder.")]
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
+
+
+#: The flag that sets each setting (dotted key of the pipeline configuration -> flag): the one
+#: place that maps the two, so a message about a value the user typed as a flag names the flag.
+FLAGS = {
+    "seed": "--seed", "n_seeds": "--seeds", "dt": "--dt",
+    "preprocess.onset": "--onset", "preprocess.start": "--start", "preprocess.duration": "--duration",
+    "preprocess.downsample": "--downsample", "preprocess.normalize": "--normalize",
+    "identify.estimator": "--estimator", "identify.degree": "--degree", "identify.regimes": "--regimes",
+    "control.noise_mode": "--noise-mode", "control.gain": "--gain", "control.u_max": "--u-max",
+    "control.trigger": "--trigger", "control.perturbation_amplitude": "--perturbation-amplitude",
+    "control.control_steps": "--control-steps",
+}
+
+
+def _dotted(d: Mapping[str, Any], prefix: str = "") -> Iterator[str]:
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            yield from _dotted(v, f"{prefix}{k}.")
+        elif v is not None:
+            yield f"{prefix}{k}"
+
+
+@contextmanager
+def naming_flags(given: Mapping[str, Any]) -> Iterator[None]:
+    """Within: a :class:`ConfigError` about a setting the user gave as a flag (``given``: the
+    settings built from the flags, nested like the pipeline file) names the flag (``--gain``);
+    a setting from a pipeline file or ``--set`` keeps its key (``control.gain``)."""
+    keys = set(_dotted(given))
+    try:
+        yield
+    except ConfigError as exc:
+        key = exc.key
+        if key is None or key not in keys or key not in FLAGS:
+            raise
+        message = str(exc)
+        renamed = message.replace(key, FLAGS[key], 1) if key in message else f"{FLAGS[key]}: {message}"
+        raise ConfigError(renamed, key=key) from None
 
 
 def command_line() -> list[str]:

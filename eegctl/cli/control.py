@@ -70,8 +70,9 @@ def control(
         "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
     })
-    cfg = load_eeg_config(config, data=data)
-    with common.progress_bar("control pipeline") as update:
+    with common.naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
+    with common.naming_flags(data), common.progress_bar("control pipeline") as update:
         run = run_control(
             recording, channel, config=cfg, model=model, summary=summary, out=out, report=not no_report,
             force=force, show_identifiers=show_identifiers, progress=update, command_line=common.command_line(),

@@ -19,6 +19,7 @@ from eegctl.cli.common import (
     add_text_row,
     command_line,
     drop_none,
+    naming_flags,
     print_outputs,
     progress_bar,
     text_table,
@@ -56,8 +57,9 @@ def identify(
         "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize},
         "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None},
     })
-    cfg = load_eeg_config(config, data=data)
-    with progress_bar("identifying channels") as update:
+    with naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
+    with naming_flags(data), progress_bar("identifying channels") as update:
         run = run_identify(
             recording, channels=channel or None, config=cfg, summary=summary, out=out,
             report=not no_report, show_identifiers=show_identifiers, progress=update,

@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 from eegctl.cli.app import console
-from eegctl.cli.common import choices, command_line, progress_bar
+from eegctl.cli.common import choices, command_line, naming_flags, progress_bar
 from eegctl.io.paths import check_out_folder
 from eegctl.options import VALIDATION_CASES, VALIDATION_NOISE_MODES
 
@@ -74,7 +74,8 @@ def validate(
     from eegctl.pipeline.validate import run_validate
 
     names = [c.value for c in cases] if cases else None
-    with progress_bar("validating") as update:
+    given = {"n_seeds": seeds, "dt": dt, "control": {"gain": gain}}
+    with naming_flags(given), progress_bar("validating") as update:
         run = run_validate(
             names, seeds=seeds, noise_mode=noise_mode.value, gain=gain, dt=dt, out_dir=out,
             progress=update, command_line=command_line(), workers=workers,

@@ -44,7 +44,7 @@ def check_gain(gain, n_dim: int) -> np.ndarray:
     if rho >= 1.0:
         raise ConfigError(
             f"gain K must have spectral radius < 1 for the tracking error to decay "
-            f"(e_(i+1) = K e_i), got spectral radius {rho:.4g} (gain {gain!r}); use e.g. --gain 0.5."
+            f"(e_(i+1) = K e_i), got spectral radius {rho:.4g} (gain {gain!r}); use e.g. 0.5."
         )
     return K
 

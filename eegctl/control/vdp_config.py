@@ -116,9 +116,9 @@ class VdPConfig:
         from eegctl.errors import ConfigError
 
         if not (self.dt > 0):
-            raise ConfigError(f"dt must be > 0 seconds, got {self.dt!r}; e.g. 0.02.")
+            raise ConfigError(f"dt must be > 0 seconds, got {self.dt!r}; e.g. 0.02.", key="dt")
         if self.n_seeds < 1:
-            raise ConfigError(f"n_seeds must be >= 1, got {self.n_seeds!r}.")
+            raise ConfigError(f"n_seeds must be >= 1, got {self.n_seeds!r}.", key="n_seeds")
         d, c = self.data, self.control
         if d.n_discard + d.n_train + d.n_test > d.n_samples:
             raise ConfigError(
@@ -140,7 +140,10 @@ class VdPConfig:
             raise ConfigError("control.noise_modes must name at least one of 'oracle', 'causal'.")
         from .inverse import check_gain
 
-        check_gain(c.gain, 2)
+        try:
+            check_gain(c.gain, 2)
+        except ConfigError as exc:
+            raise ConfigError(f"control.gain: {exc}", key="control.gain") from None
         if not (c.u_max > 0) or not (c.trigger >= 0) or not (c.bound > 0):
             raise ConfigError(
                 f"control: need u_max > 0, trigger >= 0, bound > 0; got u_max={c.u_max}, "

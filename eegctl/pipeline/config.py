@@ -43,7 +43,7 @@ def _coerce(value: Any, tp, where: str) -> Any:
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
-            raise ConfigError(f"{where} must be a table (section) of settings, got {value!r}.")
+            raise ConfigError(f"{where} must be a table (section) of settings, got {value!r}.", key=where)
         return build(tp, value, where=where)
     if origin in (typing.Union, types.UnionType):
         args = get_args(tp)
@@ -57,42 +57,43 @@ def _coerce(value: Any, tp, where: str) -> Any:
                 return _coerce(value, a, where)
             except ConfigError as exc:
                 errors.append(str(exc))
-        raise ConfigError(errors[0] if errors else f"{where}: invalid value {value!r}.")
+        raise ConfigError(errors[0] if errors else f"{where}: invalid value {value!r}.", key=where)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
             raise ConfigError(
                 f"{where} must be one of {', '.join(map(repr, allowed))}, got {value!r}."
-                + suggest(str(value), [str(a) for a in allowed])
+                + suggest(str(value), [str(a) for a in allowed]),
+                key=where,
             )
         return value
     if origin in (tuple, list):
         if isinstance(value, str) or not isinstance(value, Iterable):
-            raise ConfigError(f"{where} must be a list, got {value!r} (e.g. [1.0, 2.0]).")
+            raise ConfigError(f"{where} must be a list, got {value!r} (e.g. [1.0, 2.0]).", key=where)
         args = get_args(tp)
         elem = args[0] if args else Any
         return tuple(_coerce(v, elem, f"{where}[{k}]") for k, v in enumerate(value))
     if tp is bool:
         if isinstance(value, bool):
             return value
-        raise ConfigError(f"{where} must be true or false, got {value!r}.")
+        raise ConfigError(f"{where} must be true or false, got {value!r}.", key=where)
     if tp is int:
         if isinstance(value, bool) or not (
             isinstance(value, int) or (isinstance(value, float) and value.is_integer())
         ):
-            raise ConfigError(f"{where} must be an integer, got {value!r}.")
+            raise ConfigError(f"{where} must be an integer, got {value!r}.", key=where)
         return int(value)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where} must be a number, got {value!r}.")
+            raise ConfigError(f"{where} must be a number, got {value!r}.", key=where)
         return float(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, got {value!r}.")
+            raise ConfigError(f"{where} must be a string, got {value!r}.", key=where)
         return value
     if isinstance(tp, type) and isinstance(value, tp):
         return value
-    raise ConfigError(f"{where} must be of type {_type_name(tp)}, got {value!r}.")
+    raise ConfigError(f"{where} must be of type {_type_name(tp)}, got {value!r}.", key=where)
 
 
 def build(cls, data: Mapping[str, Any] | None = None, *, where: str = ""):
@@ -106,7 +107,8 @@ def build(cls, data: Mapping[str, Any] | None = None, *, where: str = ""):
         full = f"{where}.{k}" if where else k
         raise ConfigError(
             f"unknown setting {full!r}; expected one of {', '.join(sorted(fields))}."
-            + suggest(k, fields)
+            + suggest(k, fields),
+            key=full,
         )
     kwargs = {}
     for name, value in data.items():

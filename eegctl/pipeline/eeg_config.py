@@ -35,7 +35,7 @@ class PreprocessConfig:
     def __post_init__(self) -> None:
         check_option("preprocess.normalize", self.normalize, NORMALIZATIONS)
         if self.downsample < 1:
-            raise ConfigError(f"preprocess.downsample must be >= 1, got {self.downsample}.")
+            raise ConfigError(f"preprocess.downsample must be >= 1, got {self.downsample}.", key="preprocess.downsample")
 
 
 @dataclass(frozen=True)
@@ -99,20 +99,20 @@ class ControlConfig:
         check_option("control.noise_mode", self.noise_mode, NOISE_MODES)
         check_option("control.perturbation_law", self.perturbation_law, ("uniform", "gaussian"))
         if not abs(self.gain) < 1:
-            raise ConfigError(f"control.gain must satisfy |k| < 1 (spectral radius), got {self.gain}.")
+            raise ConfigError(f"control.gain must satisfy |k| < 1 (spectral radius), got {self.gain}.", key="control.gain")
         if not self.u_max > 0:
-            raise ConfigError(f"control.u_max must be > 0 (inf for no bound), got {self.u_max}; e.g. --u-max 5.")
+            raise ConfigError(f"control.u_max must be > 0 (inf for no bound), got {self.u_max}; e.g. 5.", key="control.u_max")
         if not (self.trigger >= 0 and self.trigger < float("inf")):
-            raise ConfigError(f"control.trigger must be a finite number >= 0, got {self.trigger}.")
+            raise ConfigError(f"control.trigger must be a finite number >= 0, got {self.trigger}.", key="control.trigger")
         if not (0 < self.perturbation_amplitude < float("inf")):
             raise ConfigError(
                 f"control.perturbation_amplitude must be a finite number > 0, got {self.perturbation_amplitude}; "
-                "e.g. --perturbation-amplitude 1."
+                "e.g. 1.", key="control.perturbation_amplitude",
             )
         for name, low in (("train_steps", 1), ("validate_steps", 1), ("control_start", 1),
                           ("control_steps", 0), ("target_samples", 1)):
             if getattr(self, name) < low:
-                raise ConfigError(f"control.{name} must be >= {low}, got {getattr(self, name)}.")
+                raise ConfigError(f"control.{name} must be >= {low}, got {getattr(self, name)}.", key=f"control.{name}")
         if self.control_start < self.train_steps + self.validate_steps:
             raise ConfigError(
                 f"control.control_start ({self.control_start}) must be >= train_steps + validate_steps "

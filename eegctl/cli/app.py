@@ -15,7 +15,7 @@ from rich.console import Console
 
 from eegctl._version import __version__
 
-__all__ = ["app", "console", "err_console", "fail"]
+__all__ = ["app", "console", "err_console", "fail", "warn"]
 
 app = typer.Typer(
     name="eegctl",
@@ -47,11 +47,26 @@ def _root(
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Log progress details to stderr."),
 ) -> None:
     """eegctl: identify stochastic models of seizure EEG and simulate closed-loop control."""
-    logging.basicConfig(
-        level=logging.INFO if verbose else logging.WARNING,
-        format="eegctl: %(levelname)s: %(message)s",
-        stream=sys.stderr,
-    )
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_UserFormatter())
+    logging.basicConfig(level=logging.INFO if verbose else logging.WARNING, handlers=[handler])
+
+
+class _UserFormatter(logging.Formatter):
+    """One warning style for every command: ``warning: ...`` (what :func:`warn` prints);
+    progress details (``--verbose``) as ``eegctl: ...``."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        message = " ".join(record.getMessage().split())
+        if record.levelno >= logging.ERROR:  # an unexpected bug: keep its traceback
+            return f"error: {super().format(record)}"
+        return f"warning: {message}" if record.levelno >= logging.WARNING else f"eegctl: {message}"
+
+
+def warn(message: str, *, recording: str | None = None) -> None:
+    """Print one line ``warning: [<recording>: ]...`` on stderr."""
+    one_line = " ".join(str(message).split())
+    err_console.print(f"warning: {recording}: {one_line}" if recording else f"warning: {one_line}", markup=False)
 
 
 def fail(message: str) -> typer.Exit:

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from eegctl.cli.app import console, err_console
+from eegctl.cli.app import console, err_console, warn
 from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
 from eegctl.io.paths import check_out_folder
 
@@ -65,6 +65,8 @@ def batch(
 
         def on_outcome(o: RecordingOutcome) -> None:
             counts[o.status] += 1
+            if o.window_clipped:
+                warn("the analysis window did not fit the recording and was clipped to it", recording=Path(o.path).name)
             if o.status == "failed":
                 bar.console.print(f"failed: {Path(o.path).name} ({o.stage}): {o.error}", markup=False, highlight=False)
             bar.update(task, description=f"done {counts['done']}, reused {counts['skipped']}, failed {counts['failed']}")

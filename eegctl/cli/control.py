@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from eegctl.cli import common
-from eegctl.cli.app import console, err_console
+from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
@@ -80,7 +80,7 @@ def control(
     res = run.result
     c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
     for w in res.warnings:
-        err_console.print(f"warning: {' '.join(w.split())}", markup=False)
+        warn(w, recording=recording.name)
     table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"

@@ -164,7 +164,7 @@ def process_recording(path: str, *, stage: str, channels: list[str] | None, conf
     outcome = RecordingOutcome(
         path=path, status=status, seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0,
         error=error, stage=phase if status == "failed" else None, worker=_worker_name(),
-        peak_rss_mb=_peak_rss_mb(), sha256=sha,
+        peak_rss_mb=_peak_rss_mb(), sha256=sha, window_clipped=any(r.window_clipped for r in rows),
     )
     return outcome, rows
 

@@ -40,7 +40,6 @@ Choices the paper leaves open (all configurable in ``[control]`` of ``pipelines/
 
 from __future__ import annotations
 
-import logging
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -68,7 +67,6 @@ from .provenance import file_sha256, provenance
 
 __all__ = ["ControlRun", "check_model", "control_channel", "run_control"]
 
-logger = logging.getLogger("eegctl")
 
 BOUND = 1e3
 """|x| beyond this (normalized units) counts as divergence of a simulated path."""
@@ -268,8 +266,6 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
     seizure_stop = None if stop_s is None else int(round((stop_s - prep.window.start_s) / dt))
     plan, w = plan_phases(cc, x.size, onset, seizure_stop)
     warnings += w
-    for msg in w:
-        logger.warning("%s", msg)
     system, L = fit.sde(), plan.target_samples
     trained = train_ngrc(system, x[L], dt, train_steps=plan.train_steps, validate_steps=plan.validate_steps,
                          law=cc.perturbation_law, amplitude=cc.perturbation_amplitude, rng_u=rngs[1], rng_w=rngs[2],

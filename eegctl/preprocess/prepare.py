@@ -116,7 +116,7 @@ def prepare_recording(
     onset_s = seizures[0].start_s if seizures else None
     window = choose_window(
         info.duration_s, dt, onset_s=onset_s, start_s=start, window_duration_s=duration,
-        n_samples=n_samples, onset_sample=onset_sample,
+        n_samples=n_samples, onset_sample=onset_sample, recording=info.path.name,
     )
     # Volts as stored: the min-max normalization is scale-free and the block average linear,
     # so only the small overview is converted to microvolts (saves a pass over the window).

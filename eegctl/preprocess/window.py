@@ -55,13 +55,14 @@ def choose_window(
     window_duration_s: float | None = None,
     n_samples: int = 1500,
     onset_sample: int = 600,
+    recording: str = "",
 ) -> Window:
     """Place the analysis window.
 
     Default: ``n_samples`` downsampled samples (of ``dt`` seconds) with the seizure onset at
     sample ``onset_sample`` (the paper: 1500 and 600), or from the start of the recording
     when no seizure is known. ``start_s`` / ``window_duration_s`` override. A window that does
-    not fit is clipped to the recording (with a warning); fewer than :data:`MIN_SAMPLES`
+    not fit is clipped to the recording (with a warning naming ``recording``); fewer than :data:`MIN_SAMPLES`
     downsampled samples is an error.
     """
     if start_s is not None and start_s < 0:
@@ -82,8 +83,8 @@ def choose_window(
         clipped = True
         new_start, new_stop = max(0.0, start), min(duration_s, stop)
         logger.warning(
-            "analysis window [%.2f, %.2f) s does not fit the recording (%.2f s); clipped to [%.2f, %.2f) s",
-            start, stop, duration_s, new_start, new_stop,
+            "%sthe analysis window [%.2f, %.2f) s does not fit the recording (%.2f s); clipped to [%.2f, %.2f) s",
+            f"{recording}: " if recording else "", start, stop, duration_s, new_start, new_stop,
         )
         start, stop = new_start, new_stop
         placement += " (clipped to the recording)"

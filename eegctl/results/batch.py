@@ -66,6 +66,8 @@ class BatchRow:
         Sampling interval of the modelled series, s.
     window_start_s, window_stop_s, onset_s : float or None
         Analysis window and seizure onset, s from the start of the recording.
+    window_clipped : bool or None
+        The analysis window did not fit the recording and was clipped to it.
     drift, diffusion, other_drift, other_diffusion : tuple of float
         Polynomial coefficients (columns ``drift_c0``, ``drift_c1``, ...).
     drift_alpha, diffusion_alpha, drift_rmse_train, ... : float or None
@@ -92,6 +94,7 @@ class BatchRow:
     window_start_s: float | None = None
     window_stop_s: float | None = None
     onset_s: float | None = None
+    window_clipped: bool | None = None
     drift: tuple[float, ...] = ()
     diffusion: tuple[float, ...] = ()
     other_drift: tuple[float, ...] = ()
@@ -142,7 +145,8 @@ def identify_rows(result: IdentifyResult, *, recording: str, config_hash: str) -
             "stage": "identify", "sha256": result.input.sha256 if result.input else None}
     rows = []
     for name, ch in result.channels.items():
-        where: dict[str, Any] = {"window_start_s": ch.window.start_s, "window_stop_s": ch.window.stop_s, "onset_s": ch.window.onset_s}
+        where: dict[str, Any] = {"window_start_s": ch.window.start_s, "window_stop_s": ch.window.stop_s,
+                                 "onset_s": ch.window.onset_s, "window_clipped": ch.window.clipped}
         rows.append(BatchRow(**base, **where, channel=name, regime="window", **_fit_fields(ch)))
         if ch.regimes is None:
             continue
@@ -203,6 +207,8 @@ class RecordingOutcome:
         The Parquet file name (done or skipped).
     sha256 : str or None
         The input file's hash.
+    window_clipped : bool
+        The analysis window did not fit the recording and was clipped (rows computed now).
     """
 
     path: str
@@ -216,6 +222,7 @@ class RecordingOutcome:
     peak_rss_mb: float | None = None
     results_file: str | None = None
     sha256: str | None = None
+    window_clipped: bool = False
 
 
 @dataclass(frozen=True)

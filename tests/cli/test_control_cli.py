@@ -87,7 +87,7 @@ def test_degenerate_model_exit_2_unless_force(run_cli, tmp_path):
     assert not (tmp_path / "chb00_01").exists()
     code, out, err = run_cli("control", SAMPLE, "-c", "FP1-F7", "--model", model, "--out", tmp_path, "--no-report", "--force")
     assert code == 0, err
-    assert "warning: Run forced on a degenerate model" in err and "collapses" in err
+    assert "warning: chb00_01.edf: Run forced on a degenerate model" in err and "collapses" in err
 
 
 def test_report_renders_a_version_1_control_result(run_cli, tmp_path):

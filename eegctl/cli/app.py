@@ -26,7 +26,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
-    rich_markup_mode="rich",
+    # click's plain help: option names whole, flags without a value, defaults shown, help texts
+    # as written (never read as markup) and rewrapped to the terminal (issue 12)
+    rich_markup_mode=None,
 )
 
 console = Console()

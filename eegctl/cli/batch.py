@@ -28,7 +28,7 @@ def batch(
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
     scheduler: str | None = typer.Option(None, "--scheduler", help="Running Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)."),
     workers: int | None = typer.Option(None, "--workers", min=1, help="Local cluster worker processes [default: one per core]."),
-    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [pipeline default corrected]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [default: corrected, from the pipeline file]."),
     config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
     force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),

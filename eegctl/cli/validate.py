@@ -59,8 +59,8 @@ def validate(
     noise_mode: ValidateNoiseMode = typer.Option(
         ValidateNoiseMode("both"), "--noise-mode", help="S-NGRC noise feature at control time (NG-RC is always causal)."
     ),
-    gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 (default 0: oracle control exact)."),
-    dt: float | None = typer.Option(None, "--dt", help="Time step in seconds (default 0.02)."),
+    gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 [default: 0, oracle control exact]."),
+    dt: float | None = typer.Option(None, "--dt", help="Time step in seconds [default: 0.02]."),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder; files go to OUT/validate/."),
     workers: int = typer.Option(1, "--workers", min=1, help="Processes running settings in parallel (same results)."),
 ) -> None:

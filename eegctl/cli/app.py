@@ -31,7 +31,7 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
-console = Console()
+console = Console(soft_wrap=True)  # printed lines (output paths) stay whole, even when piped
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 

@@ -125,10 +125,11 @@ def progress_bar(description: str) -> Iterator:
 
 
 def text_table(title: str, columns) -> Table:
-    """A rich table whose title is plain text (names from input files never act as markup)."""
+    """A rich table whose title is plain text (names from input files never act as markup) and
+    whose cells are never cut."""
     table = Table(title=Text(str(title)))
-    for col in columns:
-        table.add_column(Text(str(col)))
+    for col in columns:  # cells wrap (long words fold), never end in an ellipsis
+        table.add_column(Text(str(col)), overflow="fold")
     return table
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TypeAlias
 
 import typer
+from rich import box
 from rich.table import Table
 
 from eegctl.cli.app import console
@@ -28,29 +29,46 @@ def _fmt(v: float | None, spec: str = ".4g") -> str:
     return "-" if v is None else format(v, spec)
 
 
-def _print_summary(run: ValidateRun) -> None:
-    table = Table(title="Van der Pol validation (RMSE over the controlled states, mean ± std over seeds)")
-    for col in ("case", "setting", "model", "mode", "RMSE", "causal floor", "paper", "diverged"):
-        table.add_column(col, justify="right" if col in ("RMSE", "causal floor", "paper", "diverged") else "left")
+def summary_table(run: ValidateRun) -> Table:
+    """The validation summary: numbers are never cut (their columns keep their full width),
+    text columns wrap; a light box leaves room for them in an 80-column terminal."""
+    rows = []
     for case, e in run.result.settings():
         p = e.params
         setting = f"s1={p.s1:g} s2={p.s2:g} eps={p.eps:g}"
         for model, modes in e.models.items():
             for mode, st in modes.items():
                 r = st.rmse.total
-                rm = "-" if r.mean is None else f"{r.mean:.4g} ± {r.std:.2g}"
-                floor = _fmt(e.causal_floor) if mode == "causal" else "-"
-                paper = _fmt(e.paper_rmse) if model == "sngrc" else "-"
                 div = f"{st.diverged}/{p.n_seeds}"
                 if st.diverged_at:
                     div += f" (steps {', '.join(map(str, st.diverged_at))})"
-                label = "S-NGRC" if model == "sngrc" else "NG-RC"
-                table.add_row(case, setting, label, mode, rm, floor, paper, div)
-    console.print(table)
-    console.print("'paper' = the value the paper reports (not our result).", highlight=False)
-    console.print(f"result: {run.result_path}", highlight=False)
+                rows.append((case, setting, "S-NGRC" if model == "sngrc" else "NG-RC", mode,
+                             _fmt(r.mean), "-" if r.mean is None else f"{r.std:.2g}",
+                             _fmt(e.causal_floor) if mode == "causal" else "-",
+                             _fmt(e.paper_rmse) if model == "sngrc" else "-", div))
+    table = Table(title="Van der Pol validation (RMSE over the controlled states, mean ± std over seeds)",
+                  box=box.SIMPLE_HEAD, pad_edge=False, padding=(0, 1, 0, 0))
+    headers = ("case", "setting", "model", "mode", "RMSE", "± std", "floor", "paper", "diverged")
+    numeric = {"RMSE", "± std", "floor", "paper"}
+    for i, col in enumerate(headers):
+        words = [w for c in (col, *(row[i] for row in rows)) for w in c.split()]
+        if col in numeric:  # never cut: as wide as the widest number
+            table.add_column(col, justify="right", no_wrap=True, min_width=max(map(len, words)))
+        else:  # text wraps at spaces (the case name folds), never ends in an ellipsis
+            longest = 4 if col == "case" else max(map(len, words))
+            table.add_column(col, overflow="fold", min_width=min(longest, 8))
+    for row in rows:
+        table.add_row(*row)
+    return table
+
+
+def _print_summary(run: ValidateRun) -> None:
+    console.print(summary_table(run))
+    console.print("floor: the causal floor (no causal controller does better).", highlight=False)
+    console.print("paper: the value the paper reports (not our result).", highlight=False)
+    console.print(f"result: {run.result_path}", highlight=False, markup=False)
     if run.report_path is not None:
-        console.print(f"report: {run.report_path}", highlight=False)
+        console.print(f"report: {run.report_path}", highlight=False, markup=False)
 
 
 def validate(

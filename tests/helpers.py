@@ -32,3 +32,12 @@ def count_calls(monkeypatch: pytest.MonkeyPatch, *targets: tuple[object, str, st
     for owner, name, label in targets:
         monkeypatch.setattr(owner, name, counted(getattr(owner, name), label))
     return calls
+
+
+def result_dir(parent: Path, kind: str) -> Path:
+    """The one output folder of ``kind`` under ``parent``: ``kind/`` (the default configuration)
+    or ``kind-<what differs>-<hash>/`` (issue 12: one folder per configuration)."""
+    found = [p for p in parent.iterdir() if (p.name == kind or p.name.startswith(f"{kind}-"))
+             and (p / "result.json").is_file()]
+    assert len(found) == 1, (kind, sorted(p.name for p in parent.iterdir()))
+    return found[0]

@@ -1,8 +1,9 @@
 """The control pipeline: one EEG channel -> identified SDE -> S-NGRC -> simulated seizure suppression.
 
 Cheng, Gao, Duan 2025 (arXiv 2505.09327), METHOD.md sections 3, 4 and 6. Output folder
-``OUT/<recording stem>/control-<channel>/`` (the channel label made path-safe; oracle-mode
-runs go to ``control-<channel>-oracle/`` so they never overwrite a causal result) with
+``OUT/<recording stem>/control-<channel>/`` (the channel label made path-safe; a run with
+another configuration, e.g. oracle mode, goes to ``control-<channel>-oracle-<hash>/``, so it
+never overwrites the result of another configuration) with
 ``result.json``, ``arrays.npz`` (every plotted series) and ``report.html``, each written
 atomically. Every number in the result (:class:`~eegctl.results.control.ControlResult`) comes
 from this run; the paper's figures are stored apart (``result.paper``) for comparison only.
@@ -62,7 +63,14 @@ from eegctl.seeds import spawn
 
 from .config import config_to_dict
 from .eeg_config import EEGConfig
-from .identify import RunOutput, channel_seed, identify_channel, load_eeg_config, write_run
+from .identify import (
+    RunOutput,
+    channel_seed,
+    identify_channel,
+    load_eeg_config,
+    run_folder,
+    write_run,
+)
 from .provenance import file_sha256, provenance
 
 __all__ = ["ControlRun", "check_model", "control_channel", "run_control"]
@@ -195,7 +203,9 @@ def run_control(
     model that collapses or blows up (with a warning); ``progress(done, total)`` is called after
     each of the 4 stages (identify, train, control, write). ``summary``, ``out``, ``report``,
     ``show_identifiers`` and ``command_line`` are those of
-    :func:`~eegctl.pipeline.identify.run_identify`; results go to ``out/<stem>/control-<channel>/``.
+    :func:`~eegctl.pipeline.identify.run_identify`; results go to ``out/<stem>/control-<channel>/`` with the default configuration,
+    else to ``control-<channel>-<what differs>-<hash>/`` (e.g. ``-oracle-...``, see
+    :func:`~eegctl.pipeline.identify.run_folder`).
     ``recording`` may also be a :class:`~eegctl.io.RecordingInfo` already read and ``sha256`` the
     file's known hash (as for :func:`control_channel`: nothing is read or hashed twice).
     Returns the :class:`~eegctl.results.control.ControlResult` in a :class:`RunOutput`.
@@ -209,9 +219,11 @@ def run_control(
     """
     run = control_channel(recording, channel, config=config, model=model, summary=summary, force=force,
                           sha256=sha256, progress=progress, command_line=command_line)
-    suffix = "" if run.result.noise_mode == "causal" else f"-{run.result.noise_mode}"
     assert run.result.input is not None
-    folder = output_dir(out, Path(run.result.input.path).stem, f"control-{run.result.channel}{suffix}")
+    name = run_folder(f"control-{run.result.channel}", run.result.config,
+                      model=os.fspath(Path(model).resolve()) if model is not None else None,
+                      summary=os.fspath(Path(summary).resolve()) if summary is not None else None)
+    folder = output_dir(out, Path(run.result.input.path).stem, name)
     written = write_run(folder, run.result, run.arrays, report=report, show_identifiers=show_identifiers)
     if progress:
         progress(4, 4)

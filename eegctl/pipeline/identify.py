@@ -21,7 +21,7 @@ from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
-from eegctl.io.paths import output_dir
+from eegctl.io.paths import config_folder, output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
 from eegctl.results.identify import (
@@ -65,6 +65,17 @@ def load_eeg_config(path: str | Path | None = None, overrides: Sequence[str] = (
 
     base = load_toml(path if path is not None else pipeline_path("eeg"))
     return load_config(EEGConfig, None, overrides, data=_merge(base, data or {}))
+
+
+def run_folder(kind: str, config: dict[str, Any], **extra: Any) -> str:
+    """The output folder of a run (see :func:`eegctl.io.paths.config_folder`): ``kind`` for the
+    default configuration (``pipelines/eeg.toml``, no ``extra``), else ``kind-<what differs>-<hash>``.
+
+    ``config`` is the resolved configuration (``config_to_dict``); ``extra`` what else changes
+    the result (channels, a model or summary file: ``None`` when not given).
+    """
+    default = {**config_to_dict(load_eeg_config()), **dict.fromkeys(extra)}
+    return config_folder(kind, {**config, **extra}, default)
 
 
 def identify_channel(
@@ -236,7 +247,9 @@ def run_identify(
     summary : path, optional
         CHB-MIT summary file (else found automatically).
     out : path
-        Output root; results go to ``out/<stem>/identify/``.
+        Output root; results go to ``out/<stem>/identify/`` with the default configuration and
+        all channels, else to ``out/<stem>/identify-<what differs>-<hash>/`` (:func:`run_folder`),
+        so a run never replaces the result of another configuration.
     report : bool
         Also render ``report.html``.
     save_arrays : bool
@@ -262,7 +275,9 @@ def run_identify(
     result, arrays = identify_recording(recording, channels=channels, config=config, summary=summary,
                                         sha256=sha256, progress=progress, command_line=command_line)
     assert result.input is not None
-    folder = output_dir(out, Path(result.input.path).stem, "identify")
+    name = run_folder("identify", result.config, channels=list(result.recording.channels) if channels else None,
+                      summary=os.fspath(Path(summary).resolve()) if summary is not None else None)
+    folder = output_dir(out, Path(result.input.path).stem, name)
     return write_run(folder, result, arrays if save_arrays or report else None,
                      report=report, show_identifiers=show_identifiers)
 

@@ -120,6 +120,24 @@ def _run_tasks(
     return [done_out[k] for k in range(total)]
 
 
+DEFAULT_SEEDS = 5  # seeds per setting of ``eegctl validate`` without --seeds
+
+
+def run_folder(configs: dict[str, VdPConfig]) -> str:
+    """The output folder of a validation run: ``validate`` for what ``eegctl validate`` runs
+    with no option (the four cases, :data:`DEFAULT_SEEDS` seeds, the files' settings), else
+    ``validate-<cases and what differs>-<hash>`` (:func:`eegctl.io.paths.config_folder`), e.g.
+    ``validate-robustness-n-seeds-3-u-max-200-<hash>``: another configuration never replaces
+    this one's result."""
+    from eegctl.io.paths import config_folder
+
+    from .config import config_to_dict
+
+    default = {"cases": list(CASES), **{n: config_to_dict(replace(load_case(n), n_seeds=DEFAULT_SEEDS)) for n in CASES}}
+    config = {"cases": list(configs), **{n: config_to_dict(c) for n, c in configs.items()}}
+    return config_folder("validate", config, default)
+
+
 def _write_result(
     configs: dict[str, VdPConfig],
     execution: ExecutionConfig,
@@ -151,7 +169,7 @@ def _write_result(
         provenance=provenance(cmd, seeds),
         cases={n: CaseResult(settings=settings[n], base_seed=c.seed, paper=PAPER.get(n)) for n, c in configs.items()},
     )
-    vdir = output_dir(Path(execution.out_dir), "validate")
+    vdir = output_dir(Path(execution.out_dir), run_folder(configs))
     path = save(vdir, result, arrays)
     from eegctl.report.validate import render_validate
 
@@ -162,7 +180,7 @@ def _write_result(
 def run_validate(
     cases: Sequence[str] | None = None,
     *,
-    seeds: int = 5,
+    seeds: int = DEFAULT_SEEDS,
     noise_mode: str = "both",
     gain: float | None = None,
     dt: float | None = None,
@@ -172,7 +190,8 @@ def run_validate(
     overrides: Sequence[str] = (),
     workers: int = 1,
 ) -> ValidateRun:
-    """Run the Van der Pol validation cases and write ``OUT/validate/result.json``.
+    """Run the Van der Pol validation cases and write ``OUT/validate/result.json`` (the default
+    run; another configuration writes ``OUT/validate-<what differs>-<hash>/``, :func:`run_folder`).
 
     Parameters
     ----------
@@ -187,7 +206,7 @@ def run_validate(
     dt : float, optional
         Time step in seconds (default from the pipeline files, 0.02).
     out_dir : path
-        Output folder; files go to ``out_dir/validate/``.
+        Output folder; files go to ``out_dir/validate/`` (or ``validate-...``, :func:`run_folder`).
     progress : callable(done, total), optional
         Called after each system setting.
     command_line : optional

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.helpers import ROOT, shared_file
+from tests.helpers import ROOT, result_dir, shared_file
 
 SAMPLE = ROOT / "data" / "chb00_01.edf"
 
@@ -32,7 +32,7 @@ def test_control_options_reach_the_config(run_cli, tmp_path):
                              "--perturbation-amplitude", "2", "--out", tmp_path, "--no-report")
     assert code == 0, err
     assert "noise mode: oracle" in out
-    res = json.loads((tmp_path / "chb00_01" / "control-FP1-F7-oracle" / "result.json").read_text())
+    res = json.loads((result_dir(tmp_path / "chb00_01", "control-FP1-F7") / "result.json").read_text())
     cc = res["config"]["control"]
     assert (cc["noise_mode"], cc["gain"], cc["control_steps"], cc["perturbation_amplitude"], res["config"]["seed"]) == ("oracle", 0.25, 50, 2.0, 3)
     assert res["control"]["n_steps"] == 50 and res["control"]["rmse"] < res["control"]["uncontrolled_rmse"]

@@ -3,7 +3,7 @@
 import pytest
 
 from eegctl.results import load
-from tests.helpers import count_calls
+from tests.helpers import count_calls, result_dir
 
 
 @pytest.mark.slow
@@ -19,10 +19,10 @@ def test_demo_summarizes_typed_results_and_reads_the_sample_once(run_cli, tmp_pa
     assert code == 0, err
     assert calls == {"open": 1, "hash": 1}  # identify and both control runs share one header and one hash
     ident = load(tmp_path / "chb00_01" / "identify")
-    causal = load(tmp_path / "chb00_01" / "control-FP1-F7")
+    causal = load(result_dir(tmp_path / "chb00_01", "control-FP1-F7-model"))  # the demo's model file
     lines = out.splitlines()
     assert lines[0].startswith("chb00_01.edf: 23 channels, 256 Hz, 240 s; seizures: 100-180 s")
     assert f"identify: {len(ident.channels)} channels modelled" in out and f"{len(ident.skipped)} skipped" in out
     assert f"RMSE {causal.control.rmse:.4g} vs uncontrolled {causal.control.uncontrolled_rmse:.4g}" in out
     assert causal.input.sha256 == ident.input.sha256
-    assert (tmp_path / "chb00_01" / "control-FP1-F7-oracle" / "report.html").is_file()
+    assert (result_dir(tmp_path / "chb00_01", "control-FP1-F7-oracle") / "report.html").is_file()

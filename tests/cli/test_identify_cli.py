@@ -1,12 +1,12 @@
 from eegctl.results import load
-from tests.helpers import shared_file
+from tests.helpers import result_dir, shared_file
 
 
 def test_identify_cli_table_and_outputs(run_cli, sample_edf, tmp_path):
     code, out, err = run_cli("identify", sample_edf, "--channel", "fp1-f7", "--out", tmp_path, "--estimator", "paper")
     assert code == 0, err
     assert "FP1-F7" in out and "verdict" in out and "report:" in out
-    res = load(tmp_path / "chb00_01" / "identify")
+    res = load(result_dir(tmp_path / "chb00_01", "identify-paper-FP1-F7"))
     assert res.config["identify"]["estimator"] == "paper"
     assert res.provenance.command_line.startswith("eegctl")
     ch = res.channels["FP1-F7"]
@@ -25,7 +25,7 @@ def test_identify_cli_prints_the_returned_result_without_reading_it_back(run_cli
     monkeypatch.setattr(base, "load_arrays", no_read)
     code, out, err = run_cli("identify", sample_edf, "-c", "FP1-F7", "--out", tmp_path)
     assert code == 0, err
-    assert "FP1-F7" in out and (tmp_path / "chb00_01" / "identify" / "report.html").is_file()
+    assert "FP1-F7" in out and (result_dir(tmp_path / "chb00_01", "identify-FP1-F7") / "report.html").is_file()
 
 
 def test_identify_cli_unknown_channel(run_cli, sample_edf, tmp_path):

@@ -8,6 +8,8 @@ import os
 import subprocess
 import sys
 
+from tests.helpers import result_dir
+
 
 def _run(args, tmp_path, width=80):
     env = {**os.environ, "COLUMNS": str(width)}
@@ -22,7 +24,8 @@ def test_validate_at_80_columns_keeps_numbers_and_paths_whole(tmp_path):
     stdout = _run(["validate", "ngrc-vs-sngrc", "--seeds", "2", "--out", out_dir], tmp_path)
     assert "…" not in stdout, stdout
     assert all(len(line) <= 80 for line in stdout.splitlines() if not line.startswith(("result:", "report:"))), stdout
-    res = json.loads((out_dir / "validate" / "result.json").read_text())
+    vdir = result_dir(out_dir, "validate")
+    res = json.loads((vdir / "result.json").read_text())
     numbers = []
     for entry in res["cases"]["ngrc-vs-sngrc"]["settings"]:
         numbers.append(entry["causal_floor"])
@@ -32,8 +35,8 @@ def test_validate_at_80_columns_keeps_numbers_and_paths_whole(tmp_path):
     for v in numbers:
         assert f"{v:.4g}" in stdout, (v, stdout)
     lines = stdout.splitlines()
-    assert f"result: {out_dir / 'validate' / 'result.json'}" in lines, stdout
-    assert f"report: {out_dir / 'validate' / 'report.html'}" in lines, stdout
+    assert f"result: {vdir / 'result.json'}" in lines, stdout
+    assert f"report: {vdir / 'report.html'}" in lines, stdout
 
 
 def test_output_paths_stay_on_one_line_when_piped(tmp_path):

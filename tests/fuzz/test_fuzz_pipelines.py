@@ -55,8 +55,8 @@ def test_control_hostile_data(case):
 def test_identify_hostile_label(label):
     buf = corpus.set_labels(DATA, [label])
     outcome, results = _run(buf, ["identify", "--no-report", *ONSET], f"identify label {label!r}")
-    if outcome.kind != "errors":
-        assert list(results) == ["rec/identify/result.json"]  # named from the file, never the label
+    if outcome.kind != "errors":  # named from the file and the configuration (--onset), never the label
+        assert len(results) == 1 and next(iter(results)).startswith("rec/identify-onset-60"), results
 
 
 @pytest.mark.parametrize("label", SAFE_HOSTILE, ids=_ids(SAFE_HOSTILE))
@@ -86,7 +86,7 @@ def test_identify_with_report_hostile_label():
         rec = sb.add("rec.edf", buf)
         outcome = run_cli(sb, ["identify", rec, *ONSET], case="identify report <script>")
         assert outcome.ok, outcome.describe()
-        page = (sb.work / "out" / "rec" / "identify" / "report.html").read_text()
+        page = next((sb.work / "out" / "rec").glob("identify*/report.html")).read_text()
     assert "<script>" not in page and "&lt;script&gt;" in page
 
 

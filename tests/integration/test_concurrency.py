@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from tests.fuzz.runner import check_outputs
+from tests.helpers import result_dir
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "data" / "chb00_01.edf"
@@ -57,19 +58,22 @@ def test_identify_and_control_together(tmp_path):
     out = tmp_path / "out"
     _run_together([["identify", str(SAMPLE), "-c", "F7-T7"], ["control", str(SAMPLE), "-c", "FP1-F7"]], out)
     assert not check_outputs(out)
-    ident = json.loads((out / "chb00_01" / "identify" / "result.json").read_text())
+    ident_dir = result_dir(out / "chb00_01", "identify")
+    ident = json.loads((ident_dir / "result.json").read_text())
     ctrl = json.loads((out / "chb00_01" / "control-FP1-F7" / "result.json").read_text())
     assert list(ident["channels"]) == ["F7-T7"] and ctrl["channel"] == "FP1-F7"
-    assert _overview_matches(out / "chb00_01" / "identify")
+    assert _overview_matches(ident_dir)
     with np.load(out / "chb00_01" / "control-FP1-F7" / "arrays.npz", allow_pickle=False) as z:
         assert len(z.files) > 0
 
 
 @pytest.mark.slow
-def test_two_identify_runs_same_folder_files_stay_whole(tmp_path):
+def test_two_identify_runs_of_one_configuration_files_stay_whole(tmp_path):
     out = tmp_path / "out"
     for _ in range(3):
-        _run_together([["identify", str(SAMPLE), "-c", "FP1-F7"], ["identify", str(SAMPLE), "-c", "F7-T7"]], out)
+        # the same configuration (the report options do not change results): the same folder
+        _run_together([["identify", str(SAMPLE), "-c", "FP1-F7"],
+                       ["identify", str(SAMPLE), "-c", "FP1-F7", "--show-identifiers"]], out)
         assert not check_outputs(out)  # every file whole, no temporaries left
-        res = json.loads((out / "chb00_01" / "identify" / "result.json").read_text())
-        assert list(res["channels"]) in (["FP1-F7"], ["F7-T7"])  # one run's result, not a mix
+        res = json.loads((result_dir(out / "chb00_01", "identify-FP1-F7") / "result.json").read_text())
+        assert list(res["channels"]) == ["FP1-F7"]

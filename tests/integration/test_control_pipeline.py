@@ -41,8 +41,9 @@ def oracle(tmp_path_factory):
 
 def test_outputs_written_in_both_modes(causal, oracle):
     for run, mode in ((causal, "causal"), (oracle, "oracle")):
-        suffix = "" if mode == "causal" else "-oracle"  # oracle never overwrites a causal result
-        assert run.out_dir.name == f"control-{CH}{suffix}" and run.out_dir.parent.name == "chb00_01"
+        # the default configuration has its plain folder; another (oracle) its own, never the causal one's
+        named = run.out_dir.name == f"control-{CH}" if run is causal else run.out_dir.name.startswith(f"control-{CH}-oracle-")
+        assert named and run.out_dir.parent.name == "chb00_01", run.out_dir
         res = json.loads(run.result_path.read_text())
         assert res["kind"] == "control" and res["schema_version"] == 2 and res["control"]["noise_mode"] == mode
         for key in ("eegctl_version", "input", "config", "provenance", "channel", "model", "ngrc", "control", "paper"):

@@ -39,7 +39,9 @@ def test_identify_sample_result_schema(sample_edf, tmp_path):
     assert ch.regimes is None
     sde = ch.sde()
     assert sde.drift_coef == ch.drift.coef and sde.diffusion_coef == ch.diffusion.coef
-    assert run.out_dir == (tmp_path / "chb00_01" / "identify").resolve()
+    # channels other than the default set: a folder of its own, named after them (issue 12)
+    assert run.out_dir.parent == (tmp_path / "chb00_01").resolve()
+    assert run.out_dir.name.startswith("identify-FP1-F7-T8-P8-0-T8-P8-1-"), run.out_dir
     assert sorted(p.name for p in run.out_dir.iterdir() if not p.name.endswith(".csv")) == [
         "arrays.npz", "report.html", "result.json"]
     html = run.report_path.read_text()

@@ -4,6 +4,8 @@ import os
 import re
 from pathlib import Path
 
+from tests.helpers import result_dir
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -19,4 +21,4 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert namespace["ctl"].result.noise_mode == "causal"
     assert namespace["same"] == namespace["run"].result
     assert namespace["plant"].drift_coef == namespace["ch"].drift.coef
-    assert (tmp_path / "chb00_01" / "identify" / "result.json").is_file()
+    assert (result_dir(tmp_path / "chb00_01", "identify") / "result.json").is_file()

@@ -64,7 +64,9 @@ def test_ngrc_diverges_with_weak_excitation_and_sngrc_does_not():
 def test_result_schema_and_report(tmp_path):
     run = run_validate(["low-noise"], seeds=1, out_dir=tmp_path, command_line=["eegctl", "validate"])
     path = run.result_path
-    assert path == tmp_path / "validate" / "result.json" and run.report_path == path.parent / "report.html"
+    assert path.name == "result.json" and path.parent.parent == tmp_path
+    assert path.parent.name.startswith("validate-low-noise-n-seeds-1-")  # not the default run's folder
+    assert run.report_path == path.parent / "report.html"
     r = json.loads(path.read_text())
     assert r["schema_version"] == 2 and r["kind"] == "validate" and r["eegctl_version"] and r["input"] is None
     assert set(r["config"]["cases"]) == {"low-noise"}

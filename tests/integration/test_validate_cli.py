@@ -9,13 +9,14 @@ import sys
 from pathlib import Path
 
 from eegctl.pipeline.validate import pipelines_dir
+from tests.helpers import result_dir
 
 
 def test_validate_cli(run_cli, tmp_path):
     code, out, err = run_cli("validate", "low-noise", "--seeds", "1", "--noise-mode", "causal", "--out", tmp_path)
     assert code == 0, err
     assert "S-NGRC" in out and "causal" in out and "report.html" in out.replace("\n", "")
-    entry = json.loads((tmp_path / "validate" / "result.json").read_text())["cases"]["low-noise"]["settings"][0]
+    entry = json.loads((result_dir(tmp_path, "validate") / "result.json").read_text())["cases"]["low-noise"]["settings"][0]
     assert set(entry["models"]["sngrc"]) == {"causal"}
     assert entry["models"]["sngrc"]["causal"]["noise_mode"] == "causal"
 
@@ -27,14 +28,14 @@ def test_validate_cli_rejects_bad_choices(run_cli, tmp_path):
     assert code == 2
     code, _, err = run_cli("validate", "low-noise", "--gain", "1.5", "--seeds", "1", "--out", tmp_path)
     assert code == 2 and err.startswith("error:") and "spectral radius" in err
-    assert not (tmp_path / "validate" / "result.json").exists()
+    assert not list(tmp_path.glob("validate*"))
 
 
 def test_run_pipeline_with_overrides(run_cli, tmp_path):
     toml = pipelines_dir() / "low-noise.toml"
     code, out, err = run_cli("run", toml, "--set", "n_seeds=1", "--set", "control.gain=0", "--out", tmp_path)
     assert code == 0, err
-    r = json.loads((tmp_path / "validate" / "result.json").read_text())
+    r = json.loads((result_dir(tmp_path, "validate") / "result.json").read_text())
     assert r["config"]["cases"]["low-noise"]["control"]["gain"] == 0.0
     assert r["config"]["cases"]["low-noise"]["n_seeds"] == 1
     assert r["cases"]["low-noise"]["settings"][0]["models"]["sngrc"]["oracle"]["rmse"]["total"]["mean"] < 1e-6

@@ -39,7 +39,9 @@ OnsetOption = Annotated[float | None, typer.Option("--onset", help="Seizure onse
 SummaryOption = Annotated[Path | None, typer.Option(
     "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording).")]
 ConfigOption = Annotated[Path | None, typer.Option("--config", help="Pipeline TOML (default: pipelines/eeg.toml).")]
-OutOption = Annotated[Path, typer.Option("--out", help="Output folder.")]
+OutOption = Annotated[Path, typer.Option("--out", help=(
+    "Output folder: OUT/<stem>/<kind>/ for the default configuration, else "
+    "OUT/<stem>/<kind>-<what differs>-<hash>/."))]
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]

@@ -79,12 +79,13 @@ def validate(
     ),
     gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 [default: 0, oracle control exact]."),
     dt: float | None = typer.Option(None, "--dt", help="Time step in seconds [default: 0.02]."),
-    out: Path = typer.Option(Path("reports"), "--out", help="Output folder; files go to OUT/validate/."),
+    out: Path = typer.Option(Path("reports"), "--out", help="Output folder; files go to OUT/validate/ (another configuration: OUT/validate-<what differs>-<hash>/)."),
     workers: int = typer.Option(1, "--workers", min=1, help="Processes running settings in parallel (same results)."),
 ) -> None:
     """Validate S-NGRC control on the stochastic Van der Pol cases of the paper.
 
-    Writes OUT/validate/result.json, arrays.npz and report.html.
+    Writes OUT/validate/result.json, arrays.npz and report.html (with options that change the
+    results: OUT/validate-<what differs>-<hash>/, so no other configuration's result is replaced).
 
     Example: eegctl validate ngrc-vs-sngrc --seeds 10 --noise-mode causal --gain 0.5
     """

@@ -79,7 +79,7 @@ def saved_result(tmp_path_factory) -> Path:
         outcome = run_cli(sb, ["identify", rec, "--no-report", *ONSET, "-c", "FP1-F7"], case="report fixture")
         assert outcome.ok and outcome.kind == "successes", outcome.describe()
         keep = tmp_path_factory.mktemp("saved") / "identify"
-        shutil.copytree(sb.work / "out" / "rec" / "identify", keep)
+        shutil.copytree(next((sb.work / "out" / "rec").glob("identify*")), keep)
     return keep
 
 

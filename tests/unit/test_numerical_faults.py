@@ -11,6 +11,7 @@ import pytest
 from eegctl.errors import EegctlError
 from eegctl.io.atomic import write_json_atomic
 from eegctl.simulate import PolynomialSDE, euler_maruyama
+from tests.helpers import result_dir
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "data" / "chb00_01.edf"
@@ -74,7 +75,7 @@ def test_clipped_diffusion_reported_in_control_result(run_cli, tmp_path):
     out = tmp_path / "out"
     code, _, err = run_cli("identify", SAMPLE, "-c", "FP1-F7", "--no-report", "--out", out)
     assert code == 0, err
-    path = out / "chb00_01" / "identify" / "result.json"
+    path = result_dir(out / "chb00_01", "identify") / "result.json"
     res = json.loads(path.read_text())
     coef = res["channels"]["FP1-F7"]["diffusion"]["coef"]
     res["channels"]["FP1-F7"]["diffusion"]["coef"] = [coef[0], 0.0, -abs(coef[0]) * 4.0] + [0.0] * (len(coef) - 3)
@@ -85,7 +86,7 @@ def test_clipped_diffusion_reported_in_control_result(run_cli, tmp_path):
     if code == 2:  # refused: the message must name the cause
         assert "g^2" in err or "diverged" in err or "collapses" in err or "too weak" in err, err
         return
-    ctrl = json.loads((out / "chb00_01" / "control-FP1-F7" / "result.json").read_text())
+    ctrl = json.loads((result_dir(out / "chb00_01", "control-FP1-F7-model") / "result.json").read_text())
     assert any("clipped to 0" in w for w in ctrl["warnings"]), ctrl["warnings"]
 
 

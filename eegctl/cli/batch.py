@@ -8,8 +8,9 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from eegctl.cli.app import console, err_console
-from eegctl.cli.common import Estimator, command_line, drop_none
+from eegctl.cli.app import console, err_console, warn
+from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
+from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
     from eegctl.results.batch import RecordingOutcome
@@ -27,7 +28,7 @@ def batch(
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
     scheduler: str | None = typer.Option(None, "--scheduler", help="Running Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)."),
     workers: int | None = typer.Option(None, "--workers", min=1, help="Local cluster worker processes [default: one per core]."),
-    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [pipeline default corrected]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [default: corrected, from the pipeline file]."),
     config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
     force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),
@@ -39,6 +40,7 @@ def batch(
 
     Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
     """
+    check_out_folder(out)
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -52,7 +54,8 @@ def batch(
     from eegctl.pipeline.identify import load_eeg_config
 
     data = drop_none({"identify": {"estimator": estimator, "regimes": True if regimes else None}})
-    cfg = load_eeg_config(config, data=data)
+    with naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
     counts = {"done": 0, "skipped": 0, "failed": 0}
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
@@ -62,6 +65,8 @@ def batch(
 
         def on_outcome(o: RecordingOutcome) -> None:
             counts[o.status] += 1
+            if o.window_clipped:
+                warn("the analysis window did not fit the recording and was clipped to it", recording=Path(o.path).name)
             if o.status == "failed":
                 bar.console.print(f"failed: {Path(o.path).name} ({o.stage}): {o.error}", markup=False, highlight=False)
             bar.update(task, description=f"done {counts['done']}, reused {counts['skipped']}, failed {counts['failed']}")

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from eegctl.cli import common
-from eegctl.cli.app import console, err_console
+from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
@@ -18,6 +18,7 @@ from eegctl.cli.common import (
     ShowIdentifiersOption,
     SummaryOption,
 )
+from eegctl.io.paths import check_out_folder
 
 
 def _fmt(v: float | int | bool | None) -> str:
@@ -37,14 +38,14 @@ def control(
     force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),
     onset: OnsetOption = None,
     summary: SummaryOption = None,
-    noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default causal]."),
-    gain: float | None = typer.Option(None, "--gain", help="Error gain k, |k| < 1 (e_(i+1) = k e_i) [default 0]."),
-    u_max: float | None = typer.Option(None, "--u-max", help="Bound on |u| in normalized units / s; 'inf' for none [default 5]."),
-    trigger: float | None = typer.Option(None, "--trigger", min=0.0, help="Event-trigger threshold on |e| (0: update every step) [default 0]."),
-    perturbation_amplitude: float | None = typer.Option(None, "--perturbation-amplitude", help="Amplitude A of the training perturbation [default 1]."),
-    control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default 100]."),
-    seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default 0]."),
-    estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default corrected]."),
+    noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default: causal]."),
+    gain: float | None = typer.Option(None, "--gain", help="Error gain k, |k| < 1 (e_(i+1) = k e_i) [default: 0]."),
+    u_max: float | None = typer.Option(None, "--u-max", help="Bound on |u| in normalized units / s; 'inf' for none [default: 5]."),
+    trigger: float | None = typer.Option(None, "--trigger", min=0.0, help="Event-trigger threshold on |e| (0: update every step) [default: 0]."),
+    perturbation_amplitude: float | None = typer.Option(None, "--perturbation-amplitude", help="Amplitude A of the training perturbation [default: 1]."),
+    control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default: 100]."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -58,6 +59,7 @@ def control(
 
     Example: eegctl control data/chb00_01.edf --channel P8-O2 --noise-mode causal
     """
+    check_out_folder(out)
     from eegctl.pipeline.control import run_control
     from eegctl.pipeline.identify import load_eeg_config
 
@@ -68,8 +70,9 @@ def control(
         "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
     })
-    cfg = load_eeg_config(config, data=data)
-    with common.progress_bar("control pipeline") as update:
+    with common.naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
+    with common.naming_flags(data), common.progress_bar("control pipeline") as update:
         run = run_control(
             recording, channel, config=cfg, model=model, summary=summary, out=out, report=not no_report,
             force=force, show_identifiers=show_identifiers, progress=update, command_line=common.command_line(),
@@ -79,7 +82,7 @@ def control(
     if res.channel_choice:
         console.print(res.channel_choice, markup=False, highlight=False)
     for w in res.warnings:
-        err_console.print(f"warning: {' '.join(w.split())}", markup=False)
+        warn(w, recording=recording.name)
     table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"

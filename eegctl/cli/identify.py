@@ -19,10 +19,12 @@ from eegctl.cli.common import (
     add_text_row,
     command_line,
     drop_none,
+    naming_flags,
     print_outputs,
     progress_bar,
     text_table,
 )
+from eegctl.io.paths import check_out_folder
 from eegctl.options import ESTIMATOR_LABELS
 
 
@@ -31,13 +33,13 @@ def identify(
     channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel to identify (repeatable; default: all EEG channels)."),
     onset: OnsetOption = None,
     summary: SummaryOption = None,
-    start: float | None = typer.Option(None, "--start", help="Window start in seconds (overrides the paper's layout)."),
-    duration: float | None = typer.Option(None, "--duration", help="Window length in seconds."),
-    downsample: int | None = typer.Option(None, "--downsample", min=1, help="Average blocks of N samples [pipeline default 16]."),
-    normalize: Normalize | None = typer.Option(None, "--normalize", help="Per-channel normalization [pipeline default minmax]."),
-    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected (dt-aware) or paper (naive) [default corrected]."),
-    degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default 3]."),
-    seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default 0]."),
+    start: float | None = typer.Option(None, "--start", help="Window start in seconds [default: the paper's layout, the onset at sample 600 of 1500]."),
+    duration: float | None = typer.Option(None, "--duration", help="Window length in seconds [default: 1500 samples, from the pipeline file]."),
+    downsample: int | None = typer.Option(None, "--downsample", min=1, help="Average blocks of N samples [default: 16, from the pipeline file]."),
+    normalize: Normalize | None = typer.Option(None, "--normalize", help="Per-channel normalization [default: minmax, from the pipeline file]."),
+    estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected (dt-aware) or paper (naive) [default: corrected]."),
+    degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default: 3]."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default: 0]."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
@@ -48,6 +50,7 @@ def identify(
 
     Example: eegctl identify data/chb00_01.edf --channel FP1-F7
     """
+    check_out_folder(out)
     from eegctl.pipeline.identify import load_eeg_config, run_identify
 
     data = drop_none({
@@ -55,8 +58,9 @@ def identify(
         "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize},
         "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None},
     })
-    cfg = load_eeg_config(config, data=data)
-    with progress_bar("identifying channels") as update:
+    with naming_flags(data):
+        cfg = load_eeg_config(config, data=data)
+    with naming_flags(data), progress_bar("identifying channels") as update:
         run = run_identify(
             recording, channels=channel or None, config=cfg, summary=summary, out=out,
             report=not no_report, show_identifiers=show_identifiers, progress=update,

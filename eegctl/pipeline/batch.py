@@ -57,7 +57,7 @@ from .config import config_to_dict
 from .eeg_config import EEGConfig
 from .provenance import file_sha256, provenance
 
-__all__ = ["STAGES", "BatchOutput", "process_recording", "run_batch"]
+__all__ = ["STAGES", "BatchOutput", "batch_folder", "process_recording", "run_batch"]
 
 logger = logging.getLogger("eegctl")
 
@@ -219,6 +219,16 @@ def _submit(client: Any, paths: list[str], results: Path, *, force: bool, stage:
     return futures
 
 
+def batch_folder(config: EEGConfig, stage: str, channels: list[str] | None) -> str:
+    """The output folder of a batch: ``batch`` for the default configuration (identify stage,
+    every EEG channel, ``pipelines/eeg.toml``), else ``batch-<what differs>-<hash>``, by the
+    rule of every command (:func:`eegctl.pipeline.identify.run_folder`)."""
+    from .identify import run_folder
+
+    return run_folder("batch", config_to_dict(config), stage=None if stage == "identify" else stage,
+                      channels=list(channels) if channels else None)
+
+
 def run_batch(
     inputs: Iterable[str | os.PathLike[str]],
     *,
@@ -245,7 +255,9 @@ def run_batch(
     config : EEGConfig, optional
         Default: ``pipelines/eeg.toml``.
     out : path
-        Output root; everything goes to ``out/batch/``.
+        Output root; everything goes to ``out/batch/`` for the default configuration, else to
+        ``out/batch-<what differs>-<hash>/`` (:func:`batch_folder`: another configuration never
+        replaces a batch's rows or its cohort report).
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``); default: an embedded
         ``LocalCluster`` of ``n_workers`` single-threaded processes (default: one per core).
@@ -279,7 +291,7 @@ def run_batch(
         raise InputError("--stage control needs the channel(s) to control: add --channel NAME (repeatable).")
     paths = expand_inputs(inputs)
     chash = config_hash(config, stage, channels)
-    root = output_dir(out, "batch")
+    root = output_dir(out, batch_folder(config, stage, channels))
     results = root / "results"
     results.mkdir(parents=True, exist_ok=True)
     started = time.time()

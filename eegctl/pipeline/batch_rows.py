@@ -86,9 +86,11 @@ def read_manifest(parquet_path: str | os.PathLike[str]) -> dict[str, Any] | None
 
 
 def read_batch_results(out: str | os.PathLike[str]) -> pd.DataFrame:
-    """All rows under ``OUT/batch/results/`` (file by file, so differing schemas concatenate)."""
+    """The rows of a batch folder (``OUT/batch...``), or of every batch folder under ``OUT``
+    (each row carries its ``config_hash``); file by file, so differing schemas concatenate."""
     import pandas as pd
 
-    folder = Path(out) / "batch" / "results"
-    frames = [pd.read_parquet(p) for p in sorted(folder.glob("*.parquet"))]
+    root = Path(out)
+    files = sorted((root / "results").glob("*.parquet")) or sorted(root.glob("batch*/results/*.parquet"))
+    frames = [pd.read_parquet(p) for p in files]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

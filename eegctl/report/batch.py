@@ -73,14 +73,28 @@ def _summary(rep: Report, result: BatchResult, fitted: pd.DataFrame) -> None:
         neg = fitted["negative_g2_fraction"].fillna(0) > 0 if "negative_g2_fraction" in fitted else pd.Series(dtype=bool)
         if neg.any():
             warnings.append(f"{int(neg.sum())} model(s) have a fitted g^2 that is negative on part of the data; simulations clip it at 0.")
+    clipped = _clipped_recordings(result, fitted)
+    if clipped:
+        warnings.append(f"The analysis window was clipped (it did not fit the recording) in {len(clipped)} recording(s): "
+                        f"{', '.join(clipped)}. Their models cover a shorter window than the configured one.")
     if c.failed:
         warnings.append(f"{c.failed} recording(s) failed (see Failures and failures.csv); they are not in the cohort figures.")
     rep.summary(paras, warnings)
 
 
+def _clipped_recordings(result: BatchResult, fitted: pd.DataFrame) -> list[str]:
+    """Names of the recordings whose analysis window was clipped: from this run's outcomes and,
+    for recordings reused from an earlier run, from their rows."""
+    names = {Path(r.path).name for r in result.recordings if r.window_clipped}
+    if "window_clipped" in fitted and "recording_name" in fitted:
+        names |= set(fitted.loc[fitted["window_clipped"].fillna(False).astype(bool), "recording_name"])
+    return sorted(names)
+
+
 def _recordings(rep: Report, result: BatchResult) -> None:
     sec = rep.section("Recordings")
     table = [{"recording": Path(r.path).name, "status": r.status, "rows": r.n_rows,
+              "window clipped": r.window_clipped,
               "task time (s)": r.seconds, "worker": r.worker, "worker peak RSS (MiB)": r.peak_rss_mb}
              for r in result.recordings]
     sec.text("One task per recording. Task time is measured on the worker; the worker's peak resident memory "

@@ -19,7 +19,7 @@ import pytest
 
 from eegctl.errors import InputError
 from eegctl.io.edf_write import SummaryEntry, write_chbmit_summary, write_edf
-from eegctl.pipeline.batch import run_batch
+from eegctl.pipeline.batch import batch_folder, run_batch
 from eegctl.pipeline.batch_inputs import expand_inputs
 from eegctl.pipeline.batch_rows import config_hash, read_manifest
 from eegctl.pipeline.identify import load_eeg_config, run_identify
@@ -230,8 +230,10 @@ def test_cli_in_process(cohort, tmp_path, run_cli):
                           "--config", fast_toml(tmp_path))
     assert code == 0, err
     assert "3 done, 0 skipped (already done), 0 failed" in " ".join(out.split())
-    assert not (tmp_path / "batch" / "report.html").exists()
-    assert pd.read_csv(tmp_path / "batch" / "failures.csv").empty
+    batch_dir = tmp_path / batch_folder(load_eeg_config(fast_toml(tmp_path)), "identify", ["FP1-F7"])
+    assert batch_dir.name.startswith("batch-") and "FP1-F7" in batch_dir.name  # not the default batch/
+    assert not (batch_dir / "report.html").exists()
+    assert pd.read_csv(batch_dir / "failures.csv").empty
     assert child_processes(before) == []  # the embedded cluster's workers are gone
     code, out, err = run_cli("batch", str(tmp_path / "none*.edf"), "--out", tmp_path)
     assert code == 2 and err.startswith("error:") and "matches no EDF" in err

@@ -13,7 +13,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from eegctl.pipeline.batch import run_batch
+from eegctl.pipeline.batch import batch_folder, run_batch
 from eegctl.pipeline.batch_rows import read_manifest
 from eegctl.pipeline.identify import load_eeg_config
 from eegctl.results.batch import Counts
@@ -36,8 +36,9 @@ def test_kill_midway_then_resume_then_force(tmp_path):
     folder = tmp_path / "recordings"
     good = make_cohort(folder, n=4, corrupt=False)
     out = tmp_path / "out"
-    results = out / "batch" / "results"
     toml = fast_toml(tmp_path)
+    batch_dir = out / batch_folder(load_eeg_config(toml), "identify", ["FP1-F7"])  # one folder per configuration
+    results = batch_dir / "results"
     script = Path(sys.executable).parent / "eegctl"  # the installed console script
     cmd = [str(script), "batch", str(folder), "-c", "FP1-F7", "--workers", "1",
            "--out", str(out), "--config", str(toml)]
@@ -59,7 +60,7 @@ def test_kill_midway_then_resume_then_force(tmp_path):
     assert 1 <= len(finished) < 4, f"kill came too late to test resuming: {finished}"
     for name in finished:  # every visible file is complete (a write in flight is a hidden .tmp file)
         assert read_manifest(results / name)["n_rows"] == 1
-    assert not (out / "batch" / "result.json").exists()
+    assert not (batch_dir / "result.json").exists()
 
     cfg = load_eeg_config(toml)
     assert cfg.identify.n_alphas == FAST["n_alphas"]

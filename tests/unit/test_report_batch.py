@@ -35,3 +35,17 @@ def test_one_model_per_panel_renders_without_layout_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fig.savefig(io.BytesIO(), format="png")
+
+
+def test_clipped_windows_are_named_from_outcomes_and_reused_rows():
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from eegctl.report.batch import _clipped_recordings
+
+    result = SimpleNamespace(recordings=[SimpleNamespace(path="/d/a.edf", window_clipped=True),
+                                         SimpleNamespace(path="/d/b.edf", window_clipped=False)])
+    rows = pd.DataFrame({"recording_name": ["b.edf", "c.edf", "d.edf"], "window_clipped": [False, True, None]})
+    assert _clipped_recordings(result, rows) == ["a.edf", "c.edf"]  # c.edf: reused from an earlier run
+    assert _clipped_recordings(result, rows.drop(columns="window_clipped")) == ["a.edf"]  # version-1 rows

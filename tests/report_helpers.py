@@ -33,6 +33,8 @@ from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
+from eegctl.results.base import InputInfo, Provenance
+
 __all__ = [
     "LOCAL_SCHEMES",
     "make_typed_result",
@@ -540,31 +542,6 @@ def make_result(kind: str = "identify", *, hostile: str = HOSTILE) -> dict[str, 
             "created": "2025-05-01T12:00:00+00:00",
         },
     }
-
-
-@dataclass(frozen=True)
-class InputInfo:
-    """The shape of ``eegctl.results.InputInfo`` (the typed results contract)."""
-
-    path: str
-    sha256: str | None
-    sfreq: float | None
-    n_channels: int | None
-    duration_s: float | None
-    format: str | None
-    start_time: str | None
-    identifiers: dict[str, str]
-
-
-@dataclass(frozen=True)
-class Provenance:
-    """The shape of ``eegctl.results.Provenance``."""
-
-    command_line: str | None
-    seeds: dict[str, Any]
-    versions: dict[str, str]
-    created: str
-    platform: str
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ class Stage(str, Enum):  # noqa: UP042 (as eegctl.cli.common)
 
 
 def batch(
-    inputs: list[str] = typer.Argument(..., help="EDF files, folders (searched recursively) or quoted globs.", show_default=False),
+    inputs: list[str] = typer.Argument(..., help="Recordings (any format eegctl reads), folders (searched recursively; a BIDS root gives its EEG recordings) or quoted globs.", show_default=False),
     stage: Stage = typer.Option(Stage.identify, "--stage", help="What to run on each recording."),
     channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel (repeatable; default: all EEG channels)."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),

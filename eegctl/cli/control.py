@@ -32,7 +32,7 @@ def _fmt(v: float | int | bool | None) -> str:
 
 
 def control(
-    recording: Path = typer.Argument(..., help="EDF/EDF+ recording with a known seizure.", show_default=False),
+    recording: Path = typer.Argument(..., help="Recording with a known seizure (EDF, BDF, GDF, BrainVision .vhdr, EEGLAB .set, FIF, or a BIDS folder holding one).", show_default=False),
     channel: str | None = typer.Option(None, "--channel", "-c", help="Channel to control (default: the channel whose seizure part has the largest power relative to the part before the onset; see README).", show_default=False),
     model: Path | None = typer.Option(None, "--model", help="Identify result.json holding the channel (default: identify it now)."),
     force: bool = typer.Option(False, "--force", help="Run even if the identified model collapses or blows up."),

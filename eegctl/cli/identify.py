@@ -29,7 +29,7 @@ from eegctl.options import ESTIMATOR_LABELS
 
 
 def identify(
-    recording: Path = typer.Argument(..., help="EDF/EDF+ recording.", show_default=False),
+    recording: Path = typer.Argument(..., help="Recording (EDF, BDF, GDF, BrainVision .vhdr, EEGLAB .set, FIF) or a BIDS folder holding one.", show_default=False),
     channel: list[str] | None = typer.Option(None, "--channel", "-c", help="Channel to identify (repeatable; default: all EEG channels)."),
     onset: OnsetOption = None,
     summary: SummaryOption = None,

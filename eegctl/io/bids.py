@@ -16,7 +16,7 @@ from pathlib import Path
 from eegctl.errors import InputError
 
 from .annotations import Seizure
-from .edf import _CONTROL
+from .edf import CONTROL_CHARS
 from .seizure_lists import annotation_number, read_annotation_text
 
 __all__ = ["find_bids_root", "participant_identifiers", "read_events_seizures", "events_path", "EVENTS_SOURCE"]
@@ -112,9 +112,9 @@ def read_events_seizures(recording: str | os.PathLike) -> list[Seizure] | None:
             raise InputError(f"{path.name} row {lineno}: a seizure needs an onset >= 0 and a duration >= 0 (got "
                              f"onset {row.get('onset')!r}, duration {row.get('duration')!r}).")
         confidence = _number(row.get("confidence", ""), "confidence", path, lineno)
-        chans = tuple(_CONTROL.sub("?", c.strip()) for c in row.get("channels", "").split(",")
+        chans = tuple(CONTROL_CHARS.sub("?", c.strip()) for c in row.get("channels", "").split(",")
                       if c.strip() and c.strip() != "n/a")
-        kind = _CONTROL.sub("?", kind)
+        kind = CONTROL_CHARS.sub("?", kind)
         stop = onset + duration if duration else None
         out.append(Seizure(onset, stop, EVENTS_SOURCE, channels=chans, confidence=confidence, label=kind))
     return out

@@ -29,7 +29,7 @@ import numpy as np
 
 from eegctl.errors import InputError
 
-from .edf import _DUMMY, ANNOTATION_LABELS, EDFHeader
+from .edf import ANNOTATION_LABELS, DUMMY_LABEL, EDFHeader
 
 __all__ = ["check_edf_rates", "check_edf_continuity", "check_rates", "check_gap_annotations", "data_duplicates"]
 
@@ -56,7 +56,7 @@ def check_edf_rates(path: Path, header: EDFHeader) -> None:
     """Refuse an EDF/BDF whose signals (annotations and dummy channels aside) differ in rate."""
     by_rate: dict[float, list[str]] = {}
     for label, n in zip(header.labels, header.n_samples, strict=True):
-        if label in ANNOTATION_LABELS or _DUMMY.match(label):
+        if label in ANNOTATION_LABELS or DUMMY_LABEL.match(label):
             continue
         by_rate.setdefault(n / header.record_duration, []).append(label)
     if len(by_rate) > 1:

@@ -30,10 +30,15 @@ import numpy as np
 from eegctl.errors import InputError, suggest
 
 __all__ = [
+    "CONTROL_CHARS",
+    "DUMMY_LABEL",
+    "NON_EEG_LABEL",
     "ChannelInfo",
     "EDFHeader",
     "RecordingInfo",
     "Recording",
+    "info_from_reader",
+    "open_mne_raw",
     "read_edf_header",
     "read_info",
     "read_recording",
@@ -42,8 +47,10 @@ __all__ = [
 
 logger = logging.getLogger("eegctl")
 
-_NON_EEG = re.compile(r"(ECG|EKG|VNS|EMG|EOG|RESP|PHOTIC|PULSE|SPO2|STATUS|TRIGGER|LOC|ROC|EVENT)", re.I)
-_DUMMY = re.compile(r"^[-.\s]*$")
+#: Labels of channels that are not EEG (left out of the default channel set).
+NON_EEG_LABEL = re.compile(r"(ECG|EKG|VNS|EMG|EOG|RESP|PHOTIC|PULSE|SPO2|STATUS|TRIGGER|LOC|ROC|EVENT)", re.I)
+#: Labels of the dummy channels CHB-MIT writes as "-" (dropped).
+DUMMY_LABEL = re.compile(r"^[-.\s]*$")
 _MAX_SIGNALS = 4096
 _BDF_VERSION = b"\xffBIOSEMI"
 ANNOTATION_LABELS = ("EDF Annotations", "BDF Annotations")
@@ -210,7 +217,8 @@ def _number(text: str, what: str, path: Path, kind=int):
     return value
 
 
-_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+#: Control characters, replaced by "?" in any text from an input file.
+CONTROL_CHARS = re.compile(r"[\x00-\x1f\x7f]")
 
 
 def _label(raw: bytes, index: int, path: Path) -> str:
@@ -220,7 +228,7 @@ def _label(raw: bytes, index: int, path: Path) -> str:
     terminals and in reports, and a label must never carry instructions to either.
     """
     text = _field(raw.rstrip(b"\x00"), "label", path)
-    if _CONTROL.search(text):
+    if CONTROL_CHARS.search(text):
         raise InputError(
             f"{path.name}: the label of signal {index + 1} ({text!r}) holds control characters; EDF "
             "labels are printable ASCII only. Fix the label in the recording's header (re-export it)."
@@ -230,7 +238,7 @@ def _label(raw: bytes, index: int, path: Path) -> str:
 
 def _printable(raw: bytes) -> str:
     """A free-text header field (patient, recording) decoded with control characters replaced."""
-    return _CONTROL.sub("?", raw.decode("ascii", "replace")).strip()
+    return CONTROL_CHARS.sub("?", raw.decode("ascii", "replace")).strip()
 
 
 def read_edf_header(path: str | os.PathLike) -> EDFHeader:
@@ -319,7 +327,7 @@ def read_edf_header(path: str | os.PathLike) -> EDFHeader:
     return header
 
 
-def _read_raw(path: Path, bdf: bool = False):
+def open_mne_raw(path: Path, bdf: bool = False):
     import warnings
 
     import mne
@@ -333,7 +341,7 @@ def _read_raw(path: Path, bdf: bool = False):
             raise InputError(f"{path.name}: MNE could not read this {kind} ({exc}); re-export the recording.") from None
 
 
-def _info_from_raw(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
+def info_from_reader(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
     """The RecordingInfo of an EDF/BDF from its header and a reader: an MNE raw, or an
     :class:`eegctl.io.edf_fast.EDFReader` (names, rate, length, start and annotations as MNE's)."""
     names = list(raw.ch_names)
@@ -344,10 +352,10 @@ def _info_from_raw(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
     dropped: list[str] = []
     first_by_label: dict[str, str] = {}
     for name, label in zip(names, labels, strict=True):
-        if _DUMMY.match(label):
+        if DUMMY_LABEL.match(label):
             dropped.append(label)
             continue
-        kind = "non-eeg" if _NON_EEG.search(label) else "eeg"
+        kind = "non-eeg" if NON_EEG_LABEL.search(label) else "eeg"
         key = label.upper()
         dup = first_by_label.get(key)
         first_by_label.setdefault(key, name)

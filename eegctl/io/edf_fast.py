@@ -285,9 +285,9 @@ class EDFReader:
     def mne_raw(self) -> Any:
         """The MNE reader of the file (opened on first use, then kept)."""
         if self._raw is None:
-            from .edf import _read_raw
+            from .edf import open_mne_raw
 
-            self._raw = _read_raw(self.path, bdf=self.is_bdf)
+            self._raw = open_mne_raw(self.path, bdf=self.is_bdf)
         return self._raw
 
 

@@ -46,13 +46,13 @@ from .consistency import (
     data_duplicates,
 )
 from .edf import (
-    _CONTROL,
-    _DUMMY,
-    _NON_EEG,
+    CONTROL_CHARS,
+    DUMMY_LABEL,
+    NON_EEG_LABEL,
     ChannelInfo,
     RecordingInfo,
-    _info_from_raw,
-    _read_raw,
+    info_from_reader,
+    open_mne_raw,
     read_edf_header,
 )
 from .edf_fast import EDFReader, NeedsMNE, mne_view
@@ -160,8 +160,8 @@ def open_recording(source: str | os.PathLike | Any) -> tuple[RecordingInfo, Any]
         try:
             raw = EDFReader(path, header)
         except NeedsMNE:  # outside what eegctl rebuilds: MNE decides
-            raw = _read_raw(path, bdf=header.is_bdf)
-        info = _info_from_raw(path, header, raw)
+            raw = open_mne_raw(path, bdf=header.is_bdf)
+        info = info_from_reader(path, header, raw)
     else:
         _regular_file(path)
         _check_header(path, fmt)
@@ -178,7 +178,7 @@ def reopen(info: RecordingInfo) -> Any:
         return mne_view(info.reader)
     fmt = format_of(info.path)
     if fmt in ("EDF", "BDF"):
-        return _read_raw(info.path, bdf=info.file_format.startswith("BDF"))
+        return open_mne_raw(info.path, bdf=info.file_format.startswith("BDF"))
     return _read_mne(info.path, fmt)
 
 
@@ -249,12 +249,12 @@ def _read_mne(path: Path, fmt: str) -> Any:
         try:
             raw = readers[fmt](path, preload=False, verbose="warning")
         except Exception as exc:  # MNE raises many types for corrupt files
-            text = _CONTROL.sub("?", " ".join(str(exc).split()))[:300]
+            text = CONTROL_CHARS.sub("?", " ".join(str(exc).split()))[:300]
             raise InputError(f"{path.name}: MNE could not read this {fmt} file ({text}); re-export the recording.") from None
     for w in caught:  # MNE reads what it can of a cut FIF and only warns
         if re.search(r"invalid tag|truncat", str(w.message), re.I):
             raise InputError(
-                f"{path.name}: the {fmt} file is truncated or corrupt ({_CONTROL.sub('?', str(w.message))[:200]}); "
+                f"{path.name}: the {fmt} file is truncated or corrupt ({CONTROL_CHARS.sub('?', str(w.message))[:200]}); "
                 "re-copy or re-export the recording."
             )
     return raw
@@ -332,15 +332,15 @@ def _info_from_mne(raw: Any, path: Path | None, fmt: str) -> RecordingInfo:
     channels: list[ChannelInfo] = []
     dropped: list[str] = []
     for name, kind in zip(raw.ch_names, types, strict=True):
-        if _CONTROL.search(name):
+        if CONTROL_CHARS.search(name):
             raise InputError(
                 f"{path.name}: the channel name {name!r} holds control characters; channel names are "
                 "printable text only. Fix the name in the recording (re-export it)."
             )
-        if _DUMMY.match(name):
+        if DUMMY_LABEL.match(name):
             dropped.append(name)
             continue
-        eeg = kind in _EEG_TYPES and not _NON_EEG.search(name)
+        eeg = kind in _EEG_TYPES and not NON_EEG_LABEL.search(name)
         channels.append(ChannelInfo(name=name, label=name, kind="eeg" if eeg else "non-eeg"))
     if not channels:
         raise InputError(f"{path.name}: the recording has no usable channels.")

@@ -31,7 +31,7 @@ import numpy as np
 from eegctl.errors import InputError
 
 from .annotations import Seizure
-from .edf import _CONTROL
+from .edf import CONTROL_CHARS
 
 __all__ = ["MAX_LIST_BYTES", "read_annotation_text", "annotation_number", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
 
@@ -266,8 +266,8 @@ def read_tuh_seizures(recording: str | os.PathLike) -> list[Seizure] | None:
         if not _is_seizure_label(label):
             continue
         key = (start, stop, label.lower())
-        chans: tuple[str, ...] = () if channel in (None, "", "TERM") else (_CONTROL.sub("?", channel),)
-        label = _CONTROL.sub("?", label)
+        chans: tuple[str, ...] = () if channel in (None, "", "TERM") else (CONTROL_CHARS.sub("?", channel),)
+        label = CONTROL_CHARS.sub("?", label)
         if key in merged:
             prev = merged[key]
             chans = prev.channels + tuple(c for c in chans if c not in prev.channels)

@@ -18,7 +18,7 @@ import pytest
 
 from eegctl.errors import InputError
 from eegctl.io.consistency import check_edf_continuity, check_edf_rates
-from eegctl.io.edf import _info_from_raw, _read_raw, read_edf_header
+from eegctl.io.edf import info_from_reader, open_mne_raw, read_edf_header
 from eegctl.io.edf_fast import EDFReader, NeedsMNE
 from eegctl.io.formats import _finish
 from tests import format_helpers
@@ -39,7 +39,7 @@ REAL = sorted(SHARED.rglob("*.edf")) + sorted(SHARED.rglob("*.bdf")) + [ROOT / "
 
 def _finished(path: Path, header, reader):
     try:
-        return _finish(_info_from_raw(path, header, reader), reader)
+        return _finish(info_from_reader(path, header, reader), reader)
     except InputError as exc:
         return f"error: {exc}"
 
@@ -53,7 +53,7 @@ def _compare(path: Path) -> str:
     except InputError:
         return "refused"
     try:
-        raw = _read_raw(path, bdf=header.is_bdf)
+        raw = open_mne_raw(path, bdf=header.is_bdf)
     except InputError:
         raw = None
     try:

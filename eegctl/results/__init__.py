@@ -6,45 +6,7 @@ arrays file; each kind lives in its own module (``identify``, ``control``, ``val
 ``batch``), imported when first used.
 """
 
-from __future__ import annotations
+import lazy_loader as _lazy
 
-import importlib
-from typing import Any
-
-from .base import (
-    ARRAYS_NAME,
-    KINDS,
-    RESULT_NAME,
-    SCHEMA_VERSION,
-    InputInfo,
-    Provenance,
-    Result,
-    from_json,
-    load,
-    load_arrays,
-    read_json,
-    register,
-    result_class,
-    result_file,
-    save,
-    to_json,
-)
-
-__all__ = [
-    "SCHEMA_VERSION", "KINDS", "RESULT_NAME", "ARRAYS_NAME", "InputInfo", "Provenance", "Result",
-    "to_json", "from_json", "register", "result_class", "result_file", "read_json", "save", "load",
-    "load_arrays",
-]
-
-#: Per-kind classes available as ``eegctl.results.<name>`` (their module is imported on first use).
-_LAZY = {
-    "IdentifyResult": "identify", "ChannelFit": "identify", "RegimeFits": "identify",
-    "ControlResult": "control", "ValidateResult": "validate", "BatchRow": "batch", "BatchResult": "batch",
-}
-
-
-def __getattr__(name: str) -> Any:
-    """The per-kind result classes, imported on first use (``eegctl.results.IdentifyResult``)."""
-    if name in _LAZY:
-        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# the names and their modules: __init__.pyi (loaded on first use, SPEC 1)
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

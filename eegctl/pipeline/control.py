@@ -212,6 +212,7 @@ def run_control(
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
     sha256: str | None = None,
+    channel_choice: str | None = None,
 ) -> RunOutput[ControlResult]:
     """Simulate closed-loop seizure suppression on one channel and save it (module docstring).
 
@@ -228,7 +229,9 @@ def run_control(
     else to ``control-<channel>-<what differs>-<hash>/`` (e.g. ``-oracle-...``, see
     :func:`~eegctl.pipeline.identify.run_folder`).
     ``recording`` may also be a :class:`~eegctl.io.RecordingInfo` already read and ``sha256`` the
-    file's known hash (as for :func:`control_channel`: nothing is read or hashed twice).
+    file's known hash (as for :func:`control_channel`: nothing is read or hashed twice), and
+    ``channel_choice`` why the caller chose ``channel`` with :func:`choose_channel` (recorded in
+    the result, so a caller that runs several modes ranks the channels once).
     Returns the :class:`~eegctl.results.control.ControlResult` in a :class:`RunOutput`.
 
     Raises
@@ -239,7 +242,8 @@ def run_control(
         Degenerate model (without ``force``), ill-conditioned W_u, divergence.
     """
     run = control_channel(recording, channel, config=config, model=model, summary=summary, force=force,
-                          sha256=sha256, progress=progress, command_line=command_line)
+                          sha256=sha256, progress=progress, command_line=command_line,
+                          channel_choice=channel_choice)
     assert run.result.input is not None
     name = run_folder(f"control-{run.result.channel}", run.result.config,
                       model=os.fspath(Path(model).resolve()) if model is not None else None,
@@ -262,6 +266,7 @@ def control_channel(
     sha256: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
+    channel_choice: str | None = None,
 ) -> ControlRun:
     """The control result of one channel, computed but not saved (:func:`run_control` saves it).
 
@@ -271,8 +276,8 @@ def control_channel(
     """
     cfg = config or load_eeg_config()
     info = recording if isinstance(recording, RecordingInfo) else read_info(recording)
-    choice = None
-    if channel is None:
+    choice = channel_choice
+    if channel is None:  # the chosen channel is then read again alone, exactly as --channel reads it
         channel, choice = choose_channel(info, cfg, summary)
         logger.info("%s", choice)
     if sha256 is not None:

@@ -73,7 +73,8 @@ def run_demo(
     for mode in NOISE_MODES:
         say(f"control of {channel} ({mode} noise mode)")
         mcfg = load_eeg_config(data={"control": {"noise_mode": mode}})
-        control[mode] = run_control(info, None, config=mcfg, model=ident.result_path, out=out,
+        control[mode] = run_control(info, channel, config=mcfg, model=ident.result_path, out=out,
+                                    channel_choice=why,
                                     command_line=command_line,
                                     sha256=ident.result.input.sha256 if ident.result.input else None)
     return DemoOutput(sample=sample, regenerated=regenerated, info=info, identify=ident, control=control,

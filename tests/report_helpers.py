@@ -577,7 +577,7 @@ def build_sample_report(out_dir: str | os.PathLike, *, hostile: str = HOSTILE,
     rng = np.random.default_rng(20250501)
     t = np.arange(0, 60, 0.0625)
     x = np.sin(2 * np.pi * 0.2 * t) * 0.3 + 0.05 * rng.standard_normal(t.size)
-    rep = Report(f"Identification: {hostile}", "identify", make_result(hostile=hostile),
+    rep = Report(f"Identification: {hostile}", "identify", make_typed_result(hostile=hostile),
                  show_identifiers=show_identifiers)
     rep.summary(
         [f"Channel {hostile} of the recording was analysed from 0 s to 60 s.",

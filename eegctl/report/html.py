@@ -232,9 +232,9 @@ class Report:
         Page title (h1).
     kind : str
         Result kind ("identify", "control", "validate", "batch").
-    result : ResultLike or mapping
-        The result (a typed result with ``config``, ``input`` and ``provenance`` attributes, or
-        the ``result.json`` dictionary with those keys). Used for the header line and the
+    result : ResultLike
+        The typed result (:mod:`eegctl.results`: its ``config``, ``input`` and ``provenance``
+        attributes). Used for the header line and the
         Configuration and Provenance sections that close the report.
     show_identifiers : bool
         Show EDF header identifiers (``result.input.identifiers``) in the Provenance section.
@@ -256,7 +256,7 @@ class Report:
         self,
         title: str,
         kind: str,
-        result: ResultLike | Mapping[str, Any],
+        result: ResultLike,
         *,
         show_identifiers: bool = False,
         result_path: str | os.PathLike | None = None,
@@ -264,7 +264,7 @@ class Report:
         self.title = str(title)
         self.kind = str(kind)
         self.result = result
-        get = result.get if isinstance(result, Mapping) else functools.partial(getattr, result)
+        get = functools.partial(getattr, result)
         self._config = _as_mapping(get("config", None))
         self._input = _as_mapping(get("input", None))
         self._provenance = _as_mapping(get("provenance", None))

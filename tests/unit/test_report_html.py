@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import ast
 import base64
-import dataclasses
 import html
 import re
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +24,6 @@ from report_helpers import (  # noqa: E402
     Provenance,
     TypedResult,
     build_sample_report,
-    make_result,
     make_typed_result,
     parse_html,
     static_problems,
@@ -43,8 +42,12 @@ def sample(tmp_path: Path) -> tuple[Path, str]:
     return path, path.read_text(encoding="utf-8")
 
 
+#: A result that recorded nothing: no configuration, no input, no provenance.
+_EMPTY = types.SimpleNamespace(config={}, input=None, provenance=None)
+
+
 def _report(**kw) -> Report:
-    return Report("Title", "identify", make_result(), **kw)
+    return Report("Title", "identify", make_typed_result(), **kw)
 
 
 # -- escaping ---------------------------------------------------------------------------------
@@ -63,7 +66,7 @@ def test_hostile_label_never_appears_unescaped(sample):
 )
 def test_each_entry_point_escapes(where, tmp_path):
     h = HOSTILE
-    rep = Report(h if where == "title" else "T", "identify", {"kind": "identify"})
+    rep = Report(h if where == "title" else "T", "identify", _EMPTY)
     rep.summary([h] if where == "summary" else ["s"], warnings=[h] if where == "warning" else [])
     sec = rep.section(h if where == "section" else "S")
     if where == "text":
@@ -95,7 +98,7 @@ def test_each_entry_point_escapes(where, tmp_path):
     assert static_problems(page) == []
 
 
-def _benign(typed: bool, h: str, where: str):
+def _benign(h: str, where: str) -> TypedResult:
     """A result with ``h`` in exactly one place of config, input or provenance."""
     config = {"seed": 1, "normalize": "minmax", "identify": {"degree": 3}}
     if where == "config_key":
@@ -115,22 +118,18 @@ def _benign(typed: bool, h: str, where: str):
         seeds={"seed": h} if where == "seeds" else {"seed": 1},
         versions={"numpy": h} if where == "versions" else {"numpy": "2"},
         created=h if where == "created" else "2025-05-01T12:00:00+00:00", platform="Linux")
-    res = TypedResult(schema_version=2, eegctl_version=h if where == "version" else "0.1.0",
-                      config=config, input=inp, provenance=prov)
-    if typed:
-        return res
-    return {**dataclasses.asdict(res), "kind": "identify"}
+    return TypedResult(schema_version=2, eegctl_version=h if where == "version" else "0.1.0",
+                       config=config, input=inp, provenance=prov)
 
 
-@pytest.mark.parametrize("typed", [True, False], ids=["typed", "dict"])
 @pytest.mark.parametrize(
     "where",
     ["config_key", "config_value", "config_nested_key", "config_nested_value", "input_path",
      "input_format", "identifiers", "command_line", "seeds", "versions", "created", "version"],
 )
-def test_result_strings_are_escaped_everywhere(where, typed):
+def test_result_strings_are_escaped_everywhere(where):
     """Configuration, input and provenance come from a file: a hostile value is text."""
-    rep = Report("T", "identify", _benign(typed, HOSTILE, where),
+    rep = Report("T", "identify", _benign(HOSTILE, where),
                  show_identifiers=where == "identifiers")
     rep.section("S", level=2).subsection(HOSTILE).text("sub")
     page = rep.to_html()
@@ -198,14 +197,10 @@ def test_report_modules_import_heavy_libraries_lazily():
 
 
 # -- typed results ----------------------------------------------------------------------------
-def test_typed_result_renders_like_the_same_dict():
+def test_typed_result_closing_sections():
     typed = make_typed_result()
-    as_dict = {"schema_version": 2, "eegctl_version": typed.eegctl_version, "config": typed.config,
-               "input": dataclasses.asdict(typed.input),
-               "provenance": dataclasses.asdict(typed.provenance)}
     for show in (False, True):
         page = Report("T", "identify", typed, show_identifiers=show).to_html()
-        assert page == Report("T", "identify", as_dict, show_identifiers=show).to_html()
         assert all((v in page) == show for v in IDENTIFIERS.values())
     text = "".join(parse_html(page).text)
     for expected in ("SHA-256 of the file", "9f" * 32, "format", "EDF", "start_time",
@@ -215,8 +210,6 @@ def test_typed_result_renders_like_the_same_dict():
 
 
 def test_typed_result_without_input_or_versions():
-    import types
-
     prov = Provenance(command_line=None, seeds={}, versions={}, created="2025-05-01", platform="x")
     page = Report("T", "validate", types.SimpleNamespace(config={}, input=None, provenance=prov)
                   ).to_html()
@@ -421,7 +414,7 @@ def test_provenance_block(tmp_path):
     res_dir = tmp_path / "res"
     res_dir.mkdir()
     (res_dir / "arrays.npz").write_bytes(b"")
-    rep = Report("T", "identify", make_result(), result_path=res_dir / "result.json")
+    rep = Report("T", "identify", make_typed_result(), result_path=res_dir / "result.json")
     out = rep.write(tmp_path / "elsewhere" / "report.html")
     page = out.read_text()
     text = "".join(parse_html(page).text)
@@ -430,13 +423,13 @@ def test_provenance_block(tmp_path):
         assert expected in text, expected
     assert 'href="../res/result.json"' in page
     # default: result.json beside the report, arrays.npz listed when present
-    rep2 = Report("T", "identify", make_result())
+    rep2 = Report("T", "identify", make_typed_result())
     page2 = rep2.write(res_dir / "report.html").read_text()
     assert 'href="result.json"' in page2 and 'href="arrays.npz"' in page2
 
 
 def test_missing_fields_render_gracefully():
-    page = Report("T", "identify", {}).to_html()
+    page = Report("T", "identify", _EMPTY).to_html()
     assert "No configuration was recorded" in page
     assert "command line was not recorded" in page
     assert static_problems(page) == []

@@ -16,6 +16,9 @@ from eegctl.errors import EegctlError
 
 __all__ = ["app", "main"]
 
+INTERRUPTED = 130
+"""Exit code of a run stopped by Ctrl-C (128 + SIGINT)."""
+
 for _module in (info, sample, identify, validate, control, report, batch, fetch, demo):
     _module.register(app)
 
@@ -31,11 +34,14 @@ def main(argv: list[str] | None = None) -> int:
     except EegctlError as exc:
         return fail(str(exc)).exit_code
     except SystemExit as exc:
-        code = exc.code
-        return code if isinstance(code, int) else (0 if code is None else 1)
-    except KeyboardInterrupt:
-        err_console.print("error: interrupted", markup=False)
-        return 130
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if code == INTERRUPTED:  # typer turns Ctrl-C (KeyboardInterrupt) into this exit code
+            err_console.print(
+                "error: interrupted; the files already written are complete (each is written whole "
+                "or not at all) and the one in progress was discarded; run the command again to finish.",
+                markup=False,
+            )
+        return code
     return 0
 
 

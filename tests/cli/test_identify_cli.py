@@ -45,3 +45,16 @@ def test_identify_cli_short_window(run_cli, tmp_path):
     path = shared_file("chbmit", "chb01_03_NonSeizure.edf")
     code, out, err = run_cli("identify", path, "--duration", "5", "--out", tmp_path)
     assert code == 2 and "at least 200" in err
+
+
+def test_ctrl_c_is_one_line_and_exit_130(run_cli, sample_edf, tmp_path, monkeypatch):
+    import eegctl.pipeline.identify as identify_pipeline
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(identify_pipeline, "run_identify", interrupted)
+    code, out, err = run_cli("identify", sample_edf, "--out", tmp_path / "out")
+    assert code == 130
+    assert len(err.strip().splitlines()) == 1 and err.startswith("error: interrupted;"), err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()

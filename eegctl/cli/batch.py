@@ -9,7 +9,13 @@ from typing import TYPE_CHECKING
 import typer
 
 from eegctl.cli.app import console, err_console, warn
-from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
+from eegctl.cli.common import (
+    BidsDerivativesOption,
+    Estimator,
+    command_line,
+    drop_none,
+    naming_flags,
+)
 from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
@@ -33,6 +39,7 @@ def batch(
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
     force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),
     no_report: bool = typer.Option(False, "--no-report", help="Skip the cohort report.html."),
+    bids_derivatives: BidsDerivativesOption = False,
 ) -> None:
     """Run identify (or control) over many recordings on Dask; resumable; cohort report.
 
@@ -77,7 +84,7 @@ def batch(
         res = run_batch(
             inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
             n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
-            command_line=command_line(),
+            command_line=command_line(), bids_derivatives=bids_derivatives,
         )
     run, c = res.result.run, res.counts
     console.print(

@@ -43,6 +43,10 @@ OutOption = Annotated[Path, typer.Option("--out", help=(
     "Output folder: OUT/<stem>/<kind>/ for the default configuration, else "
     "OUT/<stem>/<kind>-<what differs>-<hash>/."))]
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
+BidsDerivativesOption = Annotated[bool, typer.Option("--bids-derivatives", help=(
+    "Lay --out out as a BIDS derivatives dataset (dataset_description.json; files under "
+    "sub-<label>/[ses-<label>/]eeg/ named with the recording's BIDS entities and desc-<run>). "
+    "Needs BIDS recordings; --out must lie outside the input dataset."))]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
 

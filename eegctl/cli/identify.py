@@ -8,6 +8,7 @@ import typer
 
 from eegctl.cli.app import console
 from eegctl.cli.common import (
+    BidsDerivativesOption,
     ConfigOption,
     Estimator,
     NoReportOption,
@@ -45,6 +46,7 @@ def identify(
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
     show_identifiers: ShowIdentifiersOption = False,
+    bids_derivatives: BidsDerivativesOption = False,
 ) -> None:
     """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
 
@@ -64,7 +66,7 @@ def identify(
         run = run_identify(
             recording, channels=channel or None, config=cfg, summary=summary, out=out,
             report=not no_report, show_identifiers=show_identifiers, progress=update,
-            command_line=command_line(),
+            command_line=command_line(), bids_derivatives=bids_derivatives,
         )
     res = run.result
     rec, win = res.recording, res.recording.window

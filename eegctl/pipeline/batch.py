@@ -205,12 +205,12 @@ def _write_failures(path: Path, failures: list[Failure]) -> None:
         frame.to_csv(fh, index=False)
 
 
-def _submit(client: Any, paths: list[str], results: Path, *, force: bool, stage: str, channels: list[str] | None,
-            config: EEGConfig, chash: str) -> dict[Any, str]:
+def _submit(client: Any, paths: list[str], targets: dict[str, Path], *, force: bool, stage: str,
+            channels: list[str] | None, config: EEGConfig, chash: str) -> dict[Any, str]:
     """One task per recording; a recording done before gets its known sha256 (skipped if unchanged)."""
     futures = {}
     for path in paths:
-        manifest = None if force else read_manifest(results / results_file_name(path))
+        manifest = None if force else read_manifest(targets[path])
         known = manifest.get("sha256") if manifest and manifest.get("config_hash") == chash else None
         fut = client.submit(process_recording, path, stage=stage, channels=channels, config=config,
                             config_hash=chash, known_sha256=known, pure=False,
@@ -243,6 +243,7 @@ def run_batch(
     progress: Callable[[int, int], None] | None = None,
     on_outcome: Callable[[RecordingOutcome], None] | None = None,
     command_line: list[str] | str | None = None,
+    bids_derivatives: bool = False,
 ) -> BatchOutput:
     """Run a stage over many recordings on Dask, resumably; write Parquet rows and a cohort report.
 
@@ -269,6 +270,10 @@ def run_batch(
         Called as recordings finish (done counts done + skipped + failed).
     on_outcome : callable(RecordingOutcome), optional
         Called with each recording's outcome as it finishes.
+    bids_derivatives : bool
+        Lay ``out`` out as a BIDS derivatives dataset (:mod:`eegctl.io.bids_derivatives`): each
+        recording's rows go to ``out/sub-<label>/[ses-<label>/]eeg/<entities>_desc-<batch>_sde.parquet``
+        (``run.results_dir`` is then ``..``); the cohort files stay in ``out/batch.../``.
 
     Returns
     -------
@@ -291,8 +296,23 @@ def run_batch(
         raise InputError("--stage control needs the channel(s) to control: add --channel NAME (repeatable).")
     paths = expand_inputs(inputs)
     chash = config_hash(config, stage, channels)
-    root = output_dir(out, batch_folder(config, stage, channels))
-    results = root / "results"
+    name = batch_folder(config, stage, channels)
+    root = output_dir(out, name)
+    if bids_derivatives:
+        from eegctl.io.bids_derivatives import (
+            check_derivatives_out,
+            derivative_name,
+            write_dataset_description,
+        )
+
+        source = check_derivatives_out(out, paths)
+        results, results_dir = Path(out).resolve(), ".."
+        targets = {p: derivative_name(p, out, name).file("sde", ".parquet") for p in paths}
+        write_dataset_description(out, source, __version__)
+    else:
+        results, results_dir = root / "results", "results"
+        targets = {p: results / results_file_name(p) for p in paths}
+    root.mkdir(parents=True, exist_ok=True)
     results.mkdir(parents=True, exist_ok=True)
     started = time.time()
     t0 = time.perf_counter()
@@ -304,7 +324,7 @@ def run_batch(
     with _client(scheduler, n_workers) as client:
         workers = len(client.scheduler_info().get("workers", {}))
         address = scheduler or "embedded LocalCluster"
-        futures = _submit(client, paths, results, force=force, stage=stage, channels=channels, config=config,
+        futures = _submit(client, paths, targets, force=force, stage=stage, channels=channels, config=config,
                           chash=chash)
         for fut in as_completed(futures):
             path = futures[fut]
@@ -312,7 +332,7 @@ def run_batch(
                 done, rows = fut.result()
             except Exception as exc:  # the task was lost (worker died) or could not be deserialized
                 done, rows = RecordingOutcome(path, "failed", error=f"{type(exc).__name__}: {exc}", stage="worker"), []
-            outcome = _finish(done, rows, results, stage, chash, config, channels)
+            outcome = _finish(done, rows, targets[path], results, stage, chash, config, channels)
             outcomes.append(outcome)
             if outcome.status == "failed":
                 failures.append(Failure(outcome.path, outcome.error, outcome.stage))
@@ -333,7 +353,7 @@ def run_batch(
         run=BatchRun(stage=stage, channels=list(channels) if channels else None, config_hash=chash, scheduler=address,
                      n_workers=workers, force=force, seconds=seconds,
                      started=time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)), counts=counts,
-                     results_dir="results", row_schema_version=ROW_SCHEMA_VERSION),
+                     results_dir=results_dir, row_schema_version=ROW_SCHEMA_VERSION),
         recordings=outcomes, failures=failures,
     )
     result_path = save(root, result)
@@ -347,15 +367,16 @@ def run_batch(
                        report_path=report_path, failures_path=root / "failures.csv")
 
 
-def _finish(done: RecordingOutcome, rows: list[BatchRow], results: Path, stage: str, chash: str, config: EEGConfig,
-            channels: list[str] | None) -> RecordingOutcome:
-    """Write a finished task's rows (driver side); the outcome with its row count and file."""
+def _finish(done: RecordingOutcome, rows: list[BatchRow], target: Path, results: Path, stage: str, chash: str,
+            config: EEGConfig, channels: list[str] | None) -> RecordingOutcome:
+    """Write a finished task's rows to ``target`` (driver side); the outcome with its row count
+    and file (relative to the ``results`` folder)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    target = results / results_file_name(done.path)
+    name = target.relative_to(results).as_posix()
     if done.status == "skipped":
-        return replace(done, n_rows=(read_manifest(target) or {}).get("n_rows", 0), results_file=target.name)
+        return replace(done, n_rows=(read_manifest(target) or {}).get("n_rows", 0), results_file=name)
     if done.status == "done":
         manifest = {"recording": done.path, "sha256": done.sha256, "config_hash": chash, "stage": stage,
                     "channels": list(channels) if channels else None, "n_rows": len(rows),
@@ -368,7 +389,7 @@ def _finish(done: RecordingOutcome, rows: list[BatchRow], results: Path, stage: 
         except (OSError, pa.ArrowException, ValueError, TypeError) as exc:
             done = replace(done, status="failed", error=f"writing {target.name}: {exc}", stage="write")
         else:
-            return replace(done, n_rows=len(rows), results_file=target.name)
+            return replace(done, n_rows=len(rows), results_file=name)
     if target.exists():  # results of an older input or config: they no longer describe this file
         target.unlink()
         logger.warning("removed the stale results of %s (%s)", done.path, target.name)

@@ -86,11 +86,13 @@ def read_manifest(parquet_path: str | os.PathLike[str]) -> dict[str, Any] | None
 
 
 def read_batch_results(out: str | os.PathLike[str]) -> pd.DataFrame:
-    """The rows of a batch folder (``OUT/batch...``), or of every batch folder under ``OUT``
-    (each row carries its ``config_hash``); file by file, so differing schemas concatenate."""
+    """The rows of a batch folder (``OUT/batch...``), or of every batch folder under ``OUT``, or of
+    a BIDS derivatives ``OUT`` (each row carries its ``config_hash``); file by file, so differing
+    schemas concatenate."""
     import pandas as pd
 
     root = Path(out)
-    files = sorted((root / "results").glob("*.parquet")) or sorted(root.glob("batch*/results/*.parquet"))
+    files = (sorted((root / "results").glob("*.parquet")) or sorted(root.glob("batch*/results/*.parquet"))
+             or sorted(root.glob("sub-*/**/*_sde.parquet")))  # the BIDS derivatives layout
     frames = [pd.read_parquet(p) for p in files]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

@@ -234,6 +234,7 @@ def run_identify(
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
     sha256: str | None = None,
+    bids_derivatives: bool = False,
 ) -> RunOutput[IdentifyResult]:
     """Identify ``dX = f(X)dt + g(X)dW`` for each channel of a recording and save the result.
 
@@ -262,6 +263,10 @@ def run_identify(
         Recorded in the provenance (default: ``sys.argv`` when run as ``eegctl``).
     sha256 : str, optional
         The file's SHA-256 if already computed (it is then not hashed again).
+    bids_derivatives : bool
+        Lay ``out`` out as a BIDS derivatives dataset (:mod:`eegctl.io.bids_derivatives`): the
+        files go to ``out/sub-<label>/[ses-<label>/]eeg/<entities>_desc-<run>_sde.json`` (and
+        ``_sde.npz``, ``_report.html``) instead of ``out/<stem>/<run>/``.
 
     Returns
     -------
@@ -273,25 +278,39 @@ def run_identify(
     InputError
         Bad input, or no channel could be identified.
     """
+    source = None
+    if bids_derivatives:
+        from eegctl.io.bids_derivatives import check_derivatives_out
+
+        path = recording.path if isinstance(recording, RecordingInfo) else recording
+        source = check_derivatives_out(out, [os.fspath(path)])
     result, arrays = identify_recording(recording, channels=channels, config=config, summary=summary,
                                         sha256=sha256, progress=progress, command_line=command_line)
     assert result.input is not None
     name = run_folder("identify", result.config, channels=list(result.recording.channels) if channels else None,
                       summary=os.fspath(Path(summary).resolve()) if summary is not None else None)
+    kept = arrays if save_arrays or report else None
+    if bids_derivatives:
+        from eegctl.io.bids_derivatives import derivative_name, write_dataset_description
+
+        where = derivative_name(result.input.path, out, name)
+        write_dataset_description(out, source, __version__)
+        return write_run(where.folder, result, kept, report=report, show_identifiers=show_identifiers,
+                         stem=where.stem)
     folder = output_dir(out, Path(result.input.path).stem, name)
-    return write_run(folder, result, arrays if save_arrays or report else None,
-                     report=report, show_identifiers=show_identifiers)
+    return write_run(folder, result, kept, report=report, show_identifiers=show_identifiers)
 
 
 def write_run(folder: Path, result: R, arrays: dict[str, np.ndarray] | None, *, report: bool,
-              show_identifiers: bool = False) -> RunOutput[R]:
+              show_identifiers: bool = False, stem: str | None = None) -> RunOutput[R]:
     """Save a typed result (``arrays.npz`` first, then ``result.json``) and render its report
-    from the objects in memory (nothing is read back)."""
-    result_path = save(folder, result, arrays)
+    from the objects in memory (nothing is read back). ``stem``: the BIDS derivatives names
+    ``<stem>_sde.json``, ``<stem>_sde.npz`` and ``<stem>_report.html`` instead."""
+    result_path = save(folder, result, arrays, stem=f"{stem}_sde" if stem else None)
     report_path = None
     if report:
         from eegctl.report.render import render
 
-        report_path = render(result, arrays or {}, folder / "report.html", show_identifiers=show_identifiers,
-                             result_path=result_path)
+        html = folder / (f"{stem}_report.html" if stem else "report.html")
+        report_path = render(result, arrays or {}, html, show_identifiers=show_identifiers, result_path=result_path)
     return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)

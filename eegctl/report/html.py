@@ -354,7 +354,13 @@ class Report:
         versions = prov.get("versions")
         versions = versions if isinstance(versions, Mapping) else {}
         files = [self._result_href(out)]
-        if out is not None and (out.parent / "arrays.npz").exists():
+        if out is not None and self.result_path is not None:
+            from eegctl.results.base import arrays_file
+
+            npz = arrays_file(self.result_path)
+            if npz.parent.resolve() == out.parent.resolve() and npz.exists():
+                files.append(npz.name)
+        elif out is not None and (out.parent / "arrays.npz").exists():
             files.append("arrays.npz")
         return {
             "ids": (self._unique_id("Configuration"), self._unique_id("Provenance")),
@@ -368,7 +374,7 @@ class Report:
             "identifiers_hidden": bool(ids) and not self.show_identifiers,
             "versions": blocks.table([{"package": k, "version": v} for k, v in versions.items()],
                                "Software versions", precision=10) if versions else None,
-            "files": files + list(self._csvs),
+            "files": files + [self._csv_name(f, out) for f in self._csvs],
         }
 
     def _result_href(self, out: Path | None) -> str:
@@ -380,17 +386,28 @@ class Report:
             return self.result_path.name
         return Path(rel).as_posix()
 
+    @staticmethod
+    def _csv_name(fname: str, out: Path | None) -> str:
+        """The file name of a CSV export beside ``out``: as queued beside ``report.html``; beside a
+        BIDS-derivatives ``<entities>_report.html``, ``<entities>_<name, alphanumeric>.csv``."""
+        if out is None or not out.name.endswith("_report.html"):
+            return fname
+        stem = "".join(c for c in fname.removesuffix(".csv") if c.isalnum())
+        return f"{out.name.removesuffix('report.html')}{stem}.csv"
+
     def to_html(self, out: str | os.PathLike | None = None) -> str:
         """Return the complete HTML page (``out``: where it will be written, for links)."""
-        closing = self._closing(Path(out) if out is not None else None)
+        where = Path(out) if out is not None else None
+        closing = self._closing(where)
         return _render_page(title=self.title, meta=self._header_line(), summary=self._summary,
-                            warnings=self._warnings, sections=self._sections, closing=closing)
+                            warnings=self._warnings, sections=self._sections, closing=closing,
+                            csv_name=functools.partial(self._csv_name, out=where))
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write the report (atomically) and its queued CSV exports beside it; return the path."""
         path = Path(path)
         page = self.to_html(path)  # build everything first: a failure writes nothing
-        csvs = {name: df.to_csv(index=blocks.keeps_index(df)) for name, df in self._csvs.items()}
+        csvs = {self._csv_name(name, path): df.to_csv(index=blocks.keeps_index(df)) for name, df in self._csvs.items()}
         path.parent.mkdir(parents=True, exist_ok=True)
         for fname, text in csvs.items():
             write_text_atomic(path.parent / fname, text)

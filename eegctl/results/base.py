@@ -38,6 +38,7 @@ __all__ = [
     "KINDS",
     "RESULT_NAME",
     "ARRAYS_NAME",
+    "arrays_file",
     "InputInfo",
     "Provenance",
     "to_json",
@@ -467,7 +468,7 @@ def load_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     InputError
         If the file exists but cannot be read (truncated, not an npz).
     """
-    npz = result_file(path).parent / ARRAYS_NAME
+    npz = arrays_file(result_file(path))
     if not npz.is_file():
         return {}
     try:
@@ -480,14 +481,24 @@ def load_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         ) from exc
 
 
-def save(folder: str | os.PathLike[str], result: Any, arrays: Mapping[str, np.ndarray] | None = None) -> Path:
+def arrays_file(result_path: str | os.PathLike[str]) -> Path:
+    """The arrays file of a result file: ``arrays.npz`` beside ``result.json``, else the result's
+    own name with ``.npz`` (``..._desc-identify_sde.json`` -> ``..._desc-identify_sde.npz``)."""
+    p = Path(result_path)
+    return p.parent / ARRAYS_NAME if p.name == RESULT_NAME else p.with_suffix(".npz")
+
+
+def save(folder: str | os.PathLike[str], result: Any, arrays: Mapping[str, np.ndarray] | None = None, *,
+         stem: str | None = None) -> Path:
     """Write ``arrays.npz`` (if given) then ``result.json`` into ``folder``, each atomically.
 
-    Returns the path of ``result.json``.
+    ``stem`` names the pair ``<stem>.npz`` and ``<stem>.json`` instead (the BIDS derivatives
+    layout). Returns the path of the result file.
     """
     folder = Path(folder)
     if getattr(type(result), "KIND", None) is None:
         raise TypeError(f"save() needs a registered result dataclass, got {type(result).__name__}")
+    target = folder / (f"{stem}.json" if stem else RESULT_NAME)
     if arrays is not None:
-        write_npz_atomic(folder / ARRAYS_NAME, dict(arrays))
-    return write_json_atomic(folder / RESULT_NAME, to_json(result))
+        write_npz_atomic(arrays_file(target), dict(arrays))
+    return write_json_atomic(target, to_json(result))

@@ -114,3 +114,86 @@ def test_batch_bids_root_with_regimes(bids_root, tmp_path, run_cli):
     assert "skipped" not in ictal or ictal["skipped"].isna().all()
     assert isinstance(rows, pd.DataFrame)
     assert sorted(p.relative_to(bids_root) for p in bids_root.rglob("*")) == before  # nothing written into the input
+
+
+# --------------------------------------------------------------------------- --bids-derivatives
+def _description(out: Path) -> dict:
+    return json.loads((out / "dataset_description.json").read_text())
+
+
+def test_identify_bids_derivatives_layout(bids_root, tmp_path, run_cli):
+    from eegctl.results import load, load_arrays
+
+    out = tmp_path / "deriv"
+    before = sorted(p.relative_to(bids_root) for p in bids_root.rglob("*"))
+    code, stdout, err = run_cli("identify", bids_root / "sub-01", "-c", "T5", "--bids-derivatives", "--out", out)
+    assert code == 0, err
+    desc = _description(out)
+    assert desc["DatasetType"] == "derivative"
+    assert desc["GeneratedBy"][0]["Name"] == "eegctl" and desc["GeneratedBy"][0]["Version"]
+    folder = out / "sub-01" / "eeg"
+    names = sorted(p.name for p in folder.iterdir())
+    stems = {n.rsplit("_", 1)[0] for n in names}
+    assert len(stems) == 1, names  # one run: one set of entities, one desc
+    (stem,) = stems
+    assert stem.startswith("sub-01_task-rest_desc-identify"), stem
+    assert names == sorted([f"{stem}_report.html", f"{stem}_sde.json", f"{stem}_sde.npz",
+                            f"{stem}_models.csv", f"{stem}_seriesT5.csv"])
+    page = (folder / f"{stem}_report.html").read_text()
+    for linked in (f"{stem}_sde.json", f"{stem}_sde.npz", f"{stem}_models.csv", f"{stem}_seriesT5.csv"):
+        assert f'href="{linked}"' in page, linked  # the report links its files by their BIDS names
+    result = load(folder / f"{stem}_sde.json")
+    assert list(result.channels) == ["T5"]
+    assert load_arrays(folder / f"{stem}_sde.json")  # the arrays are found beside the BIDS-named result
+    assert not (out / "sub-01_task-rest_eeg").exists()  # nothing in the plain layout
+    # the report command re-renders the BIDS-named result (with its arrays)
+    code, _, err = run_cli("report", folder / f"{stem}_sde.json", "--out", tmp_path / "again.html")
+    assert code == 0, err
+    assert sorted(p.relative_to(bids_root) for p in bids_root.rglob("*")) == before  # nothing written into the input
+    # the BIDS validator's naming rule for derivatives: every file name is entity-value pairs and a suffix
+    import re
+
+    pair = r"[a-z]+-[0-9A-Za-z]+"
+    for n in names:
+        assert re.fullmatch(rf"{pair}(_{pair})*_[0-9A-Za-z]+\.[a-z]+", n), n
+
+
+def test_bids_derivatives_never_write_into_the_input(bids_root, tmp_path, run_cli):
+    inside = bids_root / "derivatives" / "eegctl"
+    code, _, err = run_cli("identify", bids_root / "sub-01", "-c", "T5", "--bids-derivatives", "--out", inside)
+    assert code == 2 and "inside the input BIDS dataset" in err and err.count("\n") == 1, err
+    assert not inside.exists()
+    raw = tmp_path / "raw"  # a folder holding a raw dataset is not a derivatives folder
+    raw.mkdir()
+    (raw / "dataset_description.json").write_text('{"Name": "x", "BIDSVersion": "1.8.0", "DatasetType": "raw"}')
+    code, _, err = run_cli("identify", bids_root / "sub-01", "-c", "T5", "--bids-derivatives", "--out", raw)
+    assert code == 2 and "not a BIDS derivative" in err, err
+    assert sorted(p.name for p in raw.iterdir()) == ["dataset_description.json"]
+
+
+def test_bids_derivatives_need_a_bids_recording(tmp_path, run_cli):
+    code, _, err = run_cli("identify", shared_file("eegmmidb", "S001R03.edf"), "-c", "Fc5.", "--bids-derivatives",
+                           "--out", tmp_path / "o")
+    assert code == 2 and "needs a BIDS recording" in err and err.count("\n") == 1, err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").rglob("*.json"))
+
+
+def test_batch_bids_derivatives_layout_and_resume(bids_root, tmp_path, run_cli):
+    from eegctl.pipeline.batch_rows import read_batch_results
+
+    out = tmp_path / "deriv"
+    args = ("batch", bids_root, "-c", "T5", "--workers", "1", "--out", out, "--bids-derivatives")
+    code, stdout, err = run_cli(*args)
+    assert code == 0, err
+    assert _description(out)["DatasetType"] == "derivative"
+    (rows_file,) = (out / "sub-01" / "eeg").glob("*_sde.parquet")
+    assert rows_file.name.startswith("sub-01_task-rest_desc-batch")
+    rows = read_batch_results(out)
+    assert list(rows["channel"]) == ["T5"] and set(rows["recording_name"]) == {"sub-01_task-rest_eeg.edf"}
+    (report,) = out.glob("batch*/report.html")  # the cohort files stay in the batch folder
+    from eegctl.report.batch import load_rows
+    from eegctl.results import load
+
+    assert list(load_rows(report.parent, load(report.parent))["channel"]) == ["T5"]  # the cohort report finds the rows
+    code, stdout, err = run_cli(*args)  # a rerun resumes: the recording is reused, not recomputed
+    assert code == 0 and "1 skipped" in stdout, stdout + err

@@ -7,8 +7,11 @@ mirror only has to copy the folder.
 
 Trust: a checksum list fetched from the same server only guards against corruption, so the
 sha256 of each supported version's ``SHA256SUMS.txt`` is pinned here (:data:`DATASETS`) and a
-list that does not match the pin is refused. ``sha256sums`` gives a local list instead (for a
-private mirror); it is trusted as given.
+list that does not match the pin is refused. For EEGMMIDB the per-file sha256 list MNE ships
+for ``mne.datasets.eegbci`` (``mne/data/eegbci_checksums.txt``, installed from the package
+index, not from the download server) is the trusted list instead, so nothing is read from the
+server before the files themselves. ``sha256sums`` gives a local list instead (for a private
+mirror); it is trusted as given.
 
 - Every file is verified (by pooch) against its listed sha256; a mismatch deletes the file and
   is an error.
@@ -41,14 +44,16 @@ Progress = Callable[[str, int, int | None], None]  # (relative path, bytes so fa
 
 @dataclass(frozen=True)
 class Dataset:
-    """A public database eegctl can fetch: its folder URL and the pinned sha256 of its
-    ``SHA256SUMS.txt`` (``None``: not pinned yet, a local ``sha256sums`` list is required)."""
+    """A public database eegctl can fetch: its folder URL and where its trusted checksums come
+    from: the pinned sha256 of its ``SHA256SUMS.txt``, or a per-file list shipped in a package
+    (``packaged_sums``: (package, resource) of a ``path  sha256`` registry, as pooch writes them)."""
 
     name: str
     base_url: str
     sums_sha256: str | None
     record_pattern: str
     patient_pattern: str
+    packaged_sums: tuple[str, str] | None = None
 
 
 DATASETS = {
@@ -60,6 +65,7 @@ DATASETS = {
     "eegmmidb": Dataset(
         "eegmmidb", "https://physionet.org/files/eegmmidb/1.0.0/", None,
         record_pattern=r"^(S\d{3})R\d{2}$", patient_pattern=r"^S\d{3}$",
+        packaged_sums=("mne", "data/eegbci_checksums.txt"),
     ),
 }
 SUMS_NAME = "SHA256SUMS.txt"
@@ -92,6 +98,22 @@ def parse_sha256sums(text: str, source: str) -> dict[str, str]:
     if not out:
         raise InputError(f"{source} lists no files; give the database's SHA256SUMS.txt.")
     return out
+
+
+def _packaged_sums(dataset: Dataset) -> dict[str, str]:
+    """The per-file sha256 list a package ships for ``dataset`` (``path  sha256`` per line)."""
+    from importlib import resources
+
+    assert dataset.packaged_sums is not None
+    package, resource = dataset.packaged_sums
+    source = f"{package}'s {resource}"
+    try:
+        text = resources.files(package).joinpath(resource).read_text(encoding="utf-8")
+    except (ModuleNotFoundError, OSError) as exc:
+        raise InputError(f"cannot read the checksum list {source} ({exc}); reinstall {package} or give "
+                         "--sha256sums FILE.") from None
+    flipped = "\n".join(" ".join(reversed(line.split())) for line in text.splitlines() if line.strip())
+    return parse_sha256sums(flipped, source)
 
 
 def resolve_records(dataset: Dataset, records: Sequence[str], sums: dict[str, str]) -> list[str]:
@@ -193,6 +215,8 @@ def _read_sums(dataset: Dataset, base_url: str, sha256sums: str | os.PathLike | 
         if path.stat().st_size > MAX_SUMS_BYTES:
             raise InputError(f"{path.name} is too large for a checksum list ({MAX_SUMS_BYTES} bytes at most).")
         return parse_sha256sums(path.read_text(encoding="utf-8", errors="replace"), path.name)
+    if dataset.sums_sha256 is None and dataset.packaged_sums is not None:
+        return _packaged_sums(dataset)
     if dataset.sums_sha256 is None:
         raise InputError(f"eegctl has no pinned checksum list for {dataset.name} yet; give --sha256sums FILE "
                          f"(the database's {SUMS_NAME}, obtained from a source you trust).")

@@ -193,8 +193,8 @@ def test_unknown_records_and_bad_lists(serve, tmp_path, edf_files, run_cli):
     bad.write_text("not a checksum line\n")
     with pytest.raises(InputError, match="expected 'SHA256  path'"):
         fetch("chbmit", ["chb01_03"], out=tmp_path / "d", base_url=srv.url, sha256sums=bad)
-    with pytest.raises(InputError, match="no pinned checksum list for eegmmidb"):
-        fetch("eegmmidb", ["S001R03"], out=tmp_path / "d", base_url=srv.url)
+    with pytest.raises(InputError, match="not a record, patient or file of eegmmidb"):
+        fetch("eegmmidb", ["S999R99"], out=tmp_path / "d", base_url=srv.url)
     missing = tmp_path / "missing.txt"
     missing.write_text(_sums({"chb02/chb02_01.edf": b"y"}))
     with pytest.raises(InputError, match="HTTP 404"):
@@ -212,3 +212,20 @@ def test_patient_gets_every_file_of_its_folder(serve, tmp_path, edf_files):
     assert sorted(result.downloaded) == ["chb01/chb01-summary.txt", "chb01/chb01_03.edf", "chb01/chb01_03.edf.seizures"]
     assert not (tmp_path / "data/chb02").exists()
     assert Path(result.out_dir) == (tmp_path / "data").resolve()
+
+
+def test_eegmmidb_verifies_against_the_list_mne_ships(serve, tmp_path, run_cli):
+    """EEGMMIDB's trusted checksums are MNE's eegbci registry: the real S001R03 verifies, a
+    tampered copy is refused and deleted, and the server's own list is never asked for."""
+    real = shared_file("eegmmidb", "S001R03.edf").read_bytes()
+    srv = serve({"S001/S001R03.edf": real})
+    code, out, err = run_cli("fetch", "eegmmidb", "S001/S001R03.edf", "--base-url", srv.url, "--out", tmp_path / "ok")
+    assert code == 0, err
+    assert (tmp_path / "ok" / "S001" / "S001R03.edf").read_bytes() == real
+    assert [p for p, _ in srv.log] == ["S001/S001R03.edf"]  # no SHA256SUMS.txt from the server
+    tampered = bytearray(real)
+    tampered[-1] ^= 0xFF
+    srv = serve({"S001/S001R03.edf": bytes(tampered)})
+    code, out, err = run_cli("fetch", "eegmmidb", "S001/S001R03.edf", "--base-url", srv.url, "--out", tmp_path / "bad")
+    assert code == 2 and "sha256" in err.lower(), err
+    assert not (tmp_path / "bad" / "S001" / "S001R03.edf").exists()

@@ -31,6 +31,8 @@ import numpy as np
 
 from eegctl.errors import InputError
 
+from .bounded import MAX_ANNOTATION_BYTES, MAX_SUMMARY_BYTES, read_bounded
+
 __all__ = [
     "Seizure",
     "SummaryFile",
@@ -104,7 +106,7 @@ class ChbmitSummary:
         return [Seizure(float(a), None if b is None else float(b), src) for a, b in entry.seizures]
 
 
-_CLOCK = re.compile(r"^(\d+):(\d{1,2}):(\d{1,2})$")
+_CLOCK = re.compile(r"^(\d{1,3}):(\d{1,2}):(\d{1,2})$")  # CHB-MIT hours run past 24, never past 999
 _START = re.compile(r"^Seizure(?:\s+\d+)?\s+Start\s+Time\s*:\s*([-+]?\d+(?:\.\d+)?)\s*(?:seconds?|s)?\s*$", re.I)
 _END = re.compile(r"^Seizure(?:\s+\d+)?\s+End\s+Time\s*:\s*([-+]?\d+(?:\.\d+)?)\s*(?:seconds?|s)?\s*$", re.I)
 
@@ -112,7 +114,8 @@ _END = re.compile(r"^Seizure(?:\s+\d+)?\s+End\s+Time\s*:\s*([-+]?\d+(?:\.\d+)?)\
 def _clock(text: str, path: Path, lineno: int) -> float:
     m = _CLOCK.match(text.strip())
     if not m:
-        raise InputError(f"{path.name} line {lineno}: clock time {text.strip()!r} is not HH:MM:SS.")
+        shown = text.strip()[:24] + ("..." if len(text.strip()) > 24 else "")
+        raise InputError(f"{path.name} line {lineno}: clock time {shown!r} is not HH:MM:SS (hours 0-999).")
     h, mnt, sec = (int(g) for g in m.groups())
     if mnt > 59 or sec > 59:
         raise InputError(f"{path.name} line {lineno}: clock time {text.strip()!r} is out of range.")
@@ -140,19 +143,15 @@ def parse_chbmit_summary(path: str | os.PathLike) -> ChbmitSummary:
         end, an end before its start, a negative time).
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"summary file not found: {os.fspath(path)!r}; check the --summary path.")
-    try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except UnicodeDecodeError:
-        try:
-            text = path.read_text(encoding="latin-1")
-        except OSError as exc:
-            raise InputError(f"cannot read summary {path.name}: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read summary {path.name}: {exc}") from None
-    if "\x00" in text:
+    raw = read_bounded(path, "CHB-MIT summary", MAX_SUMMARY_BYTES)
+    if b"\x00" in raw:
         raise InputError(f"{path.name} is not a text file; give a CHB-MIT chbNN-summary.txt.")
+    try:
+        text = raw.decode("utf-8", errors="strict")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
     sfreq: float | None = None
     channels: list[str] = []
     reading_channels = False
@@ -254,14 +253,15 @@ def find_summary(recording: str | os.PathLike) -> Path | None:
     for folder in folders:
         for candidate in sorted(folder.glob("*-summary.txt")):
             try:
-                if rec.name in candidate.read_text(encoding="latin-1"):
-                    return candidate
-            except OSError:
+                text = read_bounded(candidate, "CHB-MIT summary", MAX_SUMMARY_BYTES).decode("latin-1")
+            except InputError as exc:  # a FIFO, a device or a huge file is not a summary: said, skipped
+                logger.warning("%s; skipped (not read as a summary)", str(exc).rstrip("."))
                 continue
+            if rec.name in text:
+                return candidate
     return None
 
 
-_MAX_ANNOTATION_BYTES = 16 * 2**20
 _FS_NOTE = re.compile(r"^## time resolution: ([0-9]+(?:\.[0-9]*)?)")
 _SKIP, _NUM, _SUB, _CHN, _AUX = 59, 60, 61, 62, 63
 _NOTE, _SEIZURE_ON, _SEIZURE_OFF = 22, 32, 33  # MIT codes of "[" and "]" (wfdb's "[" / "]")
@@ -280,8 +280,6 @@ def _parse_mit_annotations(raw: bytes, name: str) -> tuple[float | None, list[tu
     def bad(why: str) -> InputError:
         return InputError(f"{name}: not a readable WFDB annotation file ({why}); remove it or give --onset.")
 
-    if len(raw) > _MAX_ANNOTATION_BYTES:
-        raise bad(f"{len(raw)} bytes, more than an annotation file holds")
     fs: float | None = None
     out: list[tuple[int, int]] = []
     sample, i, last_code = 0, 0, None
@@ -325,12 +323,9 @@ def read_wfdb_seizures(recording: str | os.PathLike, sfreq: float | None = None)
     """
     rec = Path(recording)
     ann_path = rec.with_name(rec.name + ".seizures")
-    if not ann_path.is_file():
+    if not ann_path.exists():
         return None
-    try:
-        raw = ann_path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read {ann_path.name}: {exc}") from None
+    raw = read_bounded(ann_path, "WFDB annotation file", MAX_ANNOTATION_BYTES)
     fs_file, marks = _parse_mit_annotations(raw, ann_path.name)
     fs = fs_file or sfreq
     if not fs or not np.isfinite(fs) or fs <= 0:
@@ -420,7 +415,7 @@ def find_seizures(
         found = read_tuh_seizures(rec)
     if found is not None:
         return _check_within(found, duration_s, rec)
-    return edf_annotation_seizures(annotations)
+    return _check_within(edf_annotation_seizures(annotations), duration_s, rec)
 
 
 def _check_within(seizures: list[Seizure], duration_s: float, rec: Path) -> list[Seizure]:

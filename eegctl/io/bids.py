@@ -16,13 +16,13 @@ from pathlib import Path
 from eegctl.errors import InputError
 
 from .annotations import Seizure
+from .bounded import MAX_TABLE_BYTES, read_annotation_text
 from .edf import CONTROL_CHARS
-from .seizure_lists import annotation_number, read_annotation_text
+from .seizure_lists import annotation_number
 
 __all__ = ["find_bids_root", "participant_identifiers", "read_events_seizures", "events_path", "EVENTS_SOURCE"]
 
 EVENTS_SOURCE = "bids events.tsv"
-_MAX_TSV_BYTES = 16 * 2**20
 _MAX_DEPTH = 8
 
 
@@ -36,7 +36,7 @@ def find_bids_root(path: str | os.PathLike) -> Path | None:
 
 
 def _read_tsv(path: Path) -> list[dict[str, str]]:
-    text = read_annotation_text(path, "BIDS table", _MAX_TSV_BYTES)
+    text = read_annotation_text(path, "BIDS table", MAX_TABLE_BYTES)
     lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
         return []

@@ -14,7 +14,8 @@ label confidence`` rows after a ``version = tse_v1.0.0`` line), beside the recor
 labelled ``seiz`` (or a seizure type ending in ``sz``) are seizures, ``bckg`` is background;
 times are seconds from the recording start. ``confidence`` is kept with the seizure.
 
-Every file is read only if it is a regular file of at most :data:`MAX_LIST_BYTES`.
+Every file is read only if it is a regular file of at most :data:`~eegctl.io.bounded.MAX_LIST_BYTES`
+(:mod:`eegctl.io.bounded`).
 """
 
 from __future__ import annotations
@@ -31,34 +32,18 @@ import numpy as np
 from eegctl.errors import InputError
 
 from .annotations import Seizure
+from .bounded import MAX_LIST_BYTES, read_annotation_text
 from .edf import CONTROL_CHARS
 
 __all__ = ["MAX_LIST_BYTES", "read_annotation_text", "annotation_number", "SienaEntry", "parse_siena_list", "find_siena_list", "siena_seizures", "read_tuh_seizures"]
 
 logger = logging.getLogger("eegctl")
 
-MAX_LIST_BYTES = 4 * 2**20
 _DAY = 86400.0
 _SIENA_CLOCK = re.compile(r"^(\d{1,2})[.:](\d{1,2})[.:](\d{1,2})$")
 _SIENA_FIELD = re.compile(r"^\s*(file\s*name|registration\s+start\s+time|registration\s+end\s+time|"
                           r"(?:seizure\s+)?start\s+time|(?:seizure\s+)?end\s+time)\s*:\s*(.*?)\s*$", re.I)
 _PATIENT = re.compile(r"^(PN\d+)", re.I)
-
-
-def read_annotation_text(path: Path, what: str, limit: int = MAX_LIST_BYTES) -> str:
-    """The text of an annotation file: a regular file of at most ``limit`` bytes, without NULs."""
-    if not path.is_file():
-        raise InputError(f"{what} {os.fspath(path)!r} is not a regular file.")
-    size = path.stat().st_size
-    if size > limit:
-        raise InputError(f"{path.name}: {size} bytes is more than a {what} holds ({limit} at most).")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read {path.name}: {exc}") from None
-    if b"\x00" in raw:
-        raise InputError(f"{path.name} is not a text file (NUL bytes); give the {what} as published.")
-    return raw.decode("utf-8-sig", errors="replace")
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from eegctl.errors import InputError
+from eegctl.io.bounded import is_regular_file
 from eegctl.io.formats import find_recordings, is_recording_name
 
 __all__ = ["is_url", "expand_inputs", "local_copy"]
@@ -37,7 +38,9 @@ def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
     Raises
     ------
     InputError
-        A path that does not exist, or a pattern or folder that matches no EDF file.
+        A path that does not exist or is not a regular file (FIFO, device), or a pattern or
+        folder that matches no recording. Only regular files are ever listed, so nothing is
+        hashed or read before its header is checked on the worker.
     """
     found: list[str] = []
     for item in inputs:
@@ -54,6 +57,9 @@ def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
         elif Path(s).is_dir():
             matched = find_recordings(s)
         elif Path(s).exists():
+            if not is_regular_file(s):  # a FIFO or a device would block, or never end, when read
+                raise InputError(f"{s!r} is not a regular file (a pipe, a device or a socket); give an EEG "
+                                 "recording file, a folder or a glob such as 'data/*.edf'.")
             matched = [str(Path(s).resolve())]
         else:
             raise InputError(f"recording not found: {s!r}; give an EDF file, a folder or a glob such as 'data/*.edf'.")

@@ -8,7 +8,7 @@ from typing import Any
 from .annotations import find_seizures
 from .edf import read_info
 
-__all__ = ["describe_recording", "modelled_channels"]
+__all__ = ["describe_recording", "modelled_channels", "left_out_channels"]
 
 
 def modelled_channels(info: Any) -> list[str]:
@@ -17,6 +17,18 @@ def modelled_channels(info: Any) -> list[str]:
     eeg = info.default_channels
     by_name = {c.name: c for c in info.channels}
     return [n for n in eeg if by_name[n].duplicate_of not in eeg]
+
+
+def left_out_channels(info: Any) -> dict[str, str]:
+    """The channels of the file outside the default set, with the reason: non-EEG channels
+    (by name) and dummy channels (header label ``-`` or empty, dropped on reading)."""
+    out = {c.name: "non-EEG channel (left out by default; name it with --channel to include it)"
+           for c in info.channels if c.kind != "eeg"}
+    for label in dict.fromkeys(info.dropped):
+        n = info.dropped.count(label)
+        out[label or "(empty label)"] = (f"dummy channel (label {label!r}"
+                                         + (f", {n} signals" if n > 1 else "") + "): no data, dropped")
+    return out
 
 
 def describe_recording(
@@ -35,7 +47,7 @@ def describe_recording(
     """
     info = read_info(path)
     seizures = find_seizures(
-        info.path, duration_s=info.duration_s, annotations=info.annotations, onset=onset,
+        info.path, duration_s=info.duration_s, annotations=info.annotations + info.annotations_beyond, onset=onset,
         summary=summary, sfreq=info.sfreq, start_time=info.start_time,
     )
     out = {

@@ -7,7 +7,8 @@ CHB-MIT quirks handled here:
 
 - the duplicated ``T8-P8`` label: both channels are kept; MNE renames them ``T8-P8-0`` and
   ``T8-P8-1`` and eegctl exposes those names (``T8-P8`` selects ``T8-P8-0``). The second is
-  flagged ``duplicate_of="T8-P8-0"``.
+  flagged ``duplicate_of="T8-P8-0"`` when its samples are identical
+  (:func:`eegctl.io.consistency.data_duplicates`; a label alone proves nothing).
 - dummy channels labelled ``-`` (or empty) are dropped.
 - non-EEG channels (ECG, VNS, EMG, ...) are exposed but left out of the default channel set.
 
@@ -69,8 +70,8 @@ class ChannelInfo:
     kind : {"eeg", "non-eeg"}
         ``"non-eeg"`` channels (ECG, VNS, ...) are not in the default set.
     duplicate_of : str or None
-        Name of the earlier channel with the same header label, or with identical samples
-        (:func:`eegctl.io.consistency.data_duplicates`).
+        Name of the earlier channel with identical samples
+        (:func:`eegctl.io.consistency.data_duplicates`), whatever the labels.
     """
 
     name: str
@@ -130,7 +131,10 @@ class RecordingInfo:
         ``"EDF"``, ``"EDF+"``, ``"BDF"``, ``"BDF+"``, ``"GDF"``, ``"BrainVision"``,
         ``"EEGLAB"``, ``"FIF"`` or ``"MNE Raw"`` (an in-memory ``mne.io.BaseRaw``).
     annotations : tuple of (onset_s, duration_s, description)
-        The file's annotations (EDF+ TALs, markers, events; empty for plain EDF).
+        The file's annotations (EDF+ TALs, markers, events; empty for plain EDF), within the data.
+    annotations_beyond : tuple of (onset_s, duration_s, description)
+        EDF+/BDF+ annotations that start after the end of the data (MNE drops them); a seizure
+        among them is an error (:func:`eegctl.io.annotations.find_seizures`), never ignored.
     identifiers : dict
         Header fields that may identify a person (patient, recording, subject info, BIDS
         participant age and sex). Never shown by default.
@@ -149,6 +153,7 @@ class RecordingInfo:
     start_time: datetime | None = None
     file_format: str = "EDF"
     annotations: tuple[tuple[float, float, str], ...] = ()
+    annotations_beyond: tuple[tuple[float, float, str], ...] = ()
     identifiers: dict = field(default_factory=dict)
     reader: Any = field(default=None, repr=False, compare=False)
 
@@ -350,23 +355,20 @@ def info_from_reader(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
         labels = names
     channels: list[ChannelInfo] = []
     dropped: list[str] = []
-    first_by_label: dict[str, str] = {}
     for name, label in zip(names, labels, strict=True):
         if DUMMY_LABEL.match(label):
             dropped.append(label)
             continue
         kind = "non-eeg" if NON_EEG_LABEL.search(label) else "eeg"
-        key = label.upper()
-        dup = first_by_label.get(key)
-        first_by_label.setdefault(key, name)
-        channels.append(ChannelInfo(name=name, label=label, kind=kind, duplicate_of=dup))
+        channels.append(ChannelInfo(name=name, label=label, kind=kind))
     if not channels:
         raise InputError(f"{path.name}: the recording has no usable channels (only dummy channels).")
     if hasattr(raw, "info"):  # MNE
         sfreq, meas = float(raw.info["sfreq"]), raw.info["meas_date"]
         annotations = tuple((float(a["onset"]), float(a["duration"]), str(a["description"])) for a in raw.annotations)
+        beyond = _mne_annotations_beyond(path, raw.n_times / sfreq) if header.is_edf_plus else ()
     else:
-        sfreq, meas, annotations = raw.sfreq, raw.meas_date, raw.annotations
+        sfreq, meas, annotations, beyond = raw.sfreq, raw.meas_date, raw.annotations, raw.annotations_beyond
     return RecordingInfo(
         path=path,
         sfreq=sfreq,
@@ -376,9 +378,22 @@ def info_from_reader(path: Path, header: EDFHeader, raw: Any) -> RecordingInfo:
         start_time=meas if isinstance(meas, datetime) else None,
         file_format=("BDF" if header.is_bdf else "EDF") + ("+" if header.is_edf_plus else ""),
         annotations=annotations,
+        annotations_beyond=tuple(beyond),
         identifiers={"patient": header.patient, "recording": header.recording},
         reader=raw,
     )
+
+
+def _mne_annotations_beyond(path: Path, duration_s: float) -> tuple[tuple[float, float, str], ...]:
+    """The EDF+ annotations MNE's reader cropped off: those starting after ``duration_s``."""
+    import mne
+
+    try:
+        ann = mne.read_annotations(path)
+    except Exception:  # noqa: BLE001 - MNE already read the file; what it cannot re-read is not there
+        return ()
+    return tuple((float(a["onset"]), float(a["duration"]), str(a["description"]))
+                 for a in ann if float(a["onset"]) > duration_s)
 
 
 def read_info(path: str | os.PathLike | Any) -> RecordingInfo:
@@ -398,24 +413,42 @@ def _key(name: str) -> str:
 
 
 def resolve_channels(info: RecordingInfo, names: list[str] | None = None, *, include_non_eeg: bool = False) -> list[str]:
-    """Map user channel names to exposed names (case-insensitive, trailing dots ignored).
+    """Map user channel names to exposed names.
 
-    ``None`` gives the default set (EEG channels; non-EEG too with ``include_non_eeg``). A
-    duplicated header label (``T8-P8``) selects its first occurrence.
+    An exact name (or header label) always wins. Otherwise the match is loose (case
+    ignored, trailing dots ignored) and must be unique: two channels that differ only by
+    case or a trailing dot (``FP1-F7`` / ``fp1-f7``, ``C3`` / ``C3.``) make a loose name
+    ambiguous, which is an error listing the candidates. ``None`` gives the default set (EEG
+    channels; non-EEG too with ``include_non_eeg``). A duplicated header label (``T8-P8``)
+    selects its first occurrence.
     """
     if names is None:
         return info.ch_names if include_non_eeg else info.default_channels
-    by_key = {_key(c.name): c.name for c in info.channels}
+    exact = {c.name: c.name for c in info.channels}
     for c in info.channels:  # header labels as aliases (first occurrence wins)
-        by_key.setdefault(_key(c.label), c.name)
+        exact.setdefault(c.label, c.name)
+    loose: dict[str, list[str]] = {}
+    for alias, target in exact.items():
+        hits = loose.setdefault(_key(alias), [])
+        if target not in hits:
+            hits.append(target)
     out: list[str] = []
     for name in names:
-        hit = by_key.get(_key(name))
+        hit = exact.get(name)
         if hit is None:
-            raise InputError(
-                f"unknown channel {name!r} in {info.path.name}." + suggest(name, info.ch_names)
-                + " Run 'eegctl info' on the recording to list its channels."
-            )
+            candidates = loose.get(_key(name), [])
+            if len(candidates) > 1:
+                raise InputError(
+                    f"channel {name!r} is ambiguous in {info.path.name}: it matches "
+                    f"{', '.join(repr(c) for c in candidates)} (they differ only by case or a trailing dot); "
+                    "give the exact name."
+                )
+            if not candidates:
+                raise InputError(
+                    f"unknown channel {name!r} in {info.path.name}." + suggest(name, info.ch_names)
+                    + " Run 'eegctl info' on the recording to list its channels."
+                )
+            hit = candidates[0]
         if hit not in out:
             out.append(hit)
     return out
@@ -458,9 +491,13 @@ def read_recording(
     stop = info.n_times if tmax is None else int(round(tmax * info.sfreq))
     start, stop = max(0, start), min(info.n_times, stop)
     if stop <= start:
+        lo = "the start" if tmin is None else f"{tmin:.12g} s"
+        hi = "the end" if tmax is None else f"{tmax:.12g} s"
+        why = ("starts beyond the recording's end" if start >= info.n_times else
+               "ends before the recording starts" if stop <= 0 else "is empty")
         raise InputError(
-            f"{info.path.name}: the requested span [{tmin}, {tmax}) s holds no samples (the recording "
-            f"lasts {info.duration_s:.2f} s)."
+            f"{info.path.name}: the requested span from {lo} to {hi} {why} (the recording lasts "
+            f"{info.duration_s:.12g} s); ask for a span inside [0, {info.duration_s:.12g}) s."
         )
     try:
         data = raw.get_data(picks=names, start=start, stop=stop, units=None if units == "V" else "uV")

@@ -195,8 +195,7 @@ def _finish(info: RecordingInfo, raw: Any) -> RecordingInfo:
     except InputError as exc:
         raise InputError(f"{name}: {exc}") from None
     channels = tuple(
-        dataclasses.replace(c, duplicate_of=dups[c.name]) if c.name in dups and c.duplicate_of is None else c
-        for c in info.channels
+        dataclasses.replace(c, duplicate_of=dups.get(c.name)) for c in info.channels
     )
     from .bids import participant_identifiers
 

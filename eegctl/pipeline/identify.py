@@ -21,6 +21,7 @@ from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
+from eegctl.io.describe import left_out_channels
 from eegctl.io.paths import config_folder, output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
@@ -215,6 +216,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
     if progress:
         progress(len(prep.ch_names), len(prep.ch_names))
+    if channels is None:  # every channel of the file is identified or listed with its reason
+        skipped.update({k: v for k, v in left_out_channels(info).items() if k not in fits})
     if not fits:
         reasons = "; ".join(f"{k}: {v}" for k, v in skipped.items())
         raise InputError(f"no channel of {info.path.name} could be identified ({reasons}).")

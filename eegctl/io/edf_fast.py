@@ -116,6 +116,8 @@ class EDFReader:
     n_times : int
     meas_date : datetime or None
     annotations : tuple of (onset_s, duration_s, description)
+    annotations_beyond : tuple of (onset_s, duration_s, description)
+        Annotations that start after the end of the data (MNE's crop drops them silently).
     """
 
     def __init__(self, path: Path, header: EDFHeader) -> None:
@@ -180,6 +182,7 @@ class EDFReader:
         self.n_records = int(records)  # MNE infers the count from the size when they differ
         self.sfreq = self._spr * 1.0 / (duration if duration != 0 else 1.0)
         self.n_times = self.n_records * self._spr
+        self.annotations_beyond: tuple[tuple[float, float, str], ...] = ()
         self.annotations = self._annotations() if self._tal else ()
 
     # -- samples ---------------------------------------------------------------------------
@@ -273,7 +276,10 @@ class EDFReader:
         for onset, duration, text in rows:
             a = timedelta(seconds=onset) + _EPOCH
             b = a + timedelta(seconds=duration)
-            if a > tmax or b < _EPOCH:
+            if a > tmax:
+                self.annotations_beyond += ((onset, duration, text),)
+                continue
+            if b < _EPOCH:
                 continue
             left, right = a < _EPOCH, b > tmax
             a, b = max(a, _EPOCH), min(b, tmax)

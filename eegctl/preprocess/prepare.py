@@ -109,7 +109,7 @@ def prepare_recording(
     info = path if isinstance(path, RecordingInfo) else read_info(path)
     names = resolve_channels(info, channels)
     seizures = find_seizures(
-        info.path, duration_s=info.duration_s, annotations=info.annotations, onset=onset,
+        info.path, duration_s=info.duration_s, annotations=info.annotations + info.annotations_beyond, onset=onset,
         summary=summary, sfreq=info.sfreq,
     )
     dt = downsample / info.sfreq

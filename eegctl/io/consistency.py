@@ -53,12 +53,16 @@ def _rate_error(name: str, by_rate: dict[float, list[str]]) -> InputError:
 
 
 def check_edf_rates(path: Path, header: EDFHeader) -> None:
-    """Refuse an EDF/BDF whose signals (annotations and dummy channels aside) differ in rate."""
+    """Refuse an EDF/BDF whose signals (annotation signals aside) differ in rate.
+
+    Dummy channels count: MNE puts every signal on the fastest rate, so a dummy at 512 Hz
+    beside EEG at 256 Hz would make MNE interpolate the EEG (and shift it in windows).
+    """
     by_rate: dict[float, list[str]] = {}
     for label, n in zip(header.labels, header.n_samples, strict=True):
-        if label in ANNOTATION_LABELS or DUMMY_LABEL.match(label):
+        if label in ANNOTATION_LABELS:
             continue
-        by_rate.setdefault(n / header.record_duration, []).append(label)
+        by_rate.setdefault(n / header.record_duration, []).append(repr(label) if DUMMY_LABEL.match(label) else label)
     if len(by_rate) > 1:
         raise _rate_error(path.name, by_rate)
 

@@ -157,9 +157,16 @@ def _onset_index(info, prep: Prepared) -> int:
             "the onset. Give it with --onset SECONDS, or a CHB-MIT summary file with --summary chbNN-summary.txt "
             "(EDF+ annotations and WFDB .seizures files beside the recording are read automatically)."
         )
-    if not 0 < onset < prep.data.shape[0]:
-        raise InputError(f"the seizure onset ({prep.window.onset_s:g} s) lies outside the analysis window "
-                         f"[{prep.window.start_s:g}, {prep.window.stop_s:g}) s; check --onset, --start and --duration.")
+    w = prep.window
+    if onset <= 0 and w.start_s <= 0:
+        raise InputError(f"the seizure onset ({w.onset_s:.12g} s) is at the start of the recording: control needs "
+                         "seizure-free samples before the onset; check --onset (or the seizure annotation).")
+    if onset <= 0:
+        raise InputError(f"the seizure onset ({w.onset_s:.12g} s) is at or before the analysis window's start "
+                         f"({w.start_s:.12g} s): control needs samples before the onset; start the window earlier.")
+    if onset >= prep.data.shape[0]:
+        raise InputError(f"the seizure onset ({w.onset_s:.12g} s) lies after the analysis window's end "
+                         f"({w.stop_s:.12g} s); give a longer window (--duration) or check --onset.")
     return onset
 
 

@@ -70,6 +70,12 @@ def choose_window(
     if window_duration_s is not None and window_duration_s <= 0:
         raise InputError(f"--duration must be > 0 s, got {window_duration_s:g}.")
     length = window_duration_s if window_duration_s is not None else n_samples * dt
+    where = f"{recording}: " if recording else ""
+    if start_s is not None and start_s >= duration_s:
+        raise InputError(
+            f"{where}--start {start_s:.12g} s lies beyond the recording's end ({duration_s:.12g} s); give "
+            f"--start below {duration_s:.12g} s."
+        )
     if start_s is not None:
         start, placement = float(start_s), f"from --start {start_s:g} s"
     elif onset_s is not None:
@@ -89,9 +95,10 @@ def choose_window(
         start, stop = new_start, new_stop
         placement += " (clipped to the recording)"
     if (stop - start) / dt < MIN_SAMPLES:
+        fit = f" (clipped to the recording's {duration_s:g} s)" if clipped else ""
         raise InputError(
-            f"the analysis window [{start:.2f}, {stop:.2f}) s holds {int((stop - start) / dt)} samples at "
-            f"dt = {dt:g} s; at least {MIN_SAMPLES} are needed: use a longer recording, a longer "
-            "--duration or a smaller --downsample."
+            f"{where}the analysis window [{start:.2f}, {stop:.2f}) s{fit} holds {int((stop - start) / dt)} "
+            f"samples at dt = {dt:g} s; at least {MIN_SAMPLES} ({MIN_SAMPLES * dt:g} s) are needed: use a "
+            "longer recording, an earlier --start, a longer --duration or a smaller --downsample."
         )
     return Window(start_s=start, stop_s=stop, onset_s=onset_s, placement=placement, clipped=clipped)

@@ -72,7 +72,11 @@ def with_gap(path: Path, *, from_record: int, gap_s: float, reserved: str = "EDF
     off, width = 2 * sum(samples[:ann]), 2 * samples[ann]
     for k in range(from_record, n_records):
         start = head + k * rec + off
-        tal = f"+{k * duration + gap_s:g}\x14\x14\x00".encode()
+        old = bytes(buf[start: start + width])
+        rest = old[old.index(b"\x14\x14\x00") + 3:] if b"\x14\x14\x00" in old else b""  # annotations kept
+        tal = f"+{k * duration + gap_s:g}\x14\x14\x00".encode() + rest.rstrip(b"\x00")
+        if len(tal) > width:
+            raise ValueError(f"record {k}: the new onset does not fit the {width}-byte annotation signal")
         buf[start: start + width] = tal.ljust(width, b"\x00")
     buf[192:236] = reserved.encode().ljust(44)
     path.write_bytes(bytes(buf))

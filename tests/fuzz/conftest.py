@@ -51,11 +51,14 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ARG0
     tr = terminalreporter
     tr.section("eegctl fuzz summary")
     per = ", ".join(f"{k} {v}" for k, v in sorted(COLLECTOR.by_command.items()))
+    classes = ", ".join(f"{k} {v}" for k, v in sorted(COLLECTOR.by_class.items()))
     tr.write_line(
-        f"fuzz: inputs tried {c['tried']} ({per}); clear errors {c['errors']}; successes {c['successes']}; "
+        f"fuzz: inputs tried {c['tried']} ({per}){f'; classes: {classes}' if classes else ''}; "
+        f"clear errors {c['errors']}; successes {c['successes']}; "
         f"skips {c['skips']}; tracebacks {c['tracebacks']}; hangs>10s {c['hangs']}; partial files "
         f"{c['partial']}; written outside --out {c['outside']}; inputs modified {c['modified']}; "
-        f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}"
+        f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}; silent wrong results "
+        f"{c['wrong']}"
     )
     for line in COLLECTOR.failures[:20]:
         tr.write_line(f"  fuzz failure: {line}")

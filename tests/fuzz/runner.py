@@ -12,7 +12,11 @@ sandbox is inspected:
 - anything else is a failure, counted by kind: an exception escaping ``main`` (traceback), a
   run longer than :data:`HANG_S` (hang), a hidden/temporary file left under ``--out``
   (partial), a file created anywhere but ``--out`` (outside), an input whose bytes or mtime
-  changed (modified), a malformed error message (bad_error).
+  changed (modified), a malformed error message (bad_error), and for a case that states what
+  it expects (``expect``: a regex the error line must match), an exit 0 or another error
+  (wrong: a silent wrong result, or the wrong complaint).
+
+Cases of a named corpus class (``klass``) are counted per class in the summary line.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -33,8 +38,8 @@ import numpy as np
 
 HANG_S = 10.0
 COUNTERS = ("tried", "errors", "successes", "skips", "tracebacks", "hangs", "partial", "outside",
-            "modified", "bad_error", "bad_output")
-MUST_BE_ZERO = ("tracebacks", "hangs", "partial", "outside", "modified", "bad_error", "bad_output")
+            "modified", "bad_error", "bad_output", "wrong")
+MUST_BE_ZERO = ("tracebacks", "hangs", "partial", "outside", "modified", "bad_error", "bad_output", "wrong")
 
 
 class Hang(BaseException):
@@ -47,11 +52,14 @@ class Collector:
 
     counts: dict = field(default_factory=lambda: dict.fromkeys(COUNTERS, 0))
     by_command: dict = field(default_factory=dict)
+    by_class: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
 
-    def add(self, outcome: Outcome) -> None:
+    def add(self, outcome: Outcome, klass: str | None = None) -> None:
         self.counts["tried"] += 1
         self.by_command[outcome.command] = self.by_command.get(outcome.command, 0) + 1
+        if klass:
+            self.by_class[klass] = self.by_class.get(klass, 0) + 1
         self.counts[outcome.kind] += 1
         for p in outcome.problems:
             self.counts[p.split(":", 1)[0]] += 1
@@ -159,8 +167,11 @@ class Sandbox:
 
 
 def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = True,
-            collector: Collector = COLLECTOR) -> Outcome:
-    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``."""
+            collector: Collector = COLLECTOR, klass: str | None = None, expect: str | None = None) -> Outcome:
+    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``.
+
+    ``expect``: a regex the one error line must match (the case must be refused so).
+    """
     from eegctl.cli.main import main
 
     argv = [str(a) for a in argv] + (["--out", "out"] if uses_out else [])
@@ -220,8 +231,12 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     stray += [p for p in _files(sandbox.root) if sandbox.work not in p.parents and sandbox.inputs not in p.parents]
     if stray:
         problems.append(f"outside: files written outside --out: {[os.fspath(p) for p in stray]}")
+    if expect is not None and kind not in ("tracebacks", "hangs"):
+        lines = _error_lines(err)
+        if kind != "errors" or not lines or not re.search(expect, lines[0]):
+            problems.append(f"wrong: expected an error matching {expect!r}, got {kind} (exit {code}): {lines[:1]!r}")
     outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail)
-    collector.add(outcome)
+    collector.add(outcome, klass)
     return outcome
 
 

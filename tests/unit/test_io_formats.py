@@ -120,7 +120,7 @@ def test_edf_plus_d_with_a_gap_is_refused(tmp_path):
 
 
 def test_edf_plus_c_that_is_not_continuous_is_refused(tmp_path):
-    path = fh.with_gap(fh.edf_plus(tmp_path / "c.edf"), from_record=30, gap_s=2.5, reserved="EDF+C")
+    path = fh.with_gap(fh.edf_plus(tmp_path / "c.edf"), from_record=30, gap_s=3.0, reserved="EDF+C")
     with pytest.raises(InputError, match="marked continuous but its records are not"):
         read_info(path)
 

@@ -9,6 +9,7 @@ from .annotations import (
     read_wfdb_seizures,
 )
 from .atomic import write_json_atomic, write_npz_atomic, write_text_atomic
+from .channels import resolve_channels
 from .describe import describe_recording
 from .edf import (
     ChannelInfo,
@@ -17,7 +18,6 @@ from .edf import (
     read_edf_header,
     read_info,
     read_recording,
-    resolve_channels,
 )
 
 __all__ = [

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from eegctl.errors import InputError, suggest
+from eegctl.errors import InputError
 
 __all__ = [
     "CONTROL_CHARS",
@@ -43,7 +43,6 @@ __all__ = [
     "read_edf_header",
     "read_info",
     "read_recording",
-    "resolve_channels",
 ]
 
 logger = logging.getLogger("eegctl")
@@ -408,52 +407,6 @@ def read_info(path: str | os.PathLike | Any) -> RecordingInfo:
     return open_recording(path)[0]
 
 
-def _key(name: str) -> str:
-    return name.strip().rstrip(".").lower()
-
-
-def resolve_channels(info: RecordingInfo, names: list[str] | None = None, *, include_non_eeg: bool = False) -> list[str]:
-    """Map user channel names to exposed names.
-
-    An exact name (or header label) always wins. Otherwise the match is loose (case
-    ignored, trailing dots ignored) and must be unique: two channels that differ only by
-    case or a trailing dot (``FP1-F7`` / ``fp1-f7``, ``C3`` / ``C3.``) make a loose name
-    ambiguous, which is an error listing the candidates. ``None`` gives the default set (EEG
-    channels; non-EEG too with ``include_non_eeg``). A duplicated header label (``T8-P8``)
-    selects its first occurrence.
-    """
-    if names is None:
-        return info.ch_names if include_non_eeg else info.default_channels
-    exact = {c.name: c.name for c in info.channels}
-    for c in info.channels:  # header labels as aliases (first occurrence wins)
-        exact.setdefault(c.label, c.name)
-    loose: dict[str, list[str]] = {}
-    for alias, target in exact.items():
-        hits = loose.setdefault(_key(alias), [])
-        if target not in hits:
-            hits.append(target)
-    out: list[str] = []
-    for name in names:
-        hit = exact.get(name)
-        if hit is None:
-            candidates = loose.get(_key(name), [])
-            if len(candidates) > 1:
-                raise InputError(
-                    f"channel {name!r} is ambiguous in {info.path.name}: it matches "
-                    f"{', '.join(repr(c) for c in candidates)} (they differ only by case or a trailing dot); "
-                    "give the exact name."
-                )
-            if not candidates:
-                raise InputError(
-                    f"unknown channel {name!r} in {info.path.name}." + suggest(name, info.ch_names)
-                    + " Run 'eegctl info' on the recording to list its channels."
-                )
-            hit = candidates[0]
-        if hit not in out:
-            out.append(hit)
-    return out
-
-
 def read_recording(
     path: str | os.PathLike | RecordingInfo,
     channels: list[str] | None = None,
@@ -470,7 +423,7 @@ def read_recording(
     path : path, mne.io.BaseRaw or RecordingInfo
         Any recording :func:`read_info` accepts.
     channels : list of str, optional
-        Names as in :func:`resolve_channels`; default: the EEG channels.
+        Names as in :func:`eegctl.io.channels.resolve_channels`; default: the EEG channels.
     tmin, tmax : float, optional
         Span in seconds from the start of the file (default: the whole recording).
     units : {"uV", "V"}
@@ -482,6 +435,7 @@ def read_recording(
     Recording
         Samples-first data in ``units``.
     """
+    from .channels import resolve_channels
     from .formats import open_recording, reopen
 
     info = path if isinstance(path, RecordingInfo) else open_recording(path)[0]

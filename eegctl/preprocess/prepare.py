@@ -10,7 +10,8 @@ import numpy as np
 
 from eegctl.errors import InputError
 from eegctl.io.annotations import Seizure, find_seizures
-from eegctl.io.edf import RecordingInfo, read_info, read_recording, resolve_channels
+from eegctl.io.channels import resolve_channels
+from eegctl.io.edf import RecordingInfo, read_info, read_recording
 
 from .transforms import apply_normalization, block_average, normalization_params
 from .window import Window, choose_window

@@ -2,7 +2,8 @@
 or that hung, or that gave a traceback. Each case states what it must end in.
 
 A case is ``(klass, name, files, argv, expect)``: ``files`` go to the sandbox's ``inputs/``
-(a value of ``None`` makes a FIFO of that name, ``int`` a sparse file of that many bytes),
+(a value of ``None`` makes a FIFO of that name, ``int`` a sparse file of that many bytes,
+:data:`DIR` a folder),
 ``argv`` names inputs as ``{name}``, and ``expect`` is the regex the one ``error:`` line must
 match (``None``: the run must succeed, and the test checks the result).
 """
@@ -18,6 +19,7 @@ import numpy as np
 
 from tests import format_helpers as fh
 
+DIR = "<folder>"
 RATES = "different rates"
 GAP = r"discontinuous|marked continuous but its records are not"
 
@@ -128,6 +130,10 @@ def cases() -> list[Case]:
         ("info /dev/zero", {}, ("info", "/dev/zero"), "not a (regular )?file"),
         ("info FIFO recording", {"pipe.edf": None}, ("info", "{pipe.edf}"), "not a (regular )?file"),
         ("identify FIFO .vhdr", {"pipe.vhdr": None}, ("identify", "{pipe.vhdr}"), "not a regular file"),
+        ("info folder named .edf", {"dir.edf": DIR}, ("info", "{dir.edf}"), "is a folder, not a recording"),
+        ("folder as *-summary.txt beside", {"x-summary.txt": DIR}, ("info", "{chb01_01.edf}"), None),
+        ("folder as --summary", {"s.txt": DIR}, ("info", "{chb01_01.edf}", "--summary", "{s.txt}"),
+         "not a regular file"),
     ):
         out.append(Case("irregular-files", name, {**rec, **extra}, argv, expect))
     beyond = _edfio([(fast, 256, "FP1-F7"), (fast, 256, "F7-T7")], annotations=((500.0, 5.0, "seizure"),))

@@ -28,6 +28,8 @@ def _add(sb: Sandbox, files: dict) -> None:
         p = sb.inputs / name
         if data is None:
             os.mkfifo(p)
+        elif data == cr.DIR:
+            p.mkdir()
         elif isinstance(data, int):
             with open(p, "wb") as fh:
                 fh.truncate(data)

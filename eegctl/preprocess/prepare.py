@@ -10,7 +10,8 @@ import numpy as np
 
 from eegctl.errors import InputError
 from eegctl.io.annotations import Seizure, find_seizures
-from eegctl.io.edf import RecordingInfo, read_info, read_recording, resolve_channels
+from eegctl.io.channels import resolve_channels
+from eegctl.io.edf import RecordingInfo, read_info, read_recording
 
 from .transforms import apply_normalization, block_average, normalization_params
 from .window import Window, choose_window
@@ -109,7 +110,7 @@ def prepare_recording(
     info = path if isinstance(path, RecordingInfo) else read_info(path)
     names = resolve_channels(info, channels)
     seizures = find_seizures(
-        info.path, duration_s=info.duration_s, annotations=info.annotations, onset=onset,
+        info.path, duration_s=info.duration_s, annotations=info.annotations + info.annotations_beyond, onset=onset,
         summary=summary, sfreq=info.sfreq,
     )
     dt = downsample / info.sfreq

@@ -36,9 +36,19 @@ __all__ = [
 ]
 
 VERDICTS = ("usable", "poor fit", "collapses", "blows up")
+# Thresholds of the SIMULATED check, frozen (issue 19) as they were before the analytic
+# well-posedness check was added; they are not to be tuned to improve a verdict:
+#   - a path "is a point" (collapses) when the std of its last 10 % (>= 2 samples) is below
+#     COLLAPSE_REL_STD x the data std; "blows up" when it leaves |x| <= 1e3 x max(|min|,
+#     |max|, std) of the data (simulation.path_bound); the behaviour is that of >= 50 % of
+#     the paths (20 paths by default, pipelines/eeg.toml);
+#   - horizon min(n_samples - 1, DEFAULT_HORIZON = 1500) steps, 10 % burn-in;
+#   - "poor fit" when the pooled Wasserstein-1 distance exceeds POOR_W1_REL data std or the
+#     KDE overlap is below POOR_OVERLAP.
 COLLAPSE_REL_STD = 1e-3  # a path "is a point" when its spread < this x data std
 POOR_W1_REL = 0.5  # W1 / data std above this: distribution not reproduced
 POOR_OVERLAP = 0.5  # KDE overlap below this: distribution not reproduced
+COLLAPSE_MAJORITY = 0.5  # fraction of paths that must collapse / blow up for the behaviour
 
 
 @dataclass(frozen=True)
@@ -367,13 +377,13 @@ def _behaviour(sim, diverged_at, sd, dt, n_paths, horizon, bound) -> _Check:
         growth = float(np.mean(rates)) if rates else None
     if diverged.any():
         blow_t = float(np.median(diverged_at[diverged]) * dt)
-    if b_frac >= 0.5:
+    if b_frac >= COLLAPSE_MAJORITY:
         behaviour = "blow-up"
         msg = (
             f"The identified SDE blows up: {int(diverged.sum())} of {n_paths} simulated paths "
             f"leave |x| <= {bound:.3g} (median after {blow_t:.3g} s)."
         )
-    elif c_frac >= 0.5:
+    elif c_frac >= COLLAPSE_MAJORITY:
         behaviour = "collapse"
         g = "" if growth is None else f", mean log-growth {growth:.3f} per sample"
         msg = (

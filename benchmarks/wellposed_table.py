@@ -8,8 +8,8 @@ channels, default window, seed 0) and each estimator (``corrected``, ``paper``),
   and the simulated check's own verdicts (frozen thresholds) beside them;
 - the analytic counts of :func:`eegctl.identify.wellposed.check_well_posed`: g^2 < 0
   somewhere on the data range, g^2 below its margin, drift not confining, ill-posed;
-- constrained fits (drift / g^2 moved by the well-posedness constraints) and fallbacks from
-  ``corrected`` to ``paper``.
+- constrained fits (drift / g^2 moved by the well-posedness constraints), constrained fits
+  that failed, and fallbacks from ``corrected`` to ``paper`` (always 0: there is none).
 
 Run by hand (about a minute): ``/work/venv-identify/bin/python benchmarks/wellposed_table.py
 [--data ../shared/data] [--json FILE]``. Rerun it after a change to compare.
@@ -55,7 +55,8 @@ def table_row(path: Path, estimator: str) -> dict:
         if cons is not None:
             counts["drift constrained"] += cons.drift_changed
             counts["g2 constrained"] += cons.diffusion_changed
-            counts["fallback to paper"] += cons.fallback is not None
+            counts["constraint failures"] += (cons.drift_failure or cons.diffusion_failure) is not None
+            counts["fallback to paper"] += 0  # eegctl has no per-channel corrected -> paper fallback
     return {
         "channels": len(result.channels),
         "verdicts": {k: verdicts[k] for k in VERDICT_ORDER if verdicts[k]},

@@ -54,8 +54,8 @@ from .basis import threshold_terms
 from .corrections import (
     MIN_FIRST_STAGE_F,
     cragg_donald_gram,
-    log_rate,
     map_factor_problem,
+    ou_affine_correction,
     richardson3,
 )
 from .lasso_cv import LassoCVResult, LassoRequest, lasso_cv_batch, solve_lstsq
@@ -229,10 +229,9 @@ class DriftDesign:
         c = np.zeros((k_f, N_LAGS, scale.size))
         c[:, :, support] = np.swapaxes(sol, 1, 2)
         c /= scale
-        for k in range(1, N_LAGS + 1):
-            arg = 1.0 + c[:, k - 1, 1] * k * dt
-            ok = arg > 0.0
-            c[ok, k - 1, 1] = np.log(arg[ok]) / (k * dt)  # log_rate, vectorized
+        for f in range(k_f):
+            for k in range(1, N_LAGS + 1):
+                c[f, k - 1] = ou_affine_correction(c[f, k - 1], k * dt, design_tr)
         dev = richardson3(c[:, 0], c[:, 1], c[:, 2]) - c[:, 0]
         dev -= dev.mean(0)
         var = (k_f - 1) / k_f * np.einsum("ki,ij,kj->", dev, design_tr, dev)
@@ -328,10 +327,12 @@ def _first_passing(pb: DriftProblem, design: DriftDesign, record: dict) -> Drift
     for instrumented, method in CANDIDATES:
         if instrumented != design.instrumented:
             continue
-        out, problem, factors = _try(design, method, pb)
+        trace: list = []
+        out, problem, factors = _try(design, method, pb, trace)
         if problem is None:
             drift, map_coef = out
             record.update(
+                steps=[{"step": step, "drift_coef": [float(v) for v in coef]} for step, coef in trace],
                 drift=method,
                 instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
                 map_factors=[m for m, _ in factors],
@@ -345,10 +346,14 @@ def _first_passing(pb: DriftProblem, design: DriftDesign, record: dict) -> Drift
     return None
 
 
-def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
-    """Combine per-lag scaled coefficients by ``method``; return (drift, map, problem, m)."""
+def _evaluate(per_lag, support, design, method, scale, dt, design_tr, trace=None):
+    """Combine per-lag scaled coefficients by ``method``; return (drift, map, problem, m).
+    ``trace``: a list to which each intermediate drift is appended as ``(step, coef)``."""
     c = [np.asarray(v, dtype=float) / scale for v in per_lag]
     map_coef = c[0].copy()
+    if trace is not None:
+        inst = "2SLS" if design.instrumented else "OLS"
+        trace.append((f"drift: Lasso lag-1 rate ({inst})", map_coef.copy()))
     if method == "naive":
         return map_coef.copy(), map_coef, None, []
     lags = N_LAGS if method == "multi-lag" else 1
@@ -362,11 +367,15 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
         if problem:
             return None, None, problem, factors
     logc = [v.copy() for v in c[:lags]]
-    for k, v in enumerate(logc, start=1):
-        v[1] = log_rate(v[1], k * dt)
+    for k in range(1, lags + 1):
+        logc[k - 1] = ou_affine_correction(c[k - 1], k * dt, design_tr)
+    if trace is not None:
+        trace.append(("drift: OU log correction of the affine part (lag 1)", logc[0].copy()))
     if method == "lag-1":
         return logc[0], map_coef, None, factors
     drift = richardson3(*logc)
+    if trace is not None:
+        trace.append(("drift: lag-0 extrapolation (Richardson, lags 1-3)", drift.copy()))
     d_ex = _rms(design_tr, drift - logc[0])
     d_ref = max(_rms(design_tr, logc[0] - c[0]), _rms(design_tr, logc[0] - logc[2]))
     if not d_ex <= d_ref:
@@ -384,17 +393,19 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
     return drift, map_coef, None, factors
 
 
-def _try(design: DriftDesign, method: str, pb: DriftProblem):
+def _try(design: DriftDesign, method: str, pb: DriftProblem, trace: list):
     """Fit one candidate: Lasso per lag, combine, threshold, STLSQ refit (checks each time).
-    Returns ``((drift, map_coef) or None, problem or None, map factors)``."""
+    Returns ``((drift, map_coef) or None, problem or None, map factors)``; the intermediate
+    drifts are appended to ``trace`` as ``(step, coef)``."""
     scale, dt, design_tr = pb.scale, pb.dt, pb.design_tr
     full = np.arange(pb.p)
     drift, map_coef, problem, factors = _evaluate(
-        design.per_lag, full, design, method, scale, dt, design_tr
+        design.per_lag, full, design, method, scale, dt, design_tr, trace
     )
     if problem:
         return None, problem, factors
     drift = pb.thresholded(drift)
+    trace.append(("drift: sparsity threshold", drift.copy()))
     if not pb.refit:
         return (drift, map_coef), None, factors
     for _ in range(pb.p):
@@ -409,8 +420,10 @@ def _try(design: DriftDesign, method: str, pb: DriftProblem):
         new[drift == 0.0] = 0.0
         new = pb.thresholded(new)
         if np.array_equal(new != 0.0, drift != 0.0):
+            trace.append(("drift: least-squares refit of the support (STLSQ)", new.copy()))
             return (new, map_coef), None, factors
         drift = new
+    trace.append(("drift: least-squares refit of the support (STLSQ)", drift.copy()))
     return (drift, map_coef), None, factors
 
 

@@ -16,6 +16,7 @@ from .lasso_cv import solve_lstsq
 __all__ = [
     "ou_variance_factor",
     "log_rate",
+    "ou_affine_correction",
     "richardson3",
     "cragg_donald",
     "cragg_donald_gram",
@@ -122,6 +123,31 @@ def log_rate(slope: float, lag_dt: float) -> float:
     if arg <= 0.0:
         return float(slope)
     return float(np.log(arg) / lag_dt)
+
+
+def ou_affine_correction(coef: np.ndarray, lag_dt: float, gram: np.ndarray) -> np.ndarray:
+    """Exact OU correction of a lag rate, applied to its affine part (shift-invariant).
+
+    ``coef`` (p,) is a naive lag rate ``(E[X_{i+k} | X_i = x] - x) / lag_dt`` in the basis
+    ``[1, x, ...]`` and ``gram`` the Gram ``Phi^T Phi / n`` of the data (column 0 the
+    constant). The rate's best affine approximation over the data, ``a + b x`` (least
+    squares in the data metric), is the drift of an OU process with map slope
+    ``m = 1 + b lag_dt``; the exact relation turns it into ``kappa (a + b x)`` with
+    ``kappa = ln(m) / (m - 1)``, i.e. the slope into ``ln(m) / lag_dt`` and the constant by
+    the same factor (so the OU mean ``-a / b`` is kept). The nonlinear remainder is left as
+    estimated. Exact for any OU process (any mean); for a centred linear drift it is
+    :func:`log_rate` of the linear coefficient. Unchanged when ``m <= 0`` or ``b = 0``.
+    """
+    coef = np.asarray(coef, dtype=float)
+    affine = solve_lstsq(gram[:2, :2], gram[:2, :] @ coef)
+    slope = float(affine[1])
+    arg = 1.0 + slope * lag_dt
+    if arg <= 0.0 or slope == 0.0:
+        return coef.copy()
+    kappa = float(np.log(arg)) / (slope * lag_dt)
+    out = coef.copy()
+    out[:2] += (kappa - 1.0) * affine
+    return out
 
 
 def richardson3(c1: np.ndarray, c2: np.ndarray, c3: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ from eegctl.seeds import spawn
 from .basis import polyval, polyval_finite
 from .distributions import acf1, acf1_paths, compare_distributions, std01
 from .simulation import path_bound, simulate_models
+from .wellposed import WellPosedness, check_well_posed
 
 __all__ = [
     "Diagnostics",
@@ -33,9 +34,13 @@ __all__ = [
     "DEFAULT_HORIZON",
     "negative_intervals",
     "VERDICTS",
+    "SIMULATED_VERDICTS",
+    "model_verdict",
 ]
 
-VERDICTS = ("usable", "poor fit", "collapses", "blows up")
+VERDICTS = ("usable", "poor fit", "ill-posed", "collapses", "blows up")
+#: The verdicts of the simulated check alone (``DiagnosticsSummary.simulated_verdict``).
+SIMULATED_VERDICTS = ("usable", "poor fit", "collapses", "blows up")
 # Thresholds of the SIMULATED check, frozen (issue 19) as they were before the analytic
 # well-posedness check was added; they are not to be tuned to improve a verdict:
 #   - a path "is a point" (collapses) when the std of its last 10 % (>= 2 samples) is below
@@ -59,7 +64,10 @@ class DiagnosticsSummary:
     Attributes
     ----------
     verdict : str
-        One of ``VERDICTS``: "collapses", "blows up", "poor fit" or "usable".
+        One of ``VERDICTS`` (:func:`model_verdict`): "blows up" or "collapses" (what the
+        simulation showed), "ill-posed" (the analytic check fails: drift not confining or
+        g^2 below its margin on the data range, even if no simulated path showed it within
+        the horizon), "poor fit" or "usable".
     messages : list of str
         Plain-language sentences with the numbers.
     negative_g2_intervals : list of [float, float]
@@ -95,6 +103,11 @@ class DiagnosticsSummary:
         Of the standardised residuals ``(dX - f dt) / sqrt(g^2 dt)`` where g^2 > 0.
     residual_verdict : str
         "close to normal", "not normal" or "unavailable".
+    simulated_verdict : str
+        The verdict of the simulated check alone (frozen thresholds; "" in older results).
+    well_posedness : WellPosedness or None
+        The analytic check (:func:`eegctl.identify.wellposed.check_well_posed`; None in
+        older results).
     """
 
     verdict: str
@@ -119,6 +132,8 @@ class DiagnosticsSummary:
     residual_excess_kurtosis: float | None
     residual_normaltest_p: float | None
     residual_verdict: str
+    simulated_verdict: str = field(default="", kw_only=True)
+    well_posedness: WellPosedness | None = field(default=None, kw_only=True)
 
     def to_dict(self) -> dict:
         """JSON-ready dict of the summary fields (never the simulated paths)."""
@@ -320,8 +335,13 @@ def _summarize(
         fields.update(values)
         if msg is not None:
             msgs.append(msg)
+    well = check_well_posed(drift_coef, diffusion_coef, x)
+    msgs.append(well.message())
+    simulated = _verdict(fields["behaviour"], fields["wasserstein_rel"], fields["kde_overlap"])
     return Diagnostics(
-        verdict=_verdict(fields["behaviour"], fields["wasserstein_rel"], fields["kde_overlap"]),
+        verdict=model_verdict(simulated, well),
+        simulated_verdict=simulated,
+        well_posedness=well,
         messages=msgs,
         n_paths=int(n_paths),
         horizon=int(horizon),
@@ -487,8 +507,24 @@ def _normality(z: np.ndarray) -> tuple[float, float, float]:
     return m3 / m2**1.5, m4 / m2**2.0 - 3.0, pval
 
 
+def model_verdict(simulated: str, well: WellPosedness | None) -> str:
+    """The verdict of a model (one of :data:`VERDICTS`) from its checks.
+
+    What the simulation showed comes first ("blows up", "collapses"); then the analytic
+    check: an ill-posed model is "ill-posed", never "usable" or "poor fit", whatever a
+    simulation of finite horizon showed; otherwise the simulated verdict. Further model
+    checks that feed the verdict belong here.
+    """
+    if simulated in ("blows up", "collapses"):
+        return simulated
+    if well is not None and not well.well_posed:
+        return "ill-posed"
+    return simulated
+
+
 def _verdict(behaviour: str, w1r: float | None, overlap: float | None) -> str:
-    """One of :data:`VERDICTS` from the simulated behaviour and the distribution comparison."""
+    """One of :data:`SIMULATED_VERDICTS` from the simulated behaviour and the distribution
+    comparison (frozen thresholds)."""
     if behaviour == "blow-up":
         return "blows up"
     if behaviour == "collapse":

@@ -40,6 +40,7 @@ from .lasso_cv import (
     lasso_cv_batch,
     solve_lstsq,
 )
+from .wellposed import Projection, min_on_range, project_well_posed
 
 __all__ = [
     "KMFit",
@@ -229,17 +230,27 @@ def _diffusion_stage(
         stats2 = (gram, s.s_f[:, xs, p + 1], s.s_f[:, p + 1, p + 1], counts)
         return [(stats1, nal, 1e-3, None), (stats2, nal, 1e-3, None)], None, stats2
     z_max, record = _diffusion_record(dfit.corrections)
-    corrections = {**dfit.corrections, "diffusion": record}
+    proj = project_well_posed("drift", dfit.drift, s.gxx / s.n_train, s.series.x)
+    corrections = {**dfit.corrections, "diffusion": record,
+                   "constrained": _constrained_record(proj, "drift")}
+    steps = corrections.setdefault("steps", [])
+    steps.append(_step("drift: well-posedness constraint", proj.coef))
     xj = s.xj
     map_v = polyval_finite(dfit.map_coef, xj)
-    y2 = diffusion_target(xj, s.series.dt, s.rates[0], map_v, dfit.drift, s.settings, z_max)
+    y2 = diffusion_target(xj, s.series.dt, s.rates[0], map_v, proj.coef, s.settings, z_max)
     y2_tr = y2[: s.n_train]
     e = contiguous_folds(s.n_train, int(s.settings.cv))
     folds = list(zip(e[:-1], e[1:], strict=True))
     xy2 = np.stack([s.phi[:, a:b] @ y2_tr[a:b] for a, b in folds]) / s.scale
     yy2 = np.array([y2_tr[a:b] @ y2_tr[a:b] for a, b in folds])
     stats2 = (gram, xy2, yy2, counts)
-    drift = _Drift(dfit.drift, dfit.map_coef, dfit.alpha, corrections, z_max, map_v, y2)
+    # what the OU variance factor does to g^2: least squares on the whole basis with the
+    # factor at the local stiffness, and with its Brownian limit only (z = 0)
+    y2_b = diffusion_target(xj, s.series.dt, s.rates[0], map_v, proj.coef, s.settings, 0.0)[: s.n_train]
+    for label, target in (("Brownian-limit factor", y2_b), ("OU factor at the local stiffness", y2_tr)):
+        coef = solve_lstsq(s.gxx / s.n_train, s.phi @ target / s.n_train)
+        steps.append(_step(f"g^2: least squares, {label}", coef, s.series.x))
+    drift = _Drift(proj.coef, dfit.map_coef, dfit.alpha, corrections, z_max, map_v, y2)
     return [(stats2, nal, 1e-3, None)], drift, stats2
 
 
@@ -249,10 +260,15 @@ def _finish(s: KMStatistics, drift: _Drift | None, stats2: FoldStats, results: l
     st, dt, n_train = s.settings, s.series.dt, s.n_train
     th = st.resolved_threshold
     xj, y1 = s.xj, s.rates[0]
+    metric, x_all = s.gxx / n_train, s.series.x
     if drift is None:  # paper
         (res1, _), (res2, _) = results
-        coef = threshold_terms(res1.coef / s.scale, s.col_rms, th)
-        map_coef, alpha1, corrections, z_max = coef, res1.alpha, _paper_corrections(), None
+        naive = threshold_terms(res1.coef / s.scale, s.col_rms, th)
+        proj = project_well_posed("drift", naive, metric, x_all)
+        coef, map_coef, alpha1, corrections, z_max = proj.coef, proj.coef, res1.alpha, _paper_corrections(), None
+        corrections["constrained"] = _constrained_record(proj, "drift")
+        corrections["steps"] = [_step("drift: Lasso of the naive rate + sparsity threshold", naive),
+                                _step("drift: well-posedness constraint", coef)]
         map_v = polyval_finite(map_coef, xj)
         y2 = s.rates[1]
     else:
@@ -260,10 +276,17 @@ def _finish(s: KMStatistics, drift: _Drift | None, stats2: FoldStats, results: l
         coef, map_coef, alpha1, corrections = drift.coef, drift.map_coef, drift.alpha, drift.corrections
         z_max, map_v, y2 = drift.z_max, drift.map_v, drift.y2
     diffusion = threshold_terms(res2.coef / s.scale, s.col_rms, th)
+    steps = corrections["steps"]
+    steps.append(_step("g^2: Lasso + sparsity threshold", diffusion, x_all))
     if st.corrected and st.refit:
         diffusion = _refit_diffusion(
             diffusion, stats2[0].sum(0) / n_train, stats2[1].sum(0) / n_train, s.scale, s.col_rms, th
         )
+        steps.append(_step("g^2: least-squares refit of the support (STLSQ)", diffusion, x_all))
+    proj2 = project_well_posed("diffusion", diffusion, metric, x_all)
+    diffusion = proj2.coef
+    corrections["constrained"].update(_constrained_record(proj2, "diffusion"))
+    steps.append(_step("g^2: well-posedness constraint", diffusion, x_all))
     fit2 = polyval_finite(diffusion, xj)
     targets = None
     if with_targets:
@@ -275,6 +298,24 @@ def _finish(s: KMStatistics, drift: _Drift | None, stats2: FoldStats, results: l
         diffusion_rmse=_split_rmse(y2, fit2, n_train), n_train=n_train, n_test=s.n_rows - n_train,
         corrections=corrections, diffusion_z_max=z_max, targets=targets,
     )
+
+
+def _step(step: str, coef: np.ndarray, x: np.ndarray | None = None) -> dict:
+    """One entry of the corrections' ``steps``: a drift (``x`` None) or a g^2 with its
+    minimum on the range of the series ``x``."""
+    vals = [float(v) for v in coef]
+    if x is None:
+        return {"step": step, "drift_coef": vals}
+    g2_min, _ = min_on_range(coef, float(x.min()), float(x.max()))
+    return {"step": step, "diffusion_coef": vals, "g2_min": g2_min}
+
+
+def _constrained_record(proj: Projection, kind: str) -> dict:
+    """The ``constrained`` entries of one projection (:func:`project_well_posed`)."""
+    out: dict = {f"{kind}_changed": proj.changed, f"{kind}_change_rms": proj.change_rms}
+    if proj.failure is not None:
+        out[f"{kind}_failure"] = proj.failure
+    return out
 
 
 def _paper_corrections() -> dict:
@@ -324,10 +365,8 @@ def diffusion_target(xj, dt: float, y1, map_v, drift, settings: KMSettings,
     resid *= dt
     resid *= resid
     z = polyval_finite(polyder(drift), xj)
-    z *= -dt
-    np.clip(z, 0.0, z_max, out=z)
-    den = ou_variance_factor(z, int(settings.block_size))
-    den *= dt
+    z = np.clip(-dt * float(np.mean(z)) if z.size else 0.0, 0.0, z_max)
+    den = float(ou_variance_factor(z, int(settings.block_size))) * dt
     resid /= den
     return resid
 

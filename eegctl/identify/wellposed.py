@@ -61,6 +61,7 @@ DRIFT_MARGIN = 0.01
 #: Grid points of the data range carrying the g^2 inequalities (refined by the minimiser).
 GRID_POINTS = 64
 _REFINE = 8  # refinement rounds of the g^2 grid
+_SNAP = 1e-9  # relative size (scaled basis) below which a solver's coefficient is zero
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,10 @@ def _solve(c_hat, gram, a, b) -> tuple[np.ndarray, bool]:
     cons = {"type": "ineq", "fun": lambda u: a_s @ u - b_s, "jac": lambda u: a_s}
     res = minimize(fun, u_hat, jac=True, constraints=[cons], method="SLSQP",
                    options={"maxiter": 500, "ftol": 1e-14})
-    u = res.x
+    u = res.x.copy()
+    # terms the solver left at rounding level of an active bound (e.g. a cubic at +1e-13)
+    # are exactly zero: otherwise their sign would decide the leading term
+    u[np.abs(u) <= _SNAP * np.max(np.abs(u), initial=0.0)] = 0.0
     ok = bool(np.all(np.isfinite(u)) and np.all(a_s @ u - b_s >= -1e-9))
     return u / d, ok
 

@@ -32,6 +32,8 @@ __all__ = [
     "Regression",
     "OtherFit",
     "Corrections",
+    "CorrectionStep",
+    "ConstrainedFit",
     "DiffusionCorrection",
     "upgrade_v1",
     "NO_ONSET",
@@ -84,6 +86,40 @@ class DiffusionCorrection:
 
 
 @dataclass(frozen=True)
+class CorrectionStep:
+    """One step of the fit and what it gave (issue 19: which step makes a model ill-posed).
+
+    Attributes
+    ----------
+    step : str
+        The step in words (``"drift: OU log correction ..."``, ``"g^2: Lasso ..."``).
+    drift_coef, diffusion_coef : tuple of float
+        The drift or g^2 coefficients after the step (the other one empty).
+    g2_min : float or None
+        Minimum of g^2 on the data range after a g^2 step.
+    """
+
+    step: str
+    drift_coef: tuple[float, ...] = ()
+    diffusion_coef: tuple[float, ...] = ()
+    g2_min: float | None = None
+
+
+@dataclass(frozen=True)
+class ConstrainedFit:
+    """What the well-posedness constraints (:func:`eegctl.identify.wellposed.project_well_posed`)
+    changed: whether f and g^2 moved, by how much (RMS over the training data, x/s and x^2/s),
+    and why a constrained fit failed (None: it holds)."""
+
+    drift_changed: bool = False
+    drift_change_rms: float = 0.0
+    diffusion_changed: bool = False
+    diffusion_change_rms: float = 0.0
+    drift_failure: str | None = None
+    diffusion_failure: str | None = None
+
+
+@dataclass(frozen=True)
 class Corrections:
     """Finite-dt corrections applied to the drift and diffusion, and the ones that fell back.
 
@@ -102,6 +138,10 @@ class Corrections:
         Cragg-Donald first-stage statistic of the instrument (corrected estimator, blocks only).
     map_factors, map_factor_se : tuple of float
         Lag-k map factors ``exp(-theta k dt)`` and their standard errors (log corrections).
+    steps : tuple of CorrectionStep
+        The coefficients after each step of the fit, in order (empty in older results).
+    constrained : ConstrainedFit or None
+        What the well-posedness constraints changed (None in older results).
     """
 
     drift: str
@@ -112,6 +152,8 @@ class Corrections:
     first_stage_cd: float | None = None
     map_factors: tuple[float, ...] = ()
     map_factor_se: tuple[float, ...] = ()
+    steps: tuple[CorrectionStep, ...] = ()
+    constrained: ConstrainedFit | None = None
 
 
 @dataclass(frozen=True)

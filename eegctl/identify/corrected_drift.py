@@ -53,6 +53,7 @@ import numpy as np
 from .basis import threshold_terms
 from .corrections import (
     MIN_FIRST_STAGE_F,
+    affine_projector,
     cragg_donald_gram,
     map_factor_problem,
     ou_affine_correction,
@@ -226,23 +227,25 @@ class DriftDesign:
             sol = np.linalg.solve(g, np.swapaxes(b, 1, 2))  # (cv, s, L)
         except np.linalg.LinAlgError:
             return float("inf")
+        proj = affine_projector(design_tr)
         c = np.zeros((k_f, N_LAGS, scale.size))
         c[:, :, support] = np.swapaxes(sol, 1, 2)
         c /= scale
         for f in range(k_f):
             for k in range(1, N_LAGS + 1):
-                c[f, k - 1] = ou_affine_correction(c[f, k - 1], k * dt, design_tr)
+                c[f, k - 1] = ou_affine_correction(c[f, k - 1], k * dt, proj, float(design_tr[0, 1]))
         dev = richardson3(c[:, 0], c[:, 1], c[:, 2]) - c[:, 0]
         dev -= dev.mean(0)
         var = (k_f - 1) / k_f * np.einsum("ki,ij,kj->", dev, design_tr, dev)
         return float(np.sqrt(max(var, 0.0)))
 
-    def se_linear(self, per_lag: list, support: np.ndarray) -> list:
-        """Standard error of each lag's linear coefficient (scaled basis), i.i.d. errors."""
-        if 1 not in support:
+    def se_slope(self, per_lag: list, support: np.ndarray, direction: np.ndarray) -> list:
+        """Standard error of ``direction . c`` for each lag's coefficients ``c`` (scaled
+        basis; e.g. the slope at the data mean), i.i.d. errors."""
+        g = direction[support]
+        if not np.any(g):
             return [0.0] * len(per_lag)
-        pos = int(np.flatnonzero(support == 1)[0])
-        inv = np.linalg.pinv(self.gram[np.ix_(support, support)])[pos, pos]
+        inv = float(g @ np.linalg.pinv(self.gram[np.ix_(support, support)]) @ g)
         out = []
         for c, bp, rr in zip(per_lag, self.bp, self.rr, strict=False):
             s2 = max(rr - 2.0 * c @ bp + c @ self.gpp @ c, 0.0)
@@ -357,18 +360,27 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr, trace=None
     if method == "naive":
         return map_coef.copy(), map_coef, None, []
     lags = N_LAGS if method == "multi-lag" else 1
-    se = design.se_linear(per_lag[:lags], support)
+    proj = affine_projector(design_tr)  # row 1: the slope of the best affine approximation
+    se = design.se_slope(per_lag[:lags], support, proj[1] / scale)
     factors = []
     for k in range(1, lags + 1):
-        m = 1.0 + c[k - 1][1] * k * dt
-        se_m = se[k - 1] / scale[1] * k * dt
+        m = 1.0 + float(proj[1] @ c[k - 1]) * k * dt
+        se_m = se[k - 1] * k * dt
         factors.append((float(m), float(se_m)))
         problem = map_factor_problem(m, se_m, k)
         if problem:
             return None, None, problem, factors
+    if method == "lag-1" and len(c) > 1:
+        m2 = 1.0 + float(proj[1] @ c[1]) * 2 * dt
+        if not m2 > 0.0:
+            return None, None, (
+                f"lag-2 map factor {m2:.3g} <= 0: the series oscillates within 2 samples, while "
+                "the lag-1 OU correction assumes exponential decay (an OU's lag-2 factor is the "
+                "square of its lag-1 factor, > 0)"
+            ), factors
     logc = [v.copy() for v in c[:lags]]
     for k in range(1, lags + 1):
-        logc[k - 1] = ou_affine_correction(c[k - 1], k * dt, design_tr)
+        logc[k - 1] = ou_affine_correction(c[k - 1], k * dt, proj, float(design_tr[0, 1]))
     if trace is not None:
         trace.append(("drift: OU log correction of the affine part (lag 1)", logc[0].copy()))
     if method == "lag-1":

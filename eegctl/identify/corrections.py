@@ -17,6 +17,7 @@ __all__ = [
     "ou_variance_factor",
     "log_rate",
     "ou_affine_correction",
+    "affine_projector",
     "richardson3",
     "cragg_donald",
     "cragg_donald_gram",
@@ -125,28 +126,34 @@ def log_rate(slope: float, lag_dt: float) -> float:
     return float(np.log(arg) / lag_dt)
 
 
-def ou_affine_correction(coef: np.ndarray, lag_dt: float, gram: np.ndarray) -> np.ndarray:
-    """Exact OU correction of a lag rate, applied to its affine part (shift-invariant).
+def affine_projector(gram: np.ndarray) -> np.ndarray:
+    """``A`` (2, p) with ``A c = (a, b)`` the least-squares affine approximation ``a + b x``
+    over the data of the polynomial ``c`` (``gram = Phi^T Phi / n`` of the data, column 0
+    the constant)."""
+    return solve_lstsq(gram[:2, :2], gram[:2, :])
+
+
+def ou_affine_correction(coef: np.ndarray, lag_dt: float, projector: np.ndarray,
+                         x_mean: float) -> np.ndarray:
+    """Exact OU correction of a lag rate's slope, in coordinates centred at the data mean.
 
     ``coef`` (p,) is a naive lag rate ``(E[X_{i+k} | X_i = x] - x) / lag_dt`` in the basis
-    ``[1, x, ...]`` and ``gram`` the Gram ``Phi^T Phi / n`` of the data (column 0 the
-    constant). The rate's best affine approximation over the data, ``a + b x`` (least
-    squares in the data metric), is the drift of an OU process with map slope
-    ``m = 1 + b lag_dt``; the exact relation turns it into ``kappa (a + b x)`` with
-    ``kappa = ln(m) / (m - 1)``, i.e. the slope into ``ln(m) / lag_dt`` and the constant by
-    the same factor (so the OU mean ``-a / b`` is kept). The nonlinear remainder is left as
-    estimated. Exact for any OU process (any mean); for a centred linear drift it is
-    :func:`log_rate` of the linear coefficient. Unchanged when ``m <= 0`` or ``b = 0``.
+    ``[1, x, ...]``; ``projector`` the :func:`affine_projector` of the data and ``x_mean``
+    their mean. The slope ``b`` of the rate's best affine approximation over the data (least
+    squares; for Gaussian data the mean slope, Stein's lemma) is the OU map slope
+    ``m = 1 + b lag_dt``; the exact relation turns it into ``ln(m) / lag_dt``. The change,
+    ``(ln(m) / lag_dt - b) (x - x_mean)``, is added about the data mean, so the rate at the
+    mean (hence the OU mean, which the data mean estimates) is kept: the correction does not
+    depend on where the origin of ``x`` lies. The nonlinear terms are left as estimated.
+    Exact for any OU process up to the sampling error of ``x_mean``; for a centred linear
+    drift it is :func:`log_rate` of the linear coefficient. Unchanged when ``m <= 0``.
     """
     coef = np.asarray(coef, dtype=float)
-    affine = solve_lstsq(gram[:2, :2], gram[:2, :] @ coef)
-    slope = float(affine[1])
-    arg = 1.0 + slope * lag_dt
-    if arg <= 0.0 or slope == 0.0:
-        return coef.copy()
-    kappa = float(np.log(arg)) / (slope * lag_dt)
+    slope = float(projector[1] @ coef)
     out = coef.copy()
-    out[:2] += (kappa - 1.0) * affine
+    change = log_rate(slope, lag_dt) - slope
+    out[0] -= change * x_mean
+    out[1] += change
     return out
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from eegctl.errors import InputError
 
-from .basis import polyder, polyval_finite, threshold_terms
+from .basis import polyval_finite, threshold_terms
 from .corrected_drift import DriftFit, DriftProblem, fit_corrected_drifts
 from .corrections import MIN_MAP_T, ou_variance_factor
 from .km_data import N_LAGS, KMSeries, KMSettings, KMTargets, validate_series
@@ -364,11 +364,20 @@ def diffusion_target(xj, dt: float, y1, map_v, drift, settings: KMSettings,
     resid = y1 - map_v  # in place below: the same operations as resid**2 / (dt * factor)
     resid *= dt
     resid *= resid
-    z = polyval_finite(polyder(drift), xj)
-    z = np.clip(-dt * float(np.mean(z)) if z.size else 0.0, 0.0, z_max)
+    z = np.clip(-dt * _affine_slope(drift, xj), 0.0, z_max)
     den = float(ou_variance_factor(z, int(settings.block_size))) * dt
     resid /= den
     return resid
+
+
+def _affine_slope(coef: np.ndarray, xj: np.ndarray) -> float:
+    """Slope of the least-squares affine approximation of ``f`` over the samples ``xj``
+    (the stiffness of the best OU approximation; 0 if undefined)."""
+    if xj.size < 2:
+        return 0.0
+    xc = xj - xj.mean()
+    var = float(xc @ xc)
+    return float(xc @ polyval_finite(coef, xj)) / var if var > 0 else 0.0
 
 
 def _diffusion_record(drift_record: dict) -> tuple[float, dict]:

@@ -11,7 +11,11 @@ channels, default window, seed 0) and each estimator (``corrected``, ``paper``),
 - constrained fits (drift / g^2 moved by the well-posedness constraints), constrained fits
   that failed, and fallbacks from ``corrected`` to ``paper`` (always 0: there is none).
 
-Run by hand (about a minute): ``/work/venv-identify/bin/python benchmarks/wellposed_table.py
+With ``--steps``: per step of the fit (``corrections.steps`` of the result), the channels
+whose drift is not confining or has a positive cubic term, or whose g^2 is negative on the
+data range after that step.
+
+Run by hand (about ten seconds): ``/work/venv-identify/bin/python benchmarks/wellposed_table.py
 [--data ../shared/data] [--json FILE]``. Rerun it after a change to compare.
 """
 
@@ -57,8 +61,19 @@ def table_row(path: Path, estimator: str) -> dict:
             counts["g2 constrained"] += cons.diffusion_changed
             counts["constraint failures"] += (cons.drift_failure or cons.diffusion_failure) is not None
             counts["fallback to paper"] += 0  # eegctl has no per-channel corrected -> paper fallback
+    steps: Counter = Counter()
+    for fit in result.channels.values():  # what each step of the fit gave (corrections.steps)
+        x = data[:, fit.index].astype(float)
+        for st in fit.corrections.steps:
+            if st.drift_coef:
+                chk = check_well_posed(st.drift_coef, [1.0], x)
+                steps[f"{st.step}: drift not confining"] += not chk.drift_confining
+                steps[f"{st.step}: cubic > 0"] += bool(len(st.drift_coef) > 3 and st.drift_coef[3] > 0)
+            elif st.g2_min is not None:
+                steps[f"{st.step}: min g2 < 0"] += st.g2_min < 0
     return {
         "channels": len(result.channels),
+        "steps": dict(steps),
         "verdicts": {k: verdicts[k] for k in VERDICT_ORDER if verdicts[k]},
         "simulated": {k: simulated[k] for k in VERDICT_ORDER if simulated[k]},
         "analytic": dict(counts),
@@ -69,6 +84,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(Path(__file__).resolve().parents[1] / ".." / "shared" / "data"))
     ap.add_argument("--json", default=None, help="also write the table as JSON here")
+    ap.add_argument("--steps", action="store_true", help="also count, per step of the fit, the "
+                    "channels with a non-confining drift, a positive cubic or a negative g^2")
     args = ap.parse_args()
     out = {}
     for name, rel in RECORDINGS.items():
@@ -81,6 +98,9 @@ def main() -> None:
             out[f"{name} / {est}"] = row
             print(f"{name:15s} {est:9s} n={row['channels']:2d}  verdicts {row['verdicts']}  "  # noqa: T201
                   f"simulated {row['simulated']}  analytic {row['analytic']}")
+            if args.steps:
+                for step, count in row["steps"].items():
+                    print(f"    {step:90s} {count}")  # noqa: T201
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
 

@@ -20,10 +20,14 @@ Checks:
 - *instrument* (2SLS): the Cragg-Donald first-stage statistic of the basis at ``X_{i+1}`` on
   the basis at ``X_i`` must be >= :data:`~eegctl.identify.corrections.MIN_FIRST_STAGE_F`;
 - *log correction* of lag ``k`` (multi-lag: k = 1, 2, 3; lag-1: k = 1): the map factor
-  ``m_k = 1 + c_k k dt`` of the linear coefficient ``c_k`` must be in ``(0, 1]`` and at least
+  ``m_k = 1 + b_k k dt`` of the slope ``b_k`` of the lag-k rate's best affine approximation
+  over the data (:func:`~eegctl.identify.corrections.ou_affine_correction`, which corrects
+  that slope about the data mean) must be positive and at least
   :data:`~eegctl.identify.corrections.MIN_MAP_T` standard errors above 0 (i.i.d. least-squares
   standard error; it understates the error of overlapping lag-2/3 increments, so the check is
-  lenient there);
+  lenient there); for lag-1 the lag-2 factor must also be positive (an OU's is the square
+  of its lag-1 factor; a non-positive one means an oscillation, for which the log correction
+  is not valid);
 - *extrapolation* (multi-lag): the Richardson step may not move ``f`` (RMS over the training
   data) away from the lag-1 estimate by more than the larger of (a) the lag-1 OU correction
   itself and (b) the spread between the log-corrected lag-1 and lag-3 estimates. For a

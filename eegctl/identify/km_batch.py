@@ -91,7 +91,7 @@ class KMFit:
     """Outcome of one fit of :func:`fit_statistics` (the fitted attributes of
     :class:`eegctl.identify.KramersMoyal`, named alike without the trailing ``_``).
 
-    ``diffusion_z_max`` is the largest local stiffness ``theta dt`` the corrected diffusion
+    ``diffusion_z_max`` is the largest stiffness ``theta dt`` the corrected diffusion
     factor may use (None for paper); ``targets`` the regression targets on the fitted series
     when requested, else None.
     """
@@ -245,9 +245,9 @@ def _diffusion_stage(
     yy2 = np.array([y2_tr[a:b] @ y2_tr[a:b] for a, b in folds])
     stats2 = (gram, xy2, yy2, counts)
     # what the OU variance factor does to g^2: least squares on the whole basis with the
-    # factor at the local stiffness, and with its Brownian limit only (z = 0)
+    # factor at the stiffness of the best affine drift, and with its Brownian limit only (z = 0)
     y2_b = diffusion_target(xj, s.series.dt, s.rates[0], map_v, proj.coef, s.settings, 0.0)[: s.n_train]
-    for label, target in (("Brownian-limit factor", y2_b), ("OU factor at the local stiffness", y2_tr)):
+    for label, target in (("Brownian-limit factor", y2_b), ("OU factor at the stiffness of the best affine drift", y2_tr)):
         coef = solve_lstsq(s.gxx / s.n_train, s.phi @ target / s.n_train)
         steps.append(_step(f"g^2: least squares, {label}", coef, s.series.x))
     drift = _Drift(proj.coef, dfit.map_coef, dfit.alpha, corrections, z_max, map_v, y2)
@@ -356,8 +356,13 @@ def diffusion_target(xj, dt: float, y1, map_v, drift, settings: KMSettings,
 
     ``paper``: ``y1^2 dt``. ``corrected``: the squared residual ``(dt (y1 - map_v))^2`` of
     the fitted lag-1 rate ``map_v`` at ``xj``, divided by ``dt R``, with ``R`` the exact OU
-    variance factor (:func:`eegctl.identify.corrections.ou_variance_factor`) at the local
-    stiffness ``z = -f'(x) dt`` of the corrected drift ``drift``, clipped to ``[0, z_max]``.
+    variance factor (:func:`eegctl.identify.corrections.ou_variance_factor`) at ONE
+    stiffness, ``z = -b dt`` with ``b`` the slope of the least-squares affine approximation of
+    the corrected drift ``drift`` over ``xj`` (the best OU approximation), clipped to
+    ``[0, z_max]``. The factor is exact for OU only; evaluated at the local stiffness
+    ``-f'(x)`` of a nonlinear drift it amplified g^2 where the cubic drift is steep (the data
+    edges) and made the fitted polynomial dip negative in between (issue 19: 7 more of 64
+    S001R03 channels with g^2 < 0), so it is applied to the affine part only.
     """
     if not settings.corrected:
         return y1**2 * dt
@@ -381,7 +386,7 @@ def _affine_slope(coef: np.ndarray, xj: np.ndarray) -> float:
 
 
 def _diffusion_record(drift_record: dict) -> tuple[float, dict]:
-    """Largest local stiffness ``z = theta dt`` the variance factor may use, and why.
+    """Largest stiffness ``z = theta dt`` the variance factor may use, and why.
 
     With a log-corrected drift the factor is trusted up to ``z_max = -ln(t_min se)``, the
     stiffest lag-1 map factor ``e^{-z}`` the data could still tell from 0 (the drift check
@@ -399,7 +404,7 @@ def _diffusion_record(drift_record: dict) -> tuple[float, dict]:
     floor = MIN_MAP_T * se
     z_max = float(-np.log(floor)) if floor > 0 else float("inf")
     return z_max, {
-        "method": "conditional variance / exact OU factor at the local stiffness",
+        "method": "conditional variance / exact OU factor at the stiffness of the best affine drift",
         "z_max": z_max,
     }
 

@@ -23,9 +23,11 @@ Two estimators
        ``a_k(x) = E[X_{i+k} - X_i | X_i = x] / (k dt)`` is fitted (alpha chosen by CV on
        lag 1, reused for lags 2, 3). ``a_k = f + (k dt)/2 L f + O((k dt)^2)``
        (``L`` the generator), so the Richardson combination ``3 a_1 - 3 a_2 + a_3`` removes
-       the ``O(dt)`` and ``O(dt^2)`` bias. The linear coefficient is first mapped through the
-       exact OU relation ``ln(1 + a dt_k) / dt_k`` (``dt_k = k dt``), which makes the result
-       exact for any linear drift at any ``dt``.
+       the ``O(dt)`` and ``O(dt^2)`` bias. The slope ``b`` of each rate's best affine
+       approximation over the data is first mapped through the exact OU relation
+       ``ln(1 + b dt_k) / dt_k`` (``dt_k = k dt``), the change added about the data mean
+       (:func:`eegctl.identify.corrections.ou_affine_correction`), which makes the result
+       exact for any OU process (any mean) at any ``dt``.
     2. *Block averages* (``block_size = B > 1``: each sample is the mean of ``B`` fine
        samples). Then ``X_i`` is correlated with the noise of the next step, and ordinary
        regression is biased (for OU at 16 Hz the one-step slope comes out as if
@@ -38,8 +40,16 @@ Two estimators
        ``g^2 dt R(theta dt, B)`` with ``R`` the exact OU factor
        (:func:`eegctl.identify.corrections.ou_variance_factor`: ``(1 - e^{-2 z}) / (2 z)``
        for plain samples, a closed form in ``e^{-z/B}`` for block means, ``2/3`` in the
-       Brownian limit). Each squared residual is divided by ``dt R`` evaluated at the local
-       stiffness ``theta = -f'(X_i)`` of the corrected drift, then regressed on the basis.
+       Brownian limit). Each squared residual is divided by ``dt R`` evaluated at the
+       stiffness ``theta = -b`` of the corrected drift's best affine approximation (one
+       factor for all rows: the OU relation is exact for the affine part only), then
+       regressed on the basis.
+    4. *Well-posedness constraints* (both estimators,
+       :func:`eegctl.identify.wellposed.project_well_posed`): a drift that does not point
+       back into the data range outside it, or a g^2 below its margin on the data range, is
+       replaced by the closest model (in the data's metric) that satisfies these linear
+       inequalities; an estimate that satisfies them is unchanged. Every step's
+       coefficients are recorded in ``corrections_["steps"]``.
 
 Computation (:mod:`eegctl.identify.km_batch`, which :meth:`KramersMoyal.fit` and
 :func:`eegctl.identify.identify_many` both call): the monomials of the series are computed
@@ -50,9 +60,9 @@ projection and the Cragg-Donald statistic; the Lasso problems of many fits are s
 few batched calls.
 
 Limits of ``corrected``: exact (up to sampling noise) for linear drift with constant
-diffusion; for nonlinear drift the lag extrapolation leaves ``O(dt^3)`` bias and the diffusion
-factor is a local linearisation; state-dependent ``g^2`` under block averaging is corrected
-only through the local OU factor; the instrumental step (``B > 1``) is noisier than plain
+diffusion; for nonlinear drift the lag extrapolation leaves ``O(dt^3)`` bias and the OU
+corrections act on the affine part only; state-dependent ``g^2`` under block averaging is
+corrected by one OU factor; the instrumental step (``B > 1``) is noisier than plain
 regression and assumes the series really are block means of a Markov diffusion. Measurement
 noise or filtering other than block averaging is not modelled.
 """
@@ -126,7 +136,7 @@ class KramersMoyal(BaseEstimator):
     corrections_ : dict
         JSON-ready record of the corrections applied and the fallbacks taken.
     diffusion_z_max_ : float or None
-        Largest local stiffness ``theta dt`` the corrected diffusion factor used (None for
+        Largest stiffness ``theta dt`` the corrected diffusion factor used (None for
         paper).
 
     A refit replaces every fitted attribute (none of an earlier fit is left); a fit that

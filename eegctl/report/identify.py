@@ -15,6 +15,7 @@ from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
 from .html import Report
 from .style import PALETTE, figure, kde_plot
+from .wellposed import wellposed_section
 
 __all__ = ["render_identify", "PAPER_COEFFICIENTS"]
 
@@ -31,6 +32,7 @@ _VERDICT_WORDS = {
     "collapses": "decays to a single value when simulated: it cannot stand in for the recording",
     "blows up": "diverges when simulated: it cannot stand in for the recording",
     "poor fit": "simulates, but its distribution differs from the recording's",
+    "ill-posed": "is ill-posed (drift not confining or g^2 negative on the data range): it cannot stand in for the recording",
 }
 
 
@@ -184,7 +186,8 @@ def _corrections(d: SeriesFit) -> list[str]:
 def _diagnostic_rows(d: SeriesFit) -> list[dict[str, Any]]:
     """The scalar diagnostics (the messages and intervals are shown elsewhere)."""
     dg = vars(d.diagnostics)
-    return [{"diagnostic": k, "value": v} for k, v in dg.items() if k != "messages" and not isinstance(v, tuple | list | dict)]
+    return [{"diagnostic": k, "value": v} for k, v in dg.items()
+            if k != "messages" and not isinstance(v, tuple | list | dict) and not hasattr(v, "__dataclass_fields__")]
 
 
 def _regime_rows(d: ChannelFit) -> list[dict[str, Any]]:
@@ -258,6 +261,7 @@ def render_identify(
               "verdict": f"skipped: {why}"} for ch, why in result.skipped.items()]
     table.table(rows, caption="Identified drift f and squared diffusion g^2 per channel")
     table.csv_export("models", pd.DataFrame(rows), "the table above")
+    wellposed_section(rep, result)
     for ch, d in result.channels.items():
         _channel_section(rep, ch, d, arrays, rec.dt)
     return rep.write(Path(out))

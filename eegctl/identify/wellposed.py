@@ -16,7 +16,8 @@ polynomial on the range, real roots of ``f`` beyond the range). :func:`project_w
 is the constrained fit that guarantees them: the model closest to an estimate in the
 metric of the data (``(c - c_hat)^T G (c - c_hat)`` with ``G = Phi^T Phi / n`` of the
 training rows: for a least-squares estimate exactly the constrained least-squares fit),
-subject to linear inequalities (scipy's SLSQP on the unit-RMS scaled basis):
+subject to linear inequalities, solved exactly as a least-distance problem by scipy's
+non-negative least squares (Lawson & Hanson):
 
 - drift: the Taylor coefficients of ``f`` at ``max x`` are all <= 0 (the value <= -eps) and
   those of ``f(min x - t)`` in ``t`` all >= 0 (the value >= eps), with ``eps`` =
@@ -219,28 +220,40 @@ def _drift_constraints(p: int, lo: float, hi: float, eps: float) -> tuple[np.nda
 
 
 def _solve(c_hat, gram, a, b) -> tuple[np.ndarray, bool]:
-    """``argmin (c - c_hat)^T G (c - c_hat)`` s.t. ``A c >= b`` (SLSQP, unit-diagonal scaling)."""
-    from scipy.optimize import minimize
+    """``argmin (c - c_hat)^T G (c - c_hat)`` s.t. ``A c >= b``, exactly.
+
+    With ``G = L L^T`` and ``v = L^T (c - c_hat)`` this is the least-distance problem
+    ``min ||v|| s.t. E v >= f`` (``E = A L^-T``, ``f = b - A c_hat``), solved by
+    non-negative least squares (Lawson & Hanson 1974, ch. 23; :func:`scipy.optimize.nnls`):
+    with ``w >= 0`` minimising ``||[E^T; f^T] w - e_{n+1}||`` and ``r`` its residual,
+    ``v = -r[:n] / r[n]``. On the unit-diagonal scaled basis for conditioning.
+    """
+    from scipy.linalg import cho_factor, solve_triangular
+    from scipy.optimize import nnls
 
     d = np.sqrt(np.clip(np.diag(gram), 1e-300, None))
     gs = gram / np.outer(d, d)
-    gs = 0.5 * (gs + gs.T)
+    gs = 0.5 * (gs + gs.T) + 1e-12 * np.eye(gs.shape[0])
+    low, _ = cho_factor(gs, lower=True)
+    low = np.tril(low)
     u_hat = c_hat * d
     a_s = a / d[None, :]
     norm = np.linalg.norm(a_s, axis=1)
     norm[norm == 0] = 1.0
     a_s, b_s = a_s / norm[:, None], b / norm
-
-    def fun(u):
-        r = u - u_hat
-        return 0.5 * r @ gs @ r, gs @ r
-
-    cons = {"type": "ineq", "fun": lambda u: a_s @ u - b_s, "jac": lambda u: a_s}
-    res = minimize(fun, u_hat, jac=True, constraints=[cons], method="SLSQP",
-                   options={"maxiter": 500, "ftol": 1e-14})
-    u = res.x.copy()
-    # terms the solver left at rounding level of an active bound (e.g. a cubic at +1e-13)
-    # are exactly zero: otherwise their sign would decide the leading term
+    e = solve_triangular(low, a_s.T, lower=True).T  # A L^-T
+    f = b_s - a_s @ u_hat
+    m = np.vstack([e.T, f[None, :]])
+    target = np.zeros(m.shape[0])
+    target[-1] = 1.0
+    w, _ = nnls(m, target, maxiter=50 * m.shape[1])
+    r = m @ w - target
+    if not abs(r[-1]) > 1e-12:
+        return c_hat.copy(), False  # infeasible
+    v = -r[:-1] / r[-1]
+    u = u_hat + solve_triangular(low.T, v, lower=False)
+    # terms left at rounding level of an active bound (e.g. a cubic at +1e-13) are exactly
+    # zero: otherwise their sign would decide the leading term
     u[np.abs(u) <= _SNAP * np.max(np.abs(u), initial=0.0)] = 0.0
     ok = bool(np.all(np.isfinite(u)) and np.all(a_s @ u - b_s >= -1e-9))
     return u / d, ok

@@ -8,11 +8,11 @@ from .diagnostics import (
     default_horizon,
     diagnose,
     diagnose_many,
-    negative_intervals,
 )
 from .kramers_moyal import DEFAULT_THRESHOLD, ESTIMATORS, MIN_SAMPLES, KMTargets, KramersMoyal
 from .lasso_cv import LassoCVResult, lasso_cv
 from .series import ChannelIdentification, identify_many, identify_series
+from .wellposed import WellPosedness, check_well_posed, negative_intervals
 
 __all__ = [
     "KramersMoyal",
@@ -26,6 +26,8 @@ __all__ = [
     "Diagnostics",
     "VERDICTS",
     "negative_intervals",
+    "check_well_posed",
+    "WellPosedness",
     "identify_series",
     "identify_many",
     "ChannelIdentification",

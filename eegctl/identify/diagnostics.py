@@ -13,18 +13,16 @@ g^2 = -0.115 x + 4.0277 x^2 + 0.0375 x^3, which these checks flag as collapsing.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import stats
 
 from eegctl.seeds import spawn
 
 from .basis import polyval, polyval_finite
-from .distributions import acf1, acf1_paths, compare_distributions, std01
+from .distributions import _normality, acf1, acf1_paths, compare_distributions, std01
 from .simulation import path_bound, simulate_models
-from .wellposed import WellPosedness, check_well_posed
+from .wellposed import WellPosedness, check_well_posed, negative_intervals
 
 __all__ = [
     "Diagnostics",
@@ -154,22 +152,6 @@ class Diagnostics(DiagnosticsSummary):
     """
 
     simulated: np.ndarray = field(repr=False)
-
-
-def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[float]]:
-    """Sub-intervals of [lo, hi] where the polynomial ``sum coef[k] x^k`` is negative."""
-    coef = np.asarray(coef, dtype=float)
-    roots = np.roots(coef[::-1]) if np.any(coef[1:] != 0) else np.array([])
-    real = np.sort(roots[np.abs(roots.imag) < 1e-9].real) if roots.size else np.array([])
-    cuts = np.concatenate([[lo], real[(real > lo) & (real < hi)], [hi]])
-    out: list[list[float]] = []
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        if polyval(coef, np.array([(a + b) / 2]))[0] < 0:
-            if out and np.isclose(out[-1][1], a):
-                out[-1][1] = float(b)
-            else:
-                out.append([float(a), float(b)])
-    return out
 
 
 DEFAULT_HORIZON = 1500  # simulated steps per path by default: min(n_samples - 1, this)
@@ -482,29 +464,6 @@ def _residuals(drift_coef, g2_all, x, dt, horner) -> _Check:
         "residual_skew": skew, "residual_excess_kurtosis": kurt, "residual_normaltest_p": pval,
         "residual_verdict": res_verdict,
     }, msg
-
-
-def _normality(z: np.ndarray) -> tuple[float, float, float]:
-    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
-
-    Skewness and kurtosis from one set of biased central moments (the definitions of
-    :func:`scipy.stats.skew` and :func:`scipy.stats.kurtosis`, without their three passes of
-    input checks); the p-value is :func:`scipy.stats.normaltest`'s. NaN for a numerically
-    constant ``z``.
-    """
-    mean = float(np.mean(z))
-    d = z - mean
-    d2 = d * d
-    m2 = float(np.mean(d2))
-    m3 = float(np.mean(np.multiply(d2, d, out=d)))
-    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
-    if m2 <= (np.finfo(float).eps * mean) ** 2:
-        return float("nan"), float("nan"), float("nan")
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        # nearly constant z (below scipy's own precision bound): NaN p-value, no warning
-        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
-        pval = float(stats.normaltest(z).pvalue)
-    return m3 / m2**1.5, m4 / m2**2.0 - 3.0, pval
 
 
 def model_verdict(simulated: str, well: WellPosedness | None) -> str:

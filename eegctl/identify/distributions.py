@@ -10,6 +10,8 @@ Lag-1 autocorrelations of data and simulated paths are here too.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy import fft as sp_fft
 from scipy import stats
@@ -149,3 +151,26 @@ def acf1_paths(sim: np.ndarray) -> np.ndarray:
         if a is not None:
             out.append(a)
     return np.asarray(out, dtype=float)
+
+
+def _normality(z: np.ndarray) -> tuple[float, float, float]:
+    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
+
+    Skewness and kurtosis from one set of biased central moments (the definitions of
+    :func:`scipy.stats.skew` and :func:`scipy.stats.kurtosis`, without their three passes of
+    input checks); the p-value is :func:`scipy.stats.normaltest`'s. NaN for a numerically
+    constant ``z``.
+    """
+    mean = float(np.mean(z))
+    d = z - mean
+    d2 = d * d
+    m2 = float(np.mean(d2))
+    m3 = float(np.mean(np.multiply(d2, d, out=d)))
+    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
+    if m2 <= (np.finfo(float).eps * mean) ** 2:
+        return float("nan"), float("nan"), float("nan")
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # nearly constant z (below scipy's own precision bound): NaN p-value, no warning
+        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
+        pval = float(stats.normaltest(z).pvalue)
+    return m3 / m2**1.5, m4 / m2**2.0 - 3.0, pval

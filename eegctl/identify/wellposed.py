@@ -51,6 +51,7 @@ __all__ = [
     "check_well_posed",
     "drift_confinement",
     "min_on_range",
+    "negative_intervals",
     "project_well_posed",
 ]
 
@@ -120,6 +121,22 @@ class WellPosedness:
             f"min g^2 on [{lo:.3g}, {hi:.3g}] = {self.g2_min:.3g} at x = {self.g2_argmin:.3g} "
             f"(margin {self.g2_margin:.3g})."
         )
+
+
+def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[float]]:
+    """Sub-intervals of [lo, hi] where the polynomial ``sum coef[k] x^k`` is negative."""
+    coef = np.asarray(coef, dtype=float)
+    roots = np.roots(coef[::-1]) if np.any(coef[1:] != 0) else np.array([])
+    real = np.sort(roots[np.abs(roots.imag) < 1e-9].real) if roots.size else np.array([])
+    cuts = np.concatenate([[lo], real[(real > lo) & (real < hi)], [hi]])
+    out: list[list[float]] = []
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if polyval(coef, np.array([(a + b) / 2]))[0] < 0:
+            if out and np.isclose(out[-1][1], a):
+                out[-1][1] = float(b)
+            else:
+                out.append([float(a), float(b)])
+    return out
 
 
 def min_on_range(coef, lo: float, hi: float) -> tuple[float, float]:

@@ -20,10 +20,14 @@ Checks:
 - *instrument* (2SLS): the Cragg-Donald first-stage statistic of the basis at ``X_{i+1}`` on
   the basis at ``X_i`` must be >= :data:`~eegctl.identify.corrections.MIN_FIRST_STAGE_F`;
 - *log correction* of lag ``k`` (multi-lag: k = 1, 2, 3; lag-1: k = 1): the map factor
-  ``m_k = 1 + c_k k dt`` of the linear coefficient ``c_k`` must be in ``(0, 1]`` and at least
+  ``m_k = 1 + b_k k dt`` of the slope ``b_k`` of the lag-k rate's best affine approximation
+  over the data (:func:`~eegctl.identify.corrections.ou_affine_correction`, which corrects
+  that slope about the data mean) must be positive and at least
   :data:`~eegctl.identify.corrections.MIN_MAP_T` standard errors above 0 (i.i.d. least-squares
   standard error; it understates the error of overlapping lag-2/3 increments, so the check is
-  lenient there);
+  lenient there); for lag-1 the lag-2 factor must also be positive (an OU's is the square
+  of its lag-1 factor; a non-positive one means an oscillation, for which the log correction
+  is not valid);
 - *extrapolation* (multi-lag): the Richardson step may not move ``f`` (RMS over the training
   data) away from the lag-1 estimate by more than the larger of (a) the lag-1 OU correction
   itself and (b) the spread between the log-corrected lag-1 and lag-3 estimates. For a
@@ -53,9 +57,10 @@ import numpy as np
 from .basis import threshold_terms
 from .corrections import (
     MIN_FIRST_STAGE_F,
+    affine_projector,
     cragg_donald_gram,
-    log_rate,
     map_factor_problem,
+    ou_affine_correction,
     richardson3,
 )
 from .lasso_cv import LassoCVResult, LassoRequest, lasso_cv_batch, solve_lstsq
@@ -226,24 +231,25 @@ class DriftDesign:
             sol = np.linalg.solve(g, np.swapaxes(b, 1, 2))  # (cv, s, L)
         except np.linalg.LinAlgError:
             return float("inf")
+        proj = affine_projector(design_tr)
         c = np.zeros((k_f, N_LAGS, scale.size))
         c[:, :, support] = np.swapaxes(sol, 1, 2)
         c /= scale
-        for k in range(1, N_LAGS + 1):
-            arg = 1.0 + c[:, k - 1, 1] * k * dt
-            ok = arg > 0.0
-            c[ok, k - 1, 1] = np.log(arg[ok]) / (k * dt)  # log_rate, vectorized
+        for f in range(k_f):
+            for k in range(1, N_LAGS + 1):
+                c[f, k - 1] = ou_affine_correction(c[f, k - 1], k * dt, proj, float(design_tr[0, 1]))
         dev = richardson3(c[:, 0], c[:, 1], c[:, 2]) - c[:, 0]
         dev -= dev.mean(0)
         var = (k_f - 1) / k_f * np.einsum("ki,ij,kj->", dev, design_tr, dev)
         return float(np.sqrt(max(var, 0.0)))
 
-    def se_linear(self, per_lag: list, support: np.ndarray) -> list:
-        """Standard error of each lag's linear coefficient (scaled basis), i.i.d. errors."""
-        if 1 not in support:
+    def se_slope(self, per_lag: list, support: np.ndarray, direction: np.ndarray) -> list:
+        """Standard error of ``direction . c`` for each lag's coefficients ``c`` (scaled
+        basis; e.g. the slope at the data mean), i.i.d. errors."""
+        g = direction[support]
+        if not np.any(g):
             return [0.0] * len(per_lag)
-        pos = int(np.flatnonzero(support == 1)[0])
-        inv = np.linalg.pinv(self.gram[np.ix_(support, support)])[pos, pos]
+        inv = float(g @ np.linalg.pinv(self.gram[np.ix_(support, support)]) @ g)
         out = []
         for c, bp, rr in zip(per_lag, self.bp, self.rr, strict=False):
             s2 = max(rr - 2.0 * c @ bp + c @ self.gpp @ c, 0.0)
@@ -328,10 +334,12 @@ def _first_passing(pb: DriftProblem, design: DriftDesign, record: dict) -> Drift
     for instrumented, method in CANDIDATES:
         if instrumented != design.instrumented:
             continue
-        out, problem, factors = _try(design, method, pb)
+        trace: list = []
+        out, problem, factors = _try(design, method, pb, trace)
         if problem is None:
             drift, map_coef = out
             record.update(
+                steps=[{"step": step, "drift_coef": [float(v) for v in coef]} for step, coef in trace],
                 drift=method,
                 instrument="previous sample (2SLS)" if instrumented else "none (OLS)",
                 map_factors=[m for m, _ in factors],
@@ -345,28 +353,45 @@ def _first_passing(pb: DriftProblem, design: DriftDesign, record: dict) -> Drift
     return None
 
 
-def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
-    """Combine per-lag scaled coefficients by ``method``; return (drift, map, problem, m)."""
+def _evaluate(per_lag, support, design, method, scale, dt, design_tr, trace=None):
+    """Combine per-lag scaled coefficients by ``method``; return (drift, map, problem, m).
+    ``trace``: a list to which each intermediate drift is appended as ``(step, coef)``."""
     c = [np.asarray(v, dtype=float) / scale for v in per_lag]
     map_coef = c[0].copy()
+    if trace is not None:
+        inst = "2SLS" if design.instrumented else "OLS"
+        trace.append((f"drift: Lasso lag-1 rate ({inst})", map_coef.copy()))
     if method == "naive":
         return map_coef.copy(), map_coef, None, []
     lags = N_LAGS if method == "multi-lag" else 1
-    se = design.se_linear(per_lag[:lags], support)
+    proj = affine_projector(design_tr)  # row 1: the slope of the best affine approximation
+    se = design.se_slope(per_lag[:lags], support, proj[1] / scale)
     factors = []
     for k in range(1, lags + 1):
-        m = 1.0 + c[k - 1][1] * k * dt
-        se_m = se[k - 1] / scale[1] * k * dt
+        m = 1.0 + float(proj[1] @ c[k - 1]) * k * dt
+        se_m = se[k - 1] * k * dt
         factors.append((float(m), float(se_m)))
         problem = map_factor_problem(m, se_m, k)
         if problem:
             return None, None, problem, factors
+    if method == "lag-1" and len(c) > 1:
+        m2 = 1.0 + float(proj[1] @ c[1]) * 2 * dt
+        if not m2 > 0.0:
+            return None, None, (
+                f"lag-2 map factor {m2:.3g} <= 0: the series oscillates within 2 samples, while "
+                "the lag-1 OU correction assumes exponential decay (an OU's lag-2 factor is the "
+                "square of its lag-1 factor, > 0)"
+            ), factors
     logc = [v.copy() for v in c[:lags]]
-    for k, v in enumerate(logc, start=1):
-        v[1] = log_rate(v[1], k * dt)
+    for k in range(1, lags + 1):
+        logc[k - 1] = ou_affine_correction(c[k - 1], k * dt, proj, float(design_tr[0, 1]))
+    if trace is not None:
+        trace.append(("drift: OU log correction of the affine part (lag 1)", logc[0].copy()))
     if method == "lag-1":
         return logc[0], map_coef, None, factors
     drift = richardson3(*logc)
+    if trace is not None:
+        trace.append(("drift: lag-0 extrapolation (Richardson, lags 1-3)", drift.copy()))
     d_ex = _rms(design_tr, drift - logc[0])
     d_ref = max(_rms(design_tr, logc[0] - c[0]), _rms(design_tr, logc[0] - logc[2]))
     if not d_ex <= d_ref:
@@ -384,17 +409,19 @@ def _evaluate(per_lag, support, design, method, scale, dt, design_tr):
     return drift, map_coef, None, factors
 
 
-def _try(design: DriftDesign, method: str, pb: DriftProblem):
+def _try(design: DriftDesign, method: str, pb: DriftProblem, trace: list):
     """Fit one candidate: Lasso per lag, combine, threshold, STLSQ refit (checks each time).
-    Returns ``((drift, map_coef) or None, problem or None, map factors)``."""
+    Returns ``((drift, map_coef) or None, problem or None, map factors)``; the intermediate
+    drifts are appended to ``trace`` as ``(step, coef)``."""
     scale, dt, design_tr = pb.scale, pb.dt, pb.design_tr
     full = np.arange(pb.p)
     drift, map_coef, problem, factors = _evaluate(
-        design.per_lag, full, design, method, scale, dt, design_tr
+        design.per_lag, full, design, method, scale, dt, design_tr, trace
     )
     if problem:
         return None, problem, factors
     drift = pb.thresholded(drift)
+    trace.append(("drift: sparsity threshold", drift.copy()))
     if not pb.refit:
         return (drift, map_coef), None, factors
     for _ in range(pb.p):
@@ -409,8 +436,10 @@ def _try(design: DriftDesign, method: str, pb: DriftProblem):
         new[drift == 0.0] = 0.0
         new = pb.thresholded(new)
         if np.array_equal(new != 0.0, drift != 0.0):
+            trace.append(("drift: least-squares refit of the support (STLSQ)", new.copy()))
             return (new, map_coef), None, factors
         drift = new
+    trace.append(("drift: least-squares refit of the support (STLSQ)", drift.copy()))
     return (drift, map_coef), None, factors
 
 

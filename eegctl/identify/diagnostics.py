@@ -13,17 +13,16 @@ g^2 = -0.115 x + 4.0277 x^2 + 0.0375 x^3, which these checks flag as collapsing.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import stats
 
 from eegctl.seeds import spawn
 
 from .basis import polyval, polyval_finite
-from .distributions import acf1, acf1_paths, compare_distributions, std01
+from .distributions import _normality, acf1, acf1_paths, compare_distributions, std01
 from .simulation import path_bound, simulate_models
+from .wellposed import WellPosedness, check_well_posed, negative_intervals
 
 __all__ = [
     "Diagnostics",
@@ -33,12 +32,26 @@ __all__ = [
     "DEFAULT_HORIZON",
     "negative_intervals",
     "VERDICTS",
+    "SIMULATED_VERDICTS",
+    "model_verdict",
 ]
 
-VERDICTS = ("usable", "poor fit", "collapses", "blows up")
+VERDICTS = ("usable", "poor fit", "ill-posed", "collapses", "blows up")
+#: The verdicts of the simulated check alone (``DiagnosticsSummary.simulated_verdict``).
+SIMULATED_VERDICTS = ("usable", "poor fit", "collapses", "blows up")
+# Thresholds of the SIMULATED check, frozen (issue 19) as they were before the analytic
+# well-posedness check was added; they are not to be tuned to improve a verdict:
+#   - a path "is a point" (collapses) when the std of its last 10 % (>= 2 samples) is below
+#     COLLAPSE_REL_STD x the data std; "blows up" when it leaves |x| <= 1e3 x max(|min|,
+#     |max|, std) of the data (simulation.path_bound); the behaviour is that of >= 50 % of
+#     the paths (20 paths by default, pipelines/eeg.toml);
+#   - horizon min(n_samples - 1, DEFAULT_HORIZON = 1500) steps, 10 % burn-in;
+#   - "poor fit" when the pooled Wasserstein-1 distance exceeds POOR_W1_REL data std or the
+#     KDE overlap is below POOR_OVERLAP.
 COLLAPSE_REL_STD = 1e-3  # a path "is a point" when its spread < this x data std
 POOR_W1_REL = 0.5  # W1 / data std above this: distribution not reproduced
 POOR_OVERLAP = 0.5  # KDE overlap below this: distribution not reproduced
+COLLAPSE_MAJORITY = 0.5  # fraction of paths that must collapse / blow up for the behaviour
 
 
 @dataclass(frozen=True)
@@ -49,7 +62,10 @@ class DiagnosticsSummary:
     Attributes
     ----------
     verdict : str
-        One of ``VERDICTS``: "collapses", "blows up", "poor fit" or "usable".
+        One of ``VERDICTS`` (:func:`model_verdict`): "blows up" or "collapses" (what the
+        simulation showed), "ill-posed" (the analytic check fails: drift not confining or
+        g^2 below its margin on the data range, even if no simulated path showed it within
+        the horizon), "poor fit" or "usable".
     messages : list of str
         Plain-language sentences with the numbers.
     negative_g2_intervals : list of [float, float]
@@ -85,6 +101,11 @@ class DiagnosticsSummary:
         Of the standardised residuals ``(dX - f dt) / sqrt(g^2 dt)`` where g^2 > 0.
     residual_verdict : str
         "close to normal", "not normal" or "unavailable".
+    simulated_verdict : str
+        The verdict of the simulated check alone (frozen thresholds; "" in older results).
+    well_posedness : WellPosedness or None
+        The analytic check (:func:`eegctl.identify.wellposed.check_well_posed`; None in
+        older results).
     """
 
     verdict: str
@@ -109,6 +130,8 @@ class DiagnosticsSummary:
     residual_excess_kurtosis: float | None
     residual_normaltest_p: float | None
     residual_verdict: str
+    simulated_verdict: str = field(default="", kw_only=True)
+    well_posedness: WellPosedness | None = field(default=None, kw_only=True)
 
     def to_dict(self) -> dict:
         """JSON-ready dict of the summary fields (never the simulated paths)."""
@@ -129,22 +152,6 @@ class Diagnostics(DiagnosticsSummary):
     """
 
     simulated: np.ndarray = field(repr=False)
-
-
-def negative_intervals(coef: np.ndarray, lo: float, hi: float) -> list[list[float]]:
-    """Sub-intervals of [lo, hi] where the polynomial ``sum coef[k] x^k`` is negative."""
-    coef = np.asarray(coef, dtype=float)
-    roots = np.roots(coef[::-1]) if np.any(coef[1:] != 0) else np.array([])
-    real = np.sort(roots[np.abs(roots.imag) < 1e-9].real) if roots.size else np.array([])
-    cuts = np.concatenate([[lo], real[(real > lo) & (real < hi)], [hi]])
-    out: list[list[float]] = []
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        if polyval(coef, np.array([(a + b) / 2]))[0] < 0:
-            if out and np.isclose(out[-1][1], a):
-                out[-1][1] = float(b)
-            else:
-                out.append([float(a), float(b)])
-    return out
 
 
 DEFAULT_HORIZON = 1500  # simulated steps per path by default: min(n_samples - 1, this)
@@ -310,8 +317,13 @@ def _summarize(
         fields.update(values)
         if msg is not None:
             msgs.append(msg)
+    well = check_well_posed(drift_coef, diffusion_coef, x)
+    msgs.append(well.message())
+    simulated = _verdict(fields["behaviour"], fields["wasserstein_rel"], fields["kde_overlap"])
     return Diagnostics(
-        verdict=_verdict(fields["behaviour"], fields["wasserstein_rel"], fields["kde_overlap"]),
+        verdict=model_verdict(simulated, well),
+        simulated_verdict=simulated,
+        well_posedness=well,
         messages=msgs,
         n_paths=int(n_paths),
         horizon=int(horizon),
@@ -367,13 +379,13 @@ def _behaviour(sim, diverged_at, sd, dt, n_paths, horizon, bound) -> _Check:
         growth = float(np.mean(rates)) if rates else None
     if diverged.any():
         blow_t = float(np.median(diverged_at[diverged]) * dt)
-    if b_frac >= 0.5:
+    if b_frac >= COLLAPSE_MAJORITY:
         behaviour = "blow-up"
         msg = (
             f"The identified SDE blows up: {int(diverged.sum())} of {n_paths} simulated paths "
             f"leave |x| <= {bound:.3g} (median after {blow_t:.3g} s)."
         )
-    elif c_frac >= 0.5:
+    elif c_frac >= COLLAPSE_MAJORITY:
         behaviour = "collapse"
         g = "" if growth is None else f", mean log-growth {growth:.3f} per sample"
         msg = (
@@ -454,31 +466,24 @@ def _residuals(drift_coef, g2_all, x, dt, horner) -> _Check:
     }, msg
 
 
-def _normality(z: np.ndarray) -> tuple[float, float, float]:
-    """(skew, excess kurtosis, D'Agostino-Pearson p-value) of ``z`` (n >= 20).
+def model_verdict(simulated: str, well: WellPosedness | None) -> str:
+    """The verdict of a model (one of :data:`VERDICTS`) from its checks.
 
-    Skewness and kurtosis from one set of biased central moments (the definitions of
-    :func:`scipy.stats.skew` and :func:`scipy.stats.kurtosis`, without their three passes of
-    input checks); the p-value is :func:`scipy.stats.normaltest`'s. NaN for a numerically
-    constant ``z``.
+    What the simulation showed comes first ("blows up", "collapses"); then the analytic
+    check: an ill-posed model is "ill-posed", never "usable" or "poor fit", whatever a
+    simulation of finite horizon showed; otherwise the simulated verdict. Further model
+    checks that feed the verdict belong here.
     """
-    mean = float(np.mean(z))
-    d = z - mean
-    d2 = d * d
-    m2 = float(np.mean(d2))
-    m3 = float(np.mean(np.multiply(d2, d, out=d)))
-    m4 = float(np.mean(np.multiply(d2, d2, out=d2)))
-    if m2 <= (np.finfo(float).eps * mean) ** 2:
-        return float("nan"), float("nan"), float("nan")
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        # nearly constant z (below scipy's own precision bound): NaN p-value, no warning
-        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
-        pval = float(stats.normaltest(z).pvalue)
-    return m3 / m2**1.5, m4 / m2**2.0 - 3.0, pval
+    if simulated in ("blows up", "collapses"):
+        return simulated
+    if well is not None and not well.well_posed:
+        return "ill-posed"
+    return simulated
 
 
 def _verdict(behaviour: str, w1r: float | None, overlap: float | None) -> str:
-    """One of :data:`VERDICTS` from the simulated behaviour and the distribution comparison."""
+    """One of :data:`SIMULATED_VERDICTS` from the simulated behaviour and the distribution
+    comparison (frozen thresholds)."""
     if behaviour == "blow-up":
         return "blows up"
     if behaviour == "collapse":

@@ -63,7 +63,8 @@ class KMStatistics:
     and summed Gram of the unscaled basis on the training rows. ``rates`` (n_rates, n_rows)
     holds the rates on all rows (row 0 = ``y1``) and ``phi`` (p, n_train) the basis on the
     training rows: the corrected diffusion target is computed from them once the drift is
-    known.
+    known. ``xj`` (n_rows,): the regressor samples ``X_j`` of all rows. For a block-bootstrap
+    resample (:func:`km_statistics` with ``rows``) the training rows are the resampled ones.
     """
 
     settings: KMSettings
@@ -78,11 +79,7 @@ class KMStatistics:
     gxx: np.ndarray
     rates: np.ndarray
     phi: np.ndarray
-
-    @property
-    def xj(self) -> np.ndarray:
-        """The regressor samples ``X_j`` of all rows, shape (n_rows,)."""
-        return self.series.x[self.start : self.start + self.n_rows]
+    xj: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,10 +122,13 @@ class _Drift:
     y2: np.ndarray
 
 
-def km_statistics(series: KMSeries, settings: KMSettings) -> KMStatistics:
+def km_statistics(series: KMSeries, settings: KMSettings, rows: np.ndarray | None = None) -> KMStatistics:
     """Per-fold sufficient statistics of the estimator ``settings`` on ``series``.
 
-    Raises :class:`eegctl.errors.InputError` when the training part has fewer than 2 rows per
+    ``rows``: optional indices (shape (n_train,), each in ``[0, n_train)``) of the training
+    rows to use in this order, e.g. a block-bootstrap resample
+    (:mod:`eegctl.identify.bootstrap`); the test rows are kept as they are. Raises
+    :class:`eegctl.errors.InputError` when the training part has fewer than 2 rows per
     cross-validation fold.
     """
     x, dt, cv = series.x, series.dt, int(settings.cv)
@@ -145,15 +145,20 @@ def km_statistics(series: KMSeries, settings: KMSettings) -> KMStatistics:
             f"the training part has {n_train} rows, fewer than 2 per fold for cv={cv}; "
             "use a longer series or fewer folds."
         )
-    rows = series.rows
+    mono = series.rows
     xj = x[start : start + n_rows]
     rate = np.empty((n_lags if corrected else 2, n_rows))
     for k in range(1, n_lags + 1):  # (x_{j+k} - x_j) / (k dt)
         np.subtract(x[start + k : start + k + n_rows], xj, out=rate[k - 1])
         rate[k - 1] /= k * dt
-    phi = rows[:, start : start + n_train]
+    phi = mono[:, start : start + n_train]
+    inst = mono[:, start - 1 : start - 1 + n_train] if block else None
+    if rows is not None:  # a resample of the training rows; the test rows stay
+        order = np.concatenate([np.asarray(rows, dtype=np.intp), np.arange(n_train, n_rows)])
+        xj, rate, phi = xj[order], rate[:, order], phi[:, order[:n_train]]
+        inst = None if inst is None else inst[:, order[:n_train]]
     if corrected:
-        blocks = ([rows[:, start - 1 : start - 1 + n_train]] if block else []) + [phi]
+        blocks = ([inst] if inst is not None else []) + [phi]
     else:
         np.multiply(rate[0], rate[0], out=rate[1])  # y2 = y1^2 dt
         rate[1] *= dt
@@ -171,7 +176,7 @@ def km_statistics(series: KMSeries, settings: KMSettings) -> KMStatistics:
     s_f = s_f * d[None, :, None] * d[None, None, :]
     return KMStatistics(
         settings=settings, series=series, start=start, n_rows=n_rows, n_train=n_train,
-        s_f=s_f, counts=counts, scale=scale, col_rms=col_rms, gxx=gxx, rates=rate, phi=phi,
+        s_f=s_f, counts=counts, scale=scale, col_rms=col_rms, gxx=gxx, rates=rate, phi=phi, xj=xj,
     )
 
 

@@ -11,6 +11,7 @@ from threadpoolctl import threadpool_limits
 from eegctl.errors import ConfigError, EegctlError, check_option
 from eegctl.seeds import spawn
 
+from .bootstrap import FitIntervals, check_intervals, resample_statistics, summarize_resamples
 from .diagnostics import Diagnostics, default_horizon, diagnose, diagnose_many
 from .km_batch import KMStatistics, fit_statistics, km_statistics
 from .km_data import KMSeries, KMSettings
@@ -37,6 +38,9 @@ class ChannelIdentification:
         Targets and fitted values of ``model`` on the series (for f/g^2 true vs pred plots).
     other_targets : KMTargets
         The same for ``other``.
+    intervals : FitIntervals or None
+        Block-bootstrap intervals and selection frequencies of ``model``'s coefficients
+        (:mod:`eegctl.identify.bootstrap`; None unless ``intervals`` resamples were asked).
     """
 
     dt: float
@@ -45,6 +49,7 @@ class ChannelIdentification:
     diagnostics: Diagnostics
     targets: KMTargets
     other_targets: KMTargets
+    intervals: FitIntervals | None = None
 
     @property
     def simulated(self) -> np.ndarray:
@@ -56,6 +61,9 @@ class ChannelIdentification:
         "other_estimator": {"estimator", "drift", "diffusion"}}``."""
         d = self.model.to_dict()
         o = self.other.to_dict()
+        if self.intervals is not None:
+            d["drift"].update(self.intervals.drift.to_dict())
+            d["diffusion"].update(self.intervals.diffusion.to_dict())
         return {
             "dt": self.dt,
             "basis": d["basis"],
@@ -86,6 +94,7 @@ def identify_series(
     n_paths: int = 16,
     horizon: int | None = None,
     substeps: int | str = "auto",
+    intervals: int = 0,
     **km_kwargs,
 ) -> ChannelIdentification:
     """Fit both Kramers-Moyal estimators to ``x`` (shape (n_samples,), spacing ``dt`` s) and
@@ -95,68 +104,91 @@ def identify_series(
     ``n_paths`` / ``horizon`` / ``substeps`` to :func:`diagnose` (default "auto": the
     local-linearization scheme, one step per sample, stable for a stiff drift; default
     horizon ``min(n_samples - 1, 1500)`` steps, see
-    :func:`eegctl.identify.diagnostics.default_horizon`). Raises
+    :func:`eegctl.identify.diagnostics.default_horizon`). ``intervals``: block-bootstrap
+    resamples of the chosen fit (0 = none, else at least
+    :data:`eegctl.identify.bootstrap.MIN_RESAMPLES`; :attr:`ChannelIdentification.intervals`),
+    drawn from a stream spawned from ``random_state`` (the diagnostics do not change). Raises
     :class:`eegctl.errors.InputError` for unusable series (see :meth:`KramersMoyal.fit`).
     """
     with threadpool_limits(limits=1, user_api="blas"):
         return _identify_series(
             x, dt, estimator, degree, block_size, random_state, n_paths, horizon, substeps,
-            km_kwargs,
+            intervals, km_kwargs,
         )
 
 
 def _identify_series(x, dt, estimator, degree, block_size, random_state, n_paths, horizon,
-                     substeps, km_kwargs):
-    model, other, targets, other_targets = _fit_pair(x, dt, estimator, degree, block_size, km_kwargs)
+                     substeps, intervals, km_kwargs):
+    rng = np.random.default_rng(random_state)  # a Generator is used as it is
+    (res,) = _fit_pairs([x], dt, estimator, degree, block_size, km_kwargs, intervals,
+                        _boot_rngs([rng], intervals))
+    if isinstance(res, BaseException):
+        raise res
+    model, other, targets, other_targets, ci = res
     diag = diagnose(
         model.drift_coef_,
         model.diffusion_coef_,
         x,
         dt,
-        random_state=random_state,
+        random_state=rng,
         n_paths=n_paths,
         horizon=horizon,
         substeps=substeps,
     )
-    return _assemble(x, dt, model, other, targets, other_targets, diag)
+    return _assemble(x, dt, model, other, targets, other_targets, diag, ci)
 
 
-def _fit_pair(x, dt, estimator, degree, block_size, km_kwargs):
-    (res,) = _fit_pairs([x], dt, estimator, degree, block_size, km_kwargs)
-    if isinstance(res, BaseException):
-        raise res
-    return res
+def _boot_rngs(rngs: list[np.random.Generator], intervals: int) -> list[np.random.Generator] | None:
+    """The bootstrap stream of each series (None without resamples): a child spawned from its
+    generator (spawning does not advance the parent, so the diagnostics draw the same numbers
+    with or without intervals)."""
+    return [r.spawn(1)[0] for r in rngs] if intervals else None
 
 
-def _fit_pairs(xs, dt, estimator, degree, block_size, km_kwargs) -> list:
-    """Fit both estimators to each series; all Lasso problems of all fits are solved in a few
-    batched calls (:func:`eegctl.identify.km_batch.fit_statistics`). Returns per series
-    ``(model, other, targets, other_targets)`` or the :class:`eegctl.errors.EegctlError` that
-    made it unusable; invalid options raise immediately."""
+def _fit_pairs(xs, dt, estimator, degree, block_size, km_kwargs, intervals: int = 0,
+               boot_rngs: list[np.random.Generator] | None = None) -> list:
+    """Fit both estimators to each series; all Lasso problems of all fits (and of the
+    ``intervals`` block-bootstrap resamples of each chosen fit, drawn with ``boot_rngs``, one
+    generator per series) are solved in a few batched calls
+    (:func:`eegctl.identify.km_batch.fit_statistics`). Returns per series
+    ``(model, other, targets, other_targets, fit_intervals)`` (``fit_intervals`` None without
+    resamples) or the :class:`eegctl.errors.EegctlError` that made it unusable; invalid
+    options raise immediately."""
     check_option("estimator", estimator, ESTIMATORS)
+    intervals = check_intervals(intervals)
     other_name = next(e for e in ESTIMATORS if e != estimator)
     kw = dict(degree=degree, block_size=block_size, **km_kwargs)
     pair = (KMSettings(estimator=estimator, **kw), KMSettings(estimator=other_name, **kw))
     out: list = []
     stats: list[KMStatistics] = []
-    for x in xs:
+    resampled: list[KMStatistics] = []
+    for i, x in enumerate(xs):
         try:  # both estimators share the series' monomials
             series = KMSeries.from_array(x, dt, degree)
-            stats += [km_statistics(series, settings) for settings in pair]
+            both = [km_statistics(series, settings) for settings in pair]
         except EegctlError as exc:
             out.append(exc)
             continue
+        stats += both
+        if intervals:
+            assert boot_rngs is not None
+            resampled += resample_statistics(both[0], intervals, boot_rngs[i])
         out.append(None)
-    fits = iter(fit_statistics(stats, targets=True))
+    fitted = fit_statistics(stats + resampled, targets=True)
+    fits = iter(fitted[: len(stats)])
+    boots = fitted[len(stats):]
     for i, res in enumerate(out):
         if res is None:
             model, other = next(fits), next(fits)
+            ci = None
+            if intervals:
+                ci, boots = summarize_resamples(boots[:intervals], model.n_train), boots[intervals:]
             out[i] = (KramersMoyal.from_fit(model), KramersMoyal.from_fit(other),
-                      model.targets, other.targets)
+                      model.targets, other.targets, ci)
     return out
 
 
-def _assemble(x, dt, model, other, targets, other_targets, diag) -> ChannelIdentification:
+def _assemble(x, dt, model, other, targets, other_targets, diag, ci=None) -> ChannelIdentification:
     return ChannelIdentification(
         dt=float(dt),
         model=model,
@@ -164,6 +196,7 @@ def _assemble(x, dt, model, other, targets, other_targets, diag) -> ChannelIdent
         diagnostics=diag,
         targets=targets,
         other_targets=other_targets,
+        intervals=ci,
     )
 
 
@@ -178,6 +211,7 @@ def identify_many(
     n_paths: int = 16,
     horizon: int | None = None,
     substeps: int | str = "auto",
+    intervals: int = 0,
     **km_kwargs,
 ) -> dict[str, ChannelIdentification | EegctlError]:
     """:func:`identify_series` for many series (e.g. all channels), diagnostics batched.
@@ -198,8 +232,9 @@ def identify_many(
         result of ``identify_series(x, dt, random_state=random_state[name], ...)``. A single
         seed or Generator is split into one generator per series (SeedSequence spawning, in
         the order of ``series``).
-    estimator, degree, block_size, n_paths, horizon, substeps, km_kwargs
-        As in :func:`identify_series`. ``horizon`` defaults per series to
+    estimator, degree, block_size, n_paths, horizon, substeps, intervals, km_kwargs
+        As in :func:`identify_series` (the resamples of all series are fitted in the same
+        batched calls as the series). ``horizon`` defaults per series to
         ``min(n_samples - 1, 1500)``; series of different lengths are simulated in one
         batch per horizon.
 
@@ -215,12 +250,12 @@ def identify_many(
     with threadpool_limits(limits=1, user_api="blas"):
         return _identify_many(
             series, dt, estimator, degree, block_size, random_state, n_paths, horizon,
-            substeps, km_kwargs,
+            substeps, intervals, km_kwargs,
         )
 
 
 def _identify_many(series, dt, estimator, degree, block_size, random_state, n_paths, horizon,
-                   substeps, km_kwargs):
+                   substeps, intervals, km_kwargs):
     names = list(series)
     if isinstance(random_state, Mapping):
         missing = [n for n in names if n not in random_state]
@@ -232,7 +267,8 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
     rngs = dict(zip(names, streams, strict=True))
     out: dict = {}
     fitted: dict = {}
-    fits = _fit_pairs([series[n] for n in names], dt, estimator, degree, block_size, km_kwargs)
+    fits = _fit_pairs([series[n] for n in names], dt, estimator, degree, block_size, km_kwargs,
+                      intervals, _boot_rngs(streams, intervals))
     for name, res in zip(names, fits, strict=True):
         if isinstance(res, BaseException):
             out[name] = res
@@ -259,6 +295,6 @@ def _identify_many(series, dt, estimator, degree, block_size, random_state, n_pa
             result[name] = out[name]
             continue
         x = np.asarray(series[name], dtype=float)
-        model, other, targets, other_targets = fitted[name]
-        result[name] = _assemble(x, dt, model, other, targets, other_targets, diags[name])
+        model, other, targets, other_targets, ci = fitted[name]
+        result[name] = _assemble(x, dt, model, other, targets, other_targets, diags[name], ci)
     return result

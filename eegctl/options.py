@@ -7,7 +7,7 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "MIN_INTERVAL_RESAMPLES", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
            "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
@@ -17,6 +17,10 @@ ESTIMATORS = ("corrected", "paper")
 ESTIMATOR_LABELS = {"corrected": "corrected estimator", "paper": "naive estimator (the paper's method)"}
 """How reports and the CLI name each estimator: ``paper`` is the paper's *method* run by eegctl,
 not the paper's published coefficients (those are labelled "paper, reported")."""
+
+MIN_INTERVAL_RESAMPLES = 20
+"""Fewest block-bootstrap resamples of ``--intervals N`` (``identify.intervals``; 0 = no
+intervals, the default): the 5 folds of a jackknife are too few for a 95 % interval."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

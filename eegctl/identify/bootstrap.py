@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eegctl.errors import ConfigError
+from eegctl.options import MIN_INTERVAL_RESAMPLES as MIN_RESAMPLES
 
 from .km_batch import KMFit, KMStatistics, km_statistics
 
@@ -52,8 +53,6 @@ __all__ = [
     "summarize_resamples",
 ]
 
-#: Fewest resamples accepted: the 5 folds of a jackknife are too few for a 95 % interval.
-MIN_RESAMPLES = 20
 #: Coverage of the percentile intervals.
 LEVEL = 0.95
 

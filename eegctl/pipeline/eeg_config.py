@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from eegctl.errors import ConfigError, check_option
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, MIN_INTERVAL_RESAMPLES, NOISE_MODES, NORMALIZATIONS
 
 __all__ = ["PreprocessConfig", "IdentifyConfig", "ControlConfig", "EEGConfig"]
 
@@ -46,7 +46,9 @@ class IdentifyConfig:
     threshold: relative sparsity threshold (None: the estimator's default, 0.1 for corrected
     with its least-squares refit, 1e-3 for paper); test_size: the held-out tail (paper 300/1500);
     regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
-    paths of the identified SDE used by the diagnostics.
+    paths of the identified SDE used by the diagnostics; intervals: block-bootstrap resamples
+    for the 95 % coefficient intervals and selection frequencies (0 = none, the default; else
+    at least 20; :mod:`eegctl.identify.bootstrap`).
     """
 
     estimator: str = "corrected"
@@ -57,9 +59,16 @@ class IdentifyConfig:
     test_size: float = 0.2
     regimes: bool = False
     diagnostic_paths: int = 20
+    intervals: int = 0
 
     def __post_init__(self) -> None:
         check_option("identify.estimator", self.estimator, ESTIMATORS)
+        n = self.intervals
+        if isinstance(n, bool) or not isinstance(n, int) or (n != 0 and n < MIN_INTERVAL_RESAMPLES):
+            raise ConfigError(
+                f"identify.intervals must be 0 (no intervals) or a number of bootstrap resamples "
+                f">= {MIN_INTERVAL_RESAMPLES}, got {n!r}; e.g. 50.", key="identify.intervals",
+            )
 
 
 @dataclass(frozen=True)

@@ -87,7 +87,7 @@ def identify_channel(
     return identify_series(
         x, dt, estimator=ic.estimator, degree=ic.degree, block_size=block_size, random_state=rng,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
-        n_paths=ic.diagnostic_paths,
+        n_paths=ic.diagnostic_paths, intervals=ic.intervals,
     )
 
 
@@ -199,6 +199,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
         random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
+        intervals=ic.intervals,
     ) if todo else {}
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):

@@ -12,6 +12,7 @@ from eegctl.errors import InputError
 from eegctl.io.annotations import Seizure, find_seizures
 from eegctl.io.edf import RecordingInfo, read_info, read_recording, resolve_channels
 
+from .sampling import SamplingCheck, antialias_lowpass, check_sampling
 from .transforms import apply_normalization, block_average, normalization_params
 from .window import Window, choose_window
 
@@ -44,6 +45,8 @@ class Prepared:
         Channel name -> number of non-finite raw samples in the window.
     raw_overview : ndarray, shape (n_samples, n_channels)
         Block-averaged window in microvolts (for plots of the recording).
+    sampling : SamplingCheck or None
+        Sampling and aliasing checks of the downsampling (:mod:`eegctl.preprocess.sampling`).
     """
 
     data: np.ndarray
@@ -57,6 +60,7 @@ class Prepared:
     flat: dict
     nonfinite: dict
     raw_overview: np.ndarray
+    sampling: SamplingCheck | None = None
 
     @property
     def onset_index(self) -> int | None:
@@ -83,6 +87,7 @@ def prepare_recording(
     normalization: str = "minmax",
     n_samples: int = 1500,
     onset_sample: int = 600,
+    antialias: bool = False,
 ) -> Prepared:
     """Load the analysis window of a recording and preprocess it (METHOD.md section 1).
 
@@ -103,6 +108,10 @@ def prepare_recording(
     normalization : {"minmax", "zscore", "none"}
     n_samples, onset_sample : int
         The default window layout (paper: 1500 and 600).
+    antialias : bool
+        Low-pass the window before block averaging
+        (:func:`eegctl.preprocess.sampling.antialias_lowpass`; off: the paper's method). The
+        normalization then uses the filtered samples.
     """
     if int(downsample) != downsample or downsample < 1:
         raise InputError(f"--downsample must be a positive integer, got {downsample!r}.")
@@ -135,6 +144,12 @@ def prepare_recording(
             nonfinite_counts[j] = int(col_bad.sum())
             raw[col_bad, j] = 0.0
             lo[j], hi[j] = raw[:, j].min(), raw[:, j].max()
+    onset_native = None if window.onset_s is None else int(round((window.onset_s - rec.first_s) * info.sfreq))
+    sampling = check_sampling(raw, info.sfreq, int(downsample), rec.ch_names, onset=onset_native,
+                              antialias=antialias)
+    if antialias and downsample > 1:
+        raw = antialias_lowpass(raw, info.sfreq, int(downsample))
+        lo, hi = raw.min(axis=0), raw.max(axis=0)
     # Block averaging commutes with the per-channel affine normalization, so the window is
     # averaged first and normalized after, with statistics from the full-rate samples: the
     # same numbers as normalize-then-average, without a full-size copy.
@@ -160,4 +175,5 @@ def prepare_recording(
         flat={n: bool(f) for n, f in zip(rec.ch_names, flat, strict=True)},
         nonfinite={n: int(c) for n, c in zip(rec.ch_names, nonfinite_counts, strict=True)},
         raw_overview=overview,
+        sampling=sampling,
     )

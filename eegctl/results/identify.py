@@ -55,12 +55,34 @@ class Regression:
         Lasso penalty chosen by cross-validation.
     rmse_train, rmse_test : float or None
         RMSE of the fit on the training and held-out rows (target units; None if undefined).
+    ci_low, ci_high : tuple of float
+        95 % block-bootstrap interval of each coefficient (``--intervals N``;
+        :mod:`eegctl.identify.bootstrap`); empty when not computed.
+    selected_frac : tuple of float
+        Fraction of the bootstrap resamples in which each term was kept (stability
+        selection); empty when not computed.
     """
 
     coef: tuple[float, ...]
     alpha: float
     rmse_train: float | None
     rmse_test: float | None
+    ci_low: tuple[float, ...] = ()
+    ci_high: tuple[float, ...] = ()
+    selected_frac: tuple[float, ...] = ()
+
+    @property
+    def has_intervals(self) -> bool:
+        """True when the bootstrap intervals were computed."""
+        return len(self.ci_low) == len(self.coef) > 0
+
+    def uncertain_terms(self) -> tuple[bool, ...]:
+        """Per term: its interval contains 0, or it was kept in fewer than half the resamples
+        (empty without intervals)."""
+        if not self.has_intervals:
+            return ()
+        return tuple(lo <= 0.0 <= hi or sel < 0.5
+                     for lo, hi, sel in zip(self.ci_low, self.ci_high, self.selected_frac, strict=True))
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from rich.text import Text
 
 from eegctl.cli.app import err_console
 from eegctl.errors import ConfigError
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, MIN_INTERVAL_RESAMPLES, NOISE_MODES, NORMALIZATIONS
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -45,6 +45,12 @@ OutOption = Annotated[Path, typer.Option("--out", help=(
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
+AntialiasOption = Annotated[bool, typer.Option("--antialias", help=(
+    "Low-pass (Chebyshev I, edge 0.8 x the new Nyquist frequency) before block averaging "
+    "[default: off, the paper's method]."))]
+IntervalsOption = Annotated[int | None, typer.Option("--intervals", min=0, help=(
+    f"Block-bootstrap resamples for 95 % coefficient intervals and selection frequencies "
+    f"(0 = off, else >= {MIN_INTERVAL_RESAMPLES}; e.g. --intervals 50) [default: 0, from the pipeline file]."))]
 
 
 #: The flag that sets each setting (dotted key of the pipeline configuration -> flag): the one
@@ -54,6 +60,7 @@ FLAGS = {
     "preprocess.onset": "--onset", "preprocess.start": "--start", "preprocess.duration": "--duration",
     "preprocess.downsample": "--downsample", "preprocess.normalize": "--normalize",
     "identify.estimator": "--estimator", "identify.degree": "--degree", "identify.regimes": "--regimes",
+    "identify.intervals": "--intervals", "preprocess.antialias": "--antialias",
     "control.noise_mode": "--noise-mode", "control.gain": "--gain", "control.u_max": "--u-max",
     "control.trigger": "--trigger", "control.perturbation_amplitude": "--perturbation-amplitude",
     "control.control_steps": "--control-steps",

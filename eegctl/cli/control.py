@@ -9,6 +9,7 @@ import typer
 from eegctl.cli import common
 from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
+    AntialiasOption,
     ConfigOption,
     Estimator,
     NoiseMode,
@@ -46,6 +47,7 @@ def control(
     control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default: 100]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
+    antialias: AntialiasOption = False,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -65,7 +67,7 @@ def control(
 
     data = common.drop_none({
         "seed": seed,
-        "preprocess": {"onset": onset},
+        "preprocess": {"onset": onset, "antialias": True if antialias else None},
         "identify": {"estimator": estimator},
         "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},

@@ -6,10 +6,12 @@ from pathlib import Path
 
 import typer
 
-from eegctl.cli.app import console
+from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
+    AntialiasOption,
     ConfigOption,
     Estimator,
+    IntervalsOption,
     NoReportOption,
     Normalize,
     OnsetOption,
@@ -41,6 +43,8 @@ def identify(
     degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default: 3]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default: 0]."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
+    intervals: IntervalsOption = None,
+    antialias: AntialiasOption = False,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -55,8 +59,9 @@ def identify(
 
     data = drop_none({
         "seed": seed,
-        "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize},
-        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None},
+        "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize,
+                       "antialias": True if antialias else None},
+        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None, "intervals": intervals},
     })
     with naming_flags(data):
         cfg = load_eeg_config(config, data=data)
@@ -74,6 +79,8 @@ def identify(
         highlight=False, markup=False,
     )
     name = Path(res.input.path).name if res.input else Path(recording).name
+    for w in res.sampling.warnings if res.sampling else ():
+        warn(w, recording=name)
     table = text_table(f"Identified SDEs: {name}", ("channel", "f(x)", "g^2(x)", "test RMSE (f / g^2)", "verdict"))
     for label, ch in res.channels.items():
         f, g2 = ch.equations

@@ -138,7 +138,7 @@ def _prepare_window(info, names: list[str] | None, cfg: EEGConfig, summary) -> P
     return prepare_recording(
         info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
-        onset_sample=pp.onset_sample,
+        onset_sample=pp.onset_sample, antialias=pp.antialias,
     )
 
 
@@ -326,9 +326,10 @@ def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, c
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare
     rngs = spawn(cfg.seed, 4)
-    warnings: list[str] = []
+    warnings: list[str] = list(prep.sampling.warnings) if prep.sampling is not None else []
     if model is not None:
-        fit, warnings = _load_model(model, name, dt, sha)
+        fit, loaded = _load_model(model, name, dt, sha)
+        warnings += loaded
         source = os.fspath(Path(model).resolve())
     else:
         ident = identify_channel(x, dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(channel_seed(cfg.seed, name)))

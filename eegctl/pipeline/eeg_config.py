@@ -21,7 +21,9 @@ class PreprocessConfig:
 
     downsample: block length N (dt = N / sfreq); normalize: minmax | zscore | none;
     window_samples / onset_sample: the paper's window layout (1500 samples, onset at 600);
-    start / duration (s): override the window placement; onset (s): explicit seizure onset.
+    start / duration (s): override the window placement; onset (s): explicit seizure onset;
+    antialias: low-pass before block averaging (off: the paper's method;
+    :mod:`eegctl.preprocess.sampling`).
     """
 
     downsample: int = 16
@@ -31,6 +33,7 @@ class PreprocessConfig:
     start: float | None = None
     duration: float | None = None
     onset: float | None = None
+    antialias: bool = False
 
     def __post_init__(self) -> None:
         check_option("preprocess.normalize", self.normalize, NORMALIZATIONS)

@@ -170,6 +170,7 @@ def identify_recording(
         ),
         channels=fits,
         skipped=skipped,
+        sampling=prep.sampling,
     )
     return result, arrays
 
@@ -181,7 +182,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
     prep = prepare_recording(
         info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
-        onset_sample=pp.onset_sample,
+        onset_sample=pp.onset_sample, antialias=pp.antialias,
     )
     arrays: dict[str, np.ndarray] = {"overview": prep.raw_overview.astype(np.float32),
                                      "overview_normalized": prep.data.astype(np.float32), "time": prep.times}

@@ -264,10 +264,11 @@ def check_sampling(raw: np.ndarray, sfreq: float, downsample: int, ch_names, *,
     if loud:
         worst = max(loud.values(), key=lambda c: c.aliased_db or 0.0)
         warnings.append(
-            f"block averaging by {n} folds {worst.aliased_db:+.1f} dB of power (relative to the band "
-            f"below {fn:.3g} Hz) into that band on {len(loud)} of {len(channels)} channel(s); the "
-            f"strongest component, {worst.alias_from_hz:.3g} Hz, lands on {worst.alias_to_hz:.3g} Hz "
-            f"at {worst.alias_gain_db:.1f} dB. --antialias low-passes before averaging."
+            f"block averaging by {n} aliases power from above {fn:.3g} Hz into the band below it: "
+            f"up to {worst.aliased_db:.1f} dB of the in-band power, on {len(loud)} of {len(channels)} "
+            f"channel(s); the strongest component, {worst.alias_from_hz:.3g} Hz, lands on "
+            f"{worst.alias_to_hz:.3g} Hz at {worst.alias_gain_db:.1f} dB. --antialias low-passes "
+            "before averaging."
             if not antialias else
             f"after the anti-alias low-pass, {worst.aliased_db:+.1f} dB of power still folds into the "
             f"band below {fn:.3g} Hz on {len(loud)} of {len(channels)} channel(s)."

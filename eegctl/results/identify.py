@@ -17,6 +17,7 @@ from typing import Any, ClassVar, Literal
 from eegctl.identify import ChannelIdentification
 from eegctl.identify.diagnostics import DiagnosticsSummary
 from eegctl.io.annotations import Seizure
+from eegctl.preprocess.sampling import SamplingCheck
 from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
 
@@ -307,6 +308,9 @@ class IdentifyResult(Result):
         The identified channels, in recording order.
     skipped : dict of str to str
         Channels not identified -> why.
+    sampling : SamplingCheck or None
+        Sampling and aliasing checks of the downsampling, with their warnings
+        (:mod:`eegctl.preprocess.sampling`; None in results written before them).
     """
 
     KIND: ClassVar[str] = "identify"
@@ -314,6 +318,7 @@ class IdentifyResult(Result):
     recording: IdentifiedRecording
     channels: dict[str, ChannelFit]
     skipped: dict[str, str]
+    sampling: SamplingCheck | None = None
 
     def channel(self, name: str) -> ChannelFit | None:
         """The fit of ``name`` (exact label, else case-insensitive), or None."""

@@ -13,6 +13,7 @@ import numpy as np
 from eegctl.options import ESTIMATOR_LABELS
 from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
+from . import intervals
 from .html import Report
 from .style import PALETTE, figure, kde_plot
 
@@ -79,6 +80,7 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
             f"{len(naive)} channel(s) ({', '.join(naive[:6])}{' ...' if len(naive) > 6 else ''}): the finite-dt correction of the "
             "drift was ill-posed for these data, so the naive estimate is shown (biased at this dt); see each channel's fallbacks."
         )
+    warnings += intervals.summary_warnings(result)
     if result.skipped:
         warnings.append(f"{len(result.skipped)} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result.skipped.items()))
     rep.summary(paras, warnings)
@@ -200,13 +202,15 @@ def _regime_rows(d: ChannelFit) -> list[dict[str, Any]]:
     return rows
 
 
-def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: float) -> None:
+def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: float,
+                     n_resamples: int | None = None) -> None:
     import pandas as pd
 
     sec = rep.section(f"Channel {ch}")
     sec.equation("\n".join(d.equations))
     sec.bullets(_corrections(d))
     sec.table(_coef_rows(d), caption=f"Coefficients of {ch} in the paper's layout (the paper's column is its own EEG channel, for comparison)")
+    intervals.interval_table(sec, ch, d, n_resamples)
     penalties = [{"part": name, "estimator": _est(d.estimator), "Lasso alpha": part.alpha, "RMSE train": part.rmse_train,
                   "RMSE test": part.rmse_test} for name, part in (("drift", d.drift), ("diffusion", d.diffusion))]
     sec.table(penalties, caption="Penalties and regression RMSE (targets: dX/dt and (dX)^2/dt)")
@@ -240,6 +244,7 @@ def render_identify(
                  result_path=result_path)
     _summary(rep, result)
     _overview(rep, result, arrays)
+    intervals.sampling_section(rep, result)
     rec = result.recording
     table = rep.section("Identified models")
     table.text(
@@ -259,5 +264,5 @@ def render_identify(
     table.table(rows, caption="Identified drift f and squared diffusion g^2 per channel")
     table.csv_export("models", pd.DataFrame(rows), "the table above")
     for ch, d in result.channels.items():
-        _channel_section(rep, ch, d, arrays, rec.dt)
+        _channel_section(rep, ch, d, arrays, rec.dt, result.config["identify"].get("intervals"))
     return rep.write(Path(out))

@@ -180,25 +180,31 @@ def _peak(f, p, allowed) -> tuple[float | None, float | None]:
     return (float(f[k]), ratio) if ratio >= MIN_PEAK_RATIO else (None, None)
 
 
-def _rhythms(raw: np.ndarray, sfreq: float, onset: int | None) -> tuple[list, list, str]:
-    """Per channel (rhythm Hz or None, peak ratio or None) and the source."""
+def _rhythms(raw: np.ndarray, sfreq: float, onset: int | None) -> tuple[list, list, str, tuple]:
+    """Per channel (rhythm Hz or None, peak ratio or None), the source, and the PSD of the
+    whole window ``(f, p)`` (with an onset: the segment-weighted mean of the two parts' PSDs,
+    so each sample is transformed once)."""
     part = int(MIN_PART_S * sfreq)
     if onset is not None and part <= onset <= raw.shape[0] - part:
         f, p_ict = _welch(raw[onset:], sfreq)
-        _, p_pre = _welch(raw[:onset], sfreq)
+        f_pre, p_pre = _welch(raw[:onset], sfreq)
         with np.errstate(divide="ignore", invalid="ignore"):
             gain = p_ict / p_pre
         out = [_peak(f, p_ict[:, j], gain[:, j] >= MIN_ICTAL_GAIN) for j in range(raw.shape[1])]
-        return [o[0] for o in out], [o[1] for o in out], "ictal"
+        window = (f, p_ict)
+        if f_pre.shape == f.shape:  # the pre-ictal part holds a full segment
+            w = onset / raw.shape[0]
+            window = (f, w * p_pre + (1 - w) * p_ict)
+        return [o[0] for o in out], [o[1] for o in out], "ictal", window
     f, p = _welch(raw, sfreq)
     not_alpha = (f < ALPHA_BAND[0]) | (f > ALPHA_BAND[1])
     out = [_peak(f, p[:, j], not_alpha) for j in range(raw.shape[1])]
-    return [o[0] for o in out], [o[1] for o in out], "window"
+    return [o[0] for o in out], [o[1] for o in out], "window", (f, p)
 
 
-def _aliasing(raw: np.ndarray, sfreq: float, n: int, antialias: bool) -> list[tuple]:
-    """Per channel (aliased dB, from Hz, to Hz, gain dB)."""
-    f, p = _welch(raw, sfreq)
+def _aliasing(f: np.ndarray, p: np.ndarray, sfreq: float, n: int, antialias: bool) -> list[tuple]:
+    """Per channel (aliased dB, from Hz, to Hz, gain dB), from the window's PSD ``p``
+    (n_freqs, n_channels) at the frequencies ``f``."""
     h2 = block_transfer(f, sfreq, n) ** 2
     if antialias:
         from scipy.signal import sosfreqz
@@ -208,7 +214,7 @@ def _aliasing(raw: np.ndarray, sfreq: float, n: int, antialias: bool) -> list[tu
     fn = sfreq / (2.0 * n)
     above = f > fn
     out = []
-    for j in range(raw.shape[1]):
+    for j in range(p.shape[1]):
         pw = p[:, j] * h2
         inband, aliased = float(pw[~above].sum()), float(pw[above].sum())
         if not above.any() or aliased <= 0 or inband <= 0:
@@ -240,8 +246,8 @@ def check_sampling(raw: np.ndarray, sfreq: float, downsample: int, ch_names, *,
     """
     n = int(downsample)
     fn = sfreq / (2.0 * n)
-    rhythms, ratios, source = _rhythms(raw, sfreq, onset)
-    aliasing = _aliasing(raw, sfreq, n, antialias) if n > 1 else [(None, None, None, None)] * raw.shape[1]
+    rhythms, ratios, source, (f, p) = _rhythms(raw, sfreq, onset)
+    aliasing = _aliasing(f, p, sfreq, n, antialias) if n > 1 else [(None, None, None, None)] * raw.shape[1]
     channels = {
         name: ChannelSampling(rhythms[j], ratios[j], source, *aliasing[j]) for j, name in enumerate(ch_names)
     }

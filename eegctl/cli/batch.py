@@ -9,7 +9,14 @@ from typing import TYPE_CHECKING
 import typer
 
 from eegctl.cli.app import console, err_console, warn
-from eegctl.cli.common import AntialiasOption, Estimator, IntervalsOption, command_line, drop_none, naming_flags
+from eegctl.cli.common import (
+    AntialiasOption,
+    Estimator,
+    IntervalsOption,
+    command_line,
+    drop_none,
+    naming_flags,
+)
 from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:

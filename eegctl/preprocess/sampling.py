@@ -213,7 +213,7 @@ def _aliasing(f: np.ndarray, p: np.ndarray, sfreq: float, n: int, antialias: boo
         h2 = h2 * np.abs(hl) ** 4  # forward and backward
     fn = sfreq / (2.0 * n)
     above = f > fn
-    out = []
+    out: list[tuple] = []
     for j in range(p.shape[1]):
         pw = p[:, j] * h2
         inband, aliased = float(pw[~above].sum()), float(pw[above].sum())

@@ -14,15 +14,14 @@ Seeds were fixed before looking at any result.
 
 import numpy as np
 import pytest
+from test_identify_accuracy import _double_well_paths
+from test_identify_known_truth import DT, G2, THETA, exact_ou
 
 from eegctl.errors import ConfigError
 from eegctl.identify import identify_many, identify_series
 from eegctl.identify.bootstrap import block_length, block_resample
 from eegctl.identify.km_batch import km_statistics
 from eegctl.identify.km_data import KMSeries, KMSettings
-
-from test_identify_accuracy import _double_well_paths
-from test_identify_known_truth import DT, G2, THETA, exact_ou
 
 N_SERIES, N_SAMPLES, RESAMPLES = 48, 1500, 30
 MIN_COVERAGE = 0.80

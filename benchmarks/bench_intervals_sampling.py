@@ -14,10 +14,10 @@ Run by hand: ``/work/venv/bin/python benchmarks/bench_intervals_sampling.py [--r
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
-import numpy as np
+# run as a script: benchmarks/ is on sys.path
+from bench_identify_recording import median_time
 
 from eegctl.identify import identify_many
 from eegctl.io import read_info, read_recording
@@ -25,15 +25,6 @@ from eegctl.preprocess import check_sampling, prepare_recording
 from eegctl.seeds import channel_seed
 
 SAMPLE = Path(__file__).resolve().parents[1] / "data" / "chb00_01.edf"
-
-
-def median_time(fn, repeats):
-    ts, out = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts)), out
 
 
 def main() -> None:

@@ -77,6 +77,8 @@ def batch(
             counts[o.status] += 1
             if o.window_clipped:
                 warn("the analysis window did not fit the recording and was clipped to it", recording=Path(o.path).name)
+            for w in o.warnings:
+                warn(w, recording=Path(o.path).name)
             if o.status == "failed":
                 bar.console.print(f"failed: {Path(o.path).name} ({o.stage}): {o.error}", markup=False, highlight=False)
             bar.update(task, description=f"done {counts['done']}, reused {counts['skipped']}, failed {counts['failed']}")

@@ -110,13 +110,15 @@ def _worker_name() -> str:
 
 
 def _rows(local: str, path: str, stage: str, channels: list[str] | None, config: EEGConfig, chash: str,
-          sha: str, info: Any) -> list[BatchRow]:
-    """The rows of one recording (its header ``info`` already read, its hash known)."""
+          sha: str, info: Any) -> tuple[list[BatchRow], tuple[str, ...]]:
+    """The rows of one recording (its header ``info`` already read, its hash known) and its
+    sampling warnings (identify stage)."""
     if stage == "identify":
         from .identify import identify_recording
 
         result, _arrays = identify_recording(info, channels=channels, config=config, sha256=sha)
-        return identify_rows(result, recording=path, config_hash=chash)
+        warnings = result.sampling.warnings if result.sampling is not None else ()
+        return identify_rows(result, recording=path, config_hash=chash), warnings
     from .control import control_channel
 
     rows = []
@@ -128,7 +130,7 @@ def _rows(local: str, path: str, stage: str, channels: list[str] | None, config:
                                  stage="control", sha256=sha, config_hash=chash, skipped=" ".join(str(exc).split())))
             continue
         rows.append(control_row(res, recording=path, config_hash=chash))
-    return rows
+    return rows, ()
 
 
 def process_recording(path: str, *, stage: str, channels: list[str] | None, config: EEGConfig,
@@ -143,7 +145,9 @@ def process_recording(path: str, *, stage: str, channels: list[str] | None, conf
     ``results_file`` are filled by the driver when it writes the rows).
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    phase, sha, error, rows = "read", None, None, []
+    phase, sha, error = "read", None, None
+    rows: list[BatchRow] = []
+    warnings: tuple[str, ...] = ()
     status: Literal["done", "skipped", "failed"] = "failed"
     with _ONE_AT_A_TIME:
         try:
@@ -154,7 +158,7 @@ def process_recording(path: str, *, stage: str, channels: list[str] | None, conf
                     status = "skipped"
                 else:
                     phase = stage
-                    rows = _rows(local, path, stage, channels, config, config_hash, sha, info)
+                    rows, warnings = _rows(local, path, stage, channels, config, config_hash, sha, info)
                     status = "done"
         except (EegctlError, OSError) as exc:
             error = " ".join(str(exc).split())
@@ -165,6 +169,7 @@ def process_recording(path: str, *, stage: str, channels: list[str] | None, conf
         path=path, status=status, seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0,
         error=error, stage=phase if status == "failed" else None, worker=_worker_name(),
         peak_rss_mb=_peak_rss_mb(), sha256=sha, window_clipped=any(r.window_clipped for r in rows),
+        warnings=tuple(warnings),
     )
     return outcome, rows
 

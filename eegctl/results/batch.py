@@ -219,6 +219,8 @@ class RecordingOutcome:
         The input file's hash.
     window_clipped : bool
         The analysis window did not fit the recording and was clipped (rows computed now).
+    warnings : tuple of str
+        The recording's sampling warnings (identify stage; :mod:`eegctl.preprocess.sampling`).
     """
 
     path: str
@@ -233,6 +235,7 @@ class RecordingOutcome:
     results_file: str | None = None
     sha256: str | None = None
     window_clipped: bool = False
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

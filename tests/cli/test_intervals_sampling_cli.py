@@ -57,3 +57,15 @@ def test_antialias_flag_filters_and_silences_the_alias_warning(run_cli, tmp_path
     assert res.config["preprocess"]["antialias"] is True and res.sampling.antialias
     assert "aliases power" not in err
     assert max(c.aliased_db for c in res.sampling.channels.values()) < -30
+
+
+def test_batch_outcome_carries_the_sampling_warning():
+    from eegctl.pipeline.batch import process_recording
+    from eegctl.pipeline.identify import load_eeg_config
+
+    for antialias, expected in ((False, 1), (True, 0)):
+        cfg = load_eeg_config(data={"preprocess": {"antialias": antialias}})
+        outcome, rows = process_recording(str(SAMPLE), stage="identify", channels=None, config=cfg,
+                                          config_hash="test")
+        assert outcome.status == "done", outcome
+        assert sum("aliases power" in w for w in outcome.warnings) == expected, outcome.warnings

@@ -11,7 +11,7 @@ from eegctl.results.identify import ChannelFit, IdentifyResult
 from tests.helpers import count_calls, shared_file
 
 REQUIRED = {"schema_version", "kind", "eegctl_version", "input", "config", "recording", "channels", "skipped",
-            "provenance"}
+            "provenance", "sampling"}
 
 
 def test_identify_sample_result_schema(sample_edf, tmp_path):

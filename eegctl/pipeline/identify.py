@@ -88,7 +88,7 @@ def identify_channel(
     return identify_series(
         x, dt, estimator=ic.estimator, degree=ic.degree, block_size=block_size, random_state=rng,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
-        n_paths=ic.diagnostic_paths,
+        n_paths=ic.diagnostic_paths, intervals=ic.intervals,
     )
 
 
@@ -171,6 +171,7 @@ def identify_recording(
         ),
         channels=fits,
         skipped=skipped,
+        sampling=prep.sampling,
     )
     return result, arrays
 
@@ -182,7 +183,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
     prep = prepare_recording(
         info, names, onset=pp.onset, summary=summary, start=pp.start, duration=pp.duration,
         downsample=pp.downsample, normalization=pp.normalize, n_samples=pp.window_samples,
-        onset_sample=pp.onset_sample,
+        onset_sample=pp.onset_sample, antialias=pp.antialias,
     )
     arrays: dict[str, np.ndarray] = {"overview": prep.raw_overview.astype(np.float32),
                                      "overview_normalized": prep.data.astype(np.float32), "time": prep.times}
@@ -200,6 +201,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         todo, prep.dt, estimator=ic.estimator, degree=ic.degree, block_size=prep.downsample,
         random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
+        intervals=ic.intervals,
     ) if todo else {}
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from eegctl.cli.app import console, err_console, warn
-from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
+from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags, report_progress
 from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
@@ -74,11 +74,12 @@ def batch(
         def progress(done: int, total: int) -> None:
             bar.update(task, completed=done, total=total)
 
-        res = run_batch(
-            inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
-            n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
-            command_line=command_line(),
-        )
+        with report_progress(bar):
+            res = run_batch(
+                inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
+                n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
+                command_line=command_line(),
+            )
     run, c = res.result.run, res.counts
     console.print(
         f"batch: {c.total} recording(s) on {run.n_workers} worker(s) ({run.scheduler}) in {run.seconds:.1f} s: "

@@ -45,6 +45,9 @@ OutOption = Annotated[Path, typer.Option("--out", help=(
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
+DetailOption = Annotated[list[str] | None, typer.Option("--detail", help=(
+    "Identify reports: a channel with a full section of figures and tables (repeatable; 'all' "
+    "for every channel) [default: every channel up to 8 channels, else one compact row each]."))]
 
 
 #: The flag that sets each setting (dotted key of the pipeline configuration -> flag): the one
@@ -104,8 +107,12 @@ def drop_none(d: dict) -> dict:
 
 
 @contextmanager
-def progress_bar(description: str) -> Iterator:
-    """A rich progress bar on stderr; yields a ``progress(done, total)`` callback."""
+def progress_bar(description: str | None) -> Iterator:
+    """A rich progress bar on stderr; yields a ``progress(done, total)`` callback.
+
+    Reports rendered inside get a second bar, "rendering report" (figures done / total),
+    through :func:`eegctl.report.figures.progress_to`; ``description=None``: that bar only.
+    """
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -118,12 +125,31 @@ def progress_bar(description: str) -> Iterator:
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
         console=err_console, transient=True, disable=not err_console.is_terminal,
     ) as bar:
-        task = bar.add_task(description, total=None)
+        task = bar.add_task(description, total=None) if description is not None else None
 
         def update(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+            if task is not None:
+                bar.update(task, completed=done, total=total)
 
-        yield update
+        with report_progress(bar):
+            yield update
+
+
+@contextmanager
+def report_progress(bar: Any) -> Iterator[None]:
+    """Within: a report rendered by the library shows its figures done / total as a task
+    "rendering report" of the rich Progress ``bar`` (added at the first figure)."""
+    from eegctl.report.figures import progress_to
+
+    tasks: list[Any] = []
+
+    def figures(done: int, total: int) -> None:
+        if not tasks:
+            tasks.append(bar.add_task("rendering report", total=total))
+        bar.update(tasks[0], completed=done, total=total)
+
+    with progress_to(figures):
+        yield
 
 
 def text_table(title: str, columns) -> Table:

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from eegctl.cli.app import console, err_console
-from eegctl.cli.common import command_line
+from eegctl.cli.common import command_line, progress_bar
 from eegctl.io.paths import check_out_folder
 
 
@@ -21,8 +21,9 @@ def demo(
     check_out_folder(out)
     from eegctl.pipeline.demo import run_demo
 
-    res = run_demo(out, progress=lambda msg: err_console.print(f"demo: {msg}", markup=False, highlight=False),
-                   command_line=command_line())
+    with progress_bar(None):  # (the reports' figures)
+        res = run_demo(out, progress=lambda msg: err_console.print(f"demo: {msg}", markup=False, highlight=False),
+                       command_line=command_line())
     info, ident = res.info, res.identify.result
     sz = ", ".join(f"{s.start_s:g}-{s.stop_s:g} s ({s.source})" for s in ident.recording.seizures) or "none"
     console.print(f"{res.sample.name}: {len(info.channels)} channels, {info.sfreq:g} Hz, "

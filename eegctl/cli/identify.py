@@ -9,6 +9,7 @@ import typer
 from eegctl.cli.app import console
 from eegctl.cli.common import (
     ConfigOption,
+    DetailOption,
     Estimator,
     NoReportOption,
     Normalize,
@@ -45,6 +46,7 @@ def identify(
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
     show_identifiers: ShowIdentifiersOption = False,
+    detail: DetailOption = None,
 ) -> None:
     """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
 
@@ -63,7 +65,7 @@ def identify(
     with naming_flags(data), progress_bar("identifying channels") as update:
         run = run_identify(
             recording, channels=channel or None, config=cfg, summary=summary, out=out,
-            report=not no_report, show_identifiers=show_identifiers, progress=update,
+            report=not no_report, show_identifiers=show_identifiers, progress=update, detail=detail or None,
             command_line=command_line(),
         )
     res = run.result

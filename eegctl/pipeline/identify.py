@@ -234,6 +234,7 @@ def run_identify(
     progress: Callable[[int, int], None] | None = None,
     command_line: list[str] | str | None = None,
     sha256: str | None = None,
+    detail: Sequence[str] | None = None,
 ) -> RunOutput[IdentifyResult]:
     """Identify ``dX = f(X)dt + g(X)dW`` for each channel of a recording and save the result.
 
@@ -262,6 +263,9 @@ def run_identify(
         Recorded in the provenance (default: ``sys.argv`` when run as ``eegctl``).
     sha256 : str, optional
         The file's SHA-256 if already computed (it is then not hashed again).
+    detail : list of str, optional
+        The channels with a full section in the report, or ``["all"]`` (default: every channel
+        of a report of up to 8, else none; see :func:`eegctl.report.identify.detail_channels`).
 
     Returns
     -------
@@ -279,19 +283,23 @@ def run_identify(
     name = run_folder("identify", result.config, channels=list(result.recording.channels) if channels else None,
                       summary=os.fspath(Path(summary).resolve()) if summary is not None else None)
     folder = output_dir(out, Path(result.input.path).stem, name)
+    if report and detail is not None:
+        from eegctl.report.identify import detail_channels
+
+        detail_channels(result, detail)  # a wrong name stops here, before anything is written
     return write_run(folder, result, arrays if save_arrays or report else None,
-                     report=report, show_identifiers=show_identifiers)
+                     report=report, show_identifiers=show_identifiers, detail=detail)
 
 
 def write_run(folder: Path, result: R, arrays: dict[str, np.ndarray] | None, *, report: bool,
-              show_identifiers: bool = False) -> RunOutput[R]:
+              show_identifiers: bool = False, detail: Sequence[str] | None = None) -> RunOutput[R]:
     """Save a typed result (``arrays.npz`` first, then ``result.json``) and render its report
-    from the objects in memory (nothing is read back)."""
+    from the objects in memory (nothing is read back); ``detail`` as :func:`eegctl.report.render.render`."""
     result_path = save(folder, result, arrays)
     report_path = None
     if report:
         from eegctl.report.render import render
 
         report_path = render(result, arrays or {}, folder / "report.html", show_identifiers=show_identifiers,
-                             result_path=result_path)
+                             result_path=result_path, detail=detail)
     return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)

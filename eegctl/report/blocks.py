@@ -9,6 +9,7 @@ import os
 import re
 import sys
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -16,7 +17,18 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["esc", "flatten", "format_value", "keeps_index", "kv", "paragraphs", "table"]
+__all__ = ["Cell", "esc", "flatten", "format_value", "keeps_index", "kv", "paragraphs", "table"]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A table cell that is more than a value: ``text``, shown as a link to ``href`` (a page
+    anchor such as ``#s-channel-fp1``) and/or after an image ``img`` (a dict with ``src``,
+    ``alt``, ``width``, ``height``, as :class:`eegctl.report.figures.Encoded` gives)."""
+
+    text: str
+    href: str | None = None
+    img: Mapping[str, Any] | None = None
 
 
 def esc(value: Any) -> str:
@@ -73,13 +85,21 @@ def keeps_index(df: pd.DataFrame) -> bool:
     return df.index.name is not None or not isinstance(df.index, pd.RangeIndex)
 
 
+def _cell(value: Any, num: bool, precision: int) -> dict[str, Any]:
+    if isinstance(value, Cell):
+        return {"text": value.text, "num": False, "href": value.href, "img": value.img}
+    return {"text": format_value(value, precision=precision), "num": num, "href": None, "img": None}
+
+
 def table(
-    rows: Sequence[Mapping[str, Any]] | pd.DataFrame, caption: str | None, *, precision: int
+    rows: Sequence[Mapping[str, Any]] | pd.DataFrame, caption: str | None, *, precision: int,
+    row_ids: Sequence[str] | None = None, css: str = "",
 ) -> dict[str, Any]:
     """The table block: column names with a numeric flag, and the cells as formatted text.
 
     Numbers are right-aligned and text left-aligned, cell by cell; an empty cell of a numeric
-    column ("-") aligns with the numbers."""
+    column ("-") aligns with the numbers. A :class:`Cell` value carries a link or an image;
+    ``row_ids`` gives each row an anchor id (links can point at it)."""
     pd = sys.modules.get("pandas")  # a DataFrame means pandas is loaded already
     if pd is not None and isinstance(rows, pd.DataFrame):
         df = rows.reset_index() if keeps_index(rows) else rows
@@ -94,12 +114,13 @@ def table(
         for c in columns
     ]
     cells = [
-        [{"text": format_value(r.get(c), precision=precision),
-          "num": is_number(r.get(c)) or (r.get(c) is None and col["num"])}
+        [_cell(r.get(c), is_number(r.get(c)) or (r.get(c) is None and bool(col["num"])), precision)
          for c, col in zip(columns, cols, strict=True)]
         for r in records
     ]
-    return {"kind": "table", "caption": caption, "css": "", "columns": cols, "rows": cells}
+    ids = list(row_ids) if row_ids is not None else [None] * len(cells)
+    return {"kind": "table", "caption": caption, "css": css, "columns": cols, "rows": cells,
+            "ids": ids}
 
 
 def kv(groups: Sequence[tuple[str | None, Sequence[tuple[Any, Any]]]], caption: str | None,

@@ -18,9 +18,7 @@ stylesheet, in :func:`_render_page`. EDF header identifiers are shown only on re
 
 from __future__ import annotations
 
-import base64
 import functools
-import io
 import logging
 import os
 import re
@@ -36,6 +34,7 @@ from eegctl.io.paths import safe_name
 
 from . import blocks
 from .blocks import esc, format_value
+from .figures import Progress, current_progress, encode
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -146,33 +145,29 @@ class Section:
         return self._add("equation", text=str(text).strip("\n"))
 
     def table(self, rows: Sequence[Mapping[str, Any]] | pd.DataFrame,
-              caption: str | None = None, *, precision: int = 4) -> Section:
+              caption: str | None = None, *, precision: int = 4,
+              row_ids: Sequence[str] | None = None, css: str = "") -> Section:
         """Add a table from a list of row dicts or a DataFrame (a named or non-default index is
-        shown as the first column); numeric columns are right-aligned."""
-        self.content.append(blocks.table(rows, caption, precision=precision))
+        shown as the first column); numeric columns are right-aligned. Values may be
+        :class:`~eegctl.report.blocks.Cell` (a link, an image); ``row_ids`` are the rows' anchor
+        ids (from :meth:`Report.anchor`); ``css`` the table's class."""
+        self.content.append(blocks.table(rows, caption, precision=precision, row_ids=row_ids,
+                                         css=css))
         return self
 
-    def figure(self, fig: Any, alt: str, caption: str | None = None) -> Section:
+    def figure(self, fig: Any, alt: str, caption: str | None = None, *, fmt: str = "png",
+               dpi: float = 110, close: bool = True, css: str = "") -> Section:
         """Embed a matplotlib figure (or an object with a ``.figure``, such as a seaborn grid) as
-        a PNG data URI at 110 dpi and close it; ``alt`` (required) says what it shows."""
+        a data URI (:func:`eegctl.report.figures.encode`: ``fmt`` "png" at ``dpi``, or "svg")
+        and close it (``close=False`` keeps a figure that is drawn again, with new data, for the
+        next one); ``alt`` (required) says what it shows."""
         if not isinstance(alt, str) or not alt.strip():
             raise ValueError(
                 "figure() needs alt text describing what the figure shows (for screen readers "
                 f"and when images are off), got {alt!r}."
             )
-        fig = fig if hasattr(fig, "savefig") else getattr(fig, "figure", fig)
-        buf = io.BytesIO()
-        try:
-            fig.savefig(buf, format="png", dpi=110, facecolor="white",
-                        metadata={"Software": None})
-        finally:
-            _close(fig)
-        png = buf.getvalue()
-        width, height = _png_size(png)
-        self.report._n_figures += 1
-        src = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
-        return self._add("figure", src=src, alt=alt.strip(), width=width, height=height,
-                         caption=caption)
+        image = self.report.embed(fig, alt=alt, fmt=fmt, dpi=dpi, close=close)
+        return self._add("figure", **image, caption=caption, css=css)
 
     def csv_export(self, name: str, data: pd.DataFrame, description: str) -> Section:
         """Queue ``data`` to be written beside the report as ``<name>.csv`` (made safe by
@@ -193,12 +188,6 @@ def _close(fig: Any) -> None:
             plt.close(fig)
         except Exception:  # a Figure not managed by pyplot
             pass
-
-
-def _png_size(png: bytes) -> tuple[int, int]:
-    if png[:8] != b"\x89PNG\r\n\x1a\n" or len(png) < 24:
-        return 0, 0
-    return int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
 
 
 @functools.cache
@@ -242,6 +231,10 @@ class Report:
     result_path : str or Path, optional
         Where ``result.json`` lives; the report links to it relative to its own location
         (default: ``result.json`` in the report's folder).
+    progress : callable(done, total), optional
+        Called after each embedded figure with the figures done and the total announced by
+        :meth:`expect_figures` (default: the callback of an enclosing
+        :func:`eegctl.report.figures.progress_to`, if any).
 
     Examples
     --------
@@ -260,6 +253,7 @@ class Report:
         *,
         show_identifiers: bool = False,
         result_path: str | os.PathLike | None = None,
+        progress: Progress | None = None,
     ) -> None:
         self.title = str(title)
         self.kind = str(kind)
@@ -277,6 +271,8 @@ class Report:
         self._ids: set[str] = {"title", "summary", "contents"}
         self._csvs: dict[str, pd.DataFrame] = {}
         self._n_figures = 0
+        self._expected = 0
+        self._progress = progress if progress is not None else current_progress()
 
     def summary(self, paragraphs: Iterable[str], warnings: Iterable[str] = ()) -> Report:
         """Set the clinician summary shown first: plain-language paragraphs and warnings.
@@ -307,10 +303,42 @@ class Report:
             return self._sections[-1].subsection(title)
         raise ValueError(f"Section level must be 2 or 3, got {level!r}.")
 
+    def embed(self, fig: Any, *, alt: str, fmt: str = "png", dpi: float = 110,
+              close: bool = False) -> dict[str, Any]:
+        """Encode a figure (:func:`eegctl.report.figures.encode`) without placing it: the image
+        for a :class:`~eegctl.report.blocks.Cell` (``src``, ``alt``, ``width``, ``height``,
+        ``dpi``, ``min_font_pt``). Counts as a figure for the progress."""
+        fig = fig if hasattr(fig, "savefig") else getattr(fig, "figure", fig)
+        try:
+            image = encode(fig, fmt=fmt, dpi=dpi)
+        finally:
+            if close:
+                _close(fig)
+        self._figure_done()
+        return {"src": image.src, "alt": alt.strip(), "width": image.width, "height": image.height,
+                "dpi": image.dpi, "min_font_pt": image.min_font_pt}
+
+    def expect_figures(self, n: int) -> Report:
+        """Announce ``n`` more figures (the total that progress reports; a renderer calls it
+        before drawing, a block builder for what it adds)."""
+        self._expected += int(n)
+        if self._progress is not None:
+            self._progress(self._n_figures, max(self._expected, self._n_figures))
+        return self
+
+    def _figure_done(self) -> None:
+        self._n_figures += 1
+        if self._progress is not None:
+            self._progress(self._n_figures, max(self._expected, self._n_figures))
+
     @property
     def n_figures(self) -> int:
         """Number of figures embedded so far."""
         return self._n_figures
+
+    def anchor(self, name: str) -> str:
+        """A new id, unique in the page, for an element named ``name`` (a table row)."""
+        return self._unique_id(name)
 
     def _unique_id(self, title: str) -> str:
         base = "s-" + _slug(title)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +19,8 @@ import numpy as np
 
 from eegctl.errors import InputError
 from eegctl.results.base import Result, load, load_arrays, result_file
+
+from .figures import Progress, current_progress, progress_to
 
 __all__ = ["load_result", "render", "render_result"]
 
@@ -53,6 +55,8 @@ def render(
     *,
     show_identifiers: bool = False,
     result_path: str | os.PathLike[str] | None = None,
+    detail: Sequence[str] | None = None,
+    progress: Progress | None = None,
 ) -> Path:
     """Write the HTML report of a typed result (dispatch on its ``KIND``); returns its path.
 
@@ -67,10 +71,24 @@ def render(
         Include EDF header identifiers (patient name, ID, birth date, recording ID).
     result_path : path, optional
         The ``result.json`` the report links to (default: beside ``out``).
+    detail : list of str, optional
+        Identify reports: the channels with a full detail section, or ``["all"]`` (default: all
+        up to :data:`eegctl.report.identify.DETAIL_ALL_UP_TO` channels, else none).
+    progress : callable(done, total), optional
+        Called as figures are drawn (default: the enclosing
+        :func:`eegctl.report.figures.progress_to` callback, if any).
     """
     kind = type(result).KIND
     fn = _renderer(kind)
-    return Path(fn(result, arrays, Path(out), show_identifiers=show_identifiers, result_path=result_path))
+    options: dict[str, Any] = {}
+    if detail is not None:
+        if kind != "identify":
+            raise InputError(f"--detail applies to identify reports (per-channel detail sections); this "
+                             f"result is a {kind} result. Leave --detail out.")
+        options["detail"] = list(detail)
+    with progress_to(progress if progress is not None else current_progress()):
+        return Path(fn(result, arrays, Path(out), show_identifiers=show_identifiers, result_path=result_path,
+                       **options))
 
 
 def render_result(
@@ -78,6 +96,8 @@ def render_result(
     out: str | os.PathLike[str] | None = None,
     *,
     show_identifiers: bool = False,
+    detail: Sequence[str] | None = None,
+    progress: Progress | None = None,
 ) -> Path:
     """Render the HTML report of a saved result.
 
@@ -89,6 +109,8 @@ def render_result(
         Report file to write; default ``report.html`` beside the result.
     show_identifiers : bool
         Include EDF header identifiers (patient name, ID, birth date, recording ID).
+    detail, progress
+        As :func:`render`.
 
     Returns
     -------
@@ -98,9 +120,11 @@ def render_result(
     Raises
     ------
     InputError
-        Missing or invalid result file, or a kind with no renderer.
+        Missing or invalid result file, a kind with no renderer, or a ``detail`` channel the
+        result does not hold.
     """
     p = result_file(result_json)
     result, arrays = load_result(p)
     out_path = Path(out) if out is not None else p.parent / "report.html"
-    return render(result, arrays, out_path, show_identifiers=show_identifiers, result_path=p)
+    return render(result, arrays, out_path, show_identifiers=show_identifiers, result_path=p, detail=detail,
+                  progress=progress)

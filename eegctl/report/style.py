@@ -12,8 +12,8 @@ run exactly those calls inside :func:`context` (a light ``matplotlib.rc_context`
 restores the previous settings on return. A renderer therefore gets the report style on its report figures
 and nowhere else.
 
-:func:`kde_plot` draws kernel density estimates with seaborn and states the bandwidth in the
-legend, because a KDE without its bandwidth cannot be read; :func:`box_strip` draws box plots
+:func:`kde_plot` draws kernel density estimates (scipy's ``gaussian_kde``, the curve seaborn's
+``kdeplot`` draws, without its per-call overhead) and states the bandwidth in the legend, because a KDE without its bandwidth cannot be read; :func:`box_strip` draws box plots
 with every value as a dot. Both only display values the result already holds.
 """
 
@@ -31,7 +31,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["PALETTE", "STYLE_RC", "box_strip", "color", "context", "figure", "kde_plot"]
+__all__ = ["PALETTE", "STYLE_RC", "bandwidth_rule", "box_strip", "color", "context", "figure",
+           "kde_bandwidth", "kde_curve", "kde_plot"]
 
 #: Okabe & Ito (2008) colour-blind-safe palette, most distinguishable colours first
 #: (blue, orange, bluish green, vermillion, reddish purple, sky blue, yellow, black).
@@ -219,17 +220,50 @@ def figure(
     return fig, axes
 
 
-def _bandwidth(values: np.ndarray, bw_method: Any) -> float | None:
-    """The kernel standard deviation that seaborn's KDE uses for ``values`` (it passes the rule
-    to ``scipy.stats.gaussian_kde``); None where no KDE can be drawn."""
+def kde_bandwidth(values: Any, bw_method: str | float | Callable[..., float] = "scott") -> float | None:
+    """The kernel standard deviation h of :class:`scipy.stats.gaussian_kde` for the finite
+    ``values`` (seaborn's KDE uses the same); None where no KDE exists (fewer than 2 finite
+    values, constant data)."""
+    return _kde(values, bw_method)[1]
+
+
+def _kde(values: Any, bw_method: Any) -> tuple[np.ndarray, float | None]:
     from scipy.stats import gaussian_kde
 
-    if values.size < 2 or np.ptp(values) == 0:
-        return None
+    arr = np.asarray(values, dtype=float).ravel()
+    arr = arr[np.isfinite(arr)]
+    if arr.size < 2 or np.ptp(arr) == 0:
+        return arr, None
     try:
-        return float(np.sqrt(gaussian_kde(values, bw_method=bw_method).covariance[0, 0]))
+        return arr, float(np.sqrt(gaussian_kde(arr, bw_method=bw_method).covariance[0, 0]))
     except np.linalg.LinAlgError:
+        return arr, None
+
+
+def kde_curve(
+    values: Any, bw_method: str | float | Callable[..., float] = "scott", *, n_grid: int = 512,
+    cut: float = 3.0,
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """The Gaussian KDE of the finite ``values`` with scipy's bandwidth (:func:`kde_bandwidth`),
+    as seaborn draws it: ``(grid, density, h)`` over the data range plus ``cut`` bandwidths;
+    None where no KDE exists. The density is the kernel sum ``gaussian_kde.evaluate`` computes
+    in 1-D, summed directly (several times faster than its whitened general-dimension path)."""
+    arr, h = _kde(values, bw_method)
+    if h is None:
         return None
+    grid = np.linspace(arr.min() - cut * h, arr.max() + cut * h, n_grid)
+    z = (grid[:, None] - arr[None, :]) / h
+    density = np.exp(-0.5 * z * z).sum(axis=1) / (arr.size * h * np.sqrt(2 * np.pi))
+    return grid, density, h
+
+
+def bandwidth_rule(bw_method: Any) -> str:
+    """The legend's words for a bandwidth rule ("Scott's rule", "factor 0.5 x data std")."""
+    rule = _RULE_NAMES.get(bw_method.lower()) if isinstance(bw_method, str) else None
+    if rule is None:
+        rule = (f"factor {bw_method:g} x data std" if isinstance(bw_method, int | float)
+                else f"rule {bw_method!s}")
+    return rule
 
 
 def kde_plot(
@@ -244,7 +278,7 @@ def kde_plot(
     n_grid: int = 512,
     colors: Mapping[str, str] | None = None,
 ) -> dict[str, float | None]:
-    """Draw one Gaussian KDE per label on ``ax`` (``seaborn.kdeplot``), bandwidths in the legend.
+    """Draw one Gaussian KDE per label on ``ax`` (:func:`kde_curve`), bandwidths in the legend.
 
     Parameters
     ----------
@@ -273,8 +307,6 @@ def kde_plot(
         None where no KDE could be drawn (fewer than 2 finite values or constant data, drawn as
         a vertical line instead).
     """
-    import seaborn as sns
-
     bandwidths: dict[str, float | None] = {}
     with context():
         for i, (key, values) in enumerate(data_by_label.items()):
@@ -282,23 +314,20 @@ def kde_plot(
             arr = np.asarray(values, dtype=float).ravel()
             arr = arr[np.isfinite(arr)]
             c = colors[label] if colors and label in colors else color(i)
-            h = bandwidths[label] = _bandwidth(arr, bw_method)
-            if h is not None:
-                sns.kdeplot(x=arr, bw_method=bw_method, gridsize=n_grid, cut=3, color=c, ax=ax,
-                            label=f"{label} (h = {h:.3g}, n = {arr.size})")
+            curve = kde_curve(arr, bw_method, n_grid=n_grid)
+            bandwidths[label] = None if curve is None else curve[2]
+            if curve is not None:
+                grid, density, h = curve
+                ax.plot(grid, density, color=c, label=f"{label} (h = {h:.3g}, n = {arr.size})")
                 if fill:
-                    ax.fill_between(*ax.lines[-1].get_data(), color=c, alpha=0.18, linewidth=0)
+                    ax.fill_between(grid, density, color=c, alpha=0.18, linewidth=0)
             elif arr.size:
                 ax.axvline(float(arr[0]) if np.ptp(arr) == 0 else float(np.median(arr)), color=c,
                            linestyle="--",
                            label=f"{label} (constant {arr[0]:.3g}: no KDE, n = {arr.size})")
             else:
                 ax.plot([], [], color=c, label=f"{label} (no finite values)")
-        rule = _RULE_NAMES.get(bw_method.lower()) if isinstance(bw_method, str) else None
-        if rule is None:
-            rule = (f"factor {bw_method:g} x data std" if isinstance(bw_method, int | float)
-                    else f"rule {bw_method!s}")
-        suffix = f"Gaussian KDE, bandwidth h by {rule}"
+        suffix = f"Gaussian KDE, bandwidth h by {bandwidth_rule(bw_method)}"
         ax.set_title(f"{title}\n({suffix})" if title else f"({suffix})")
         if xlabel:
             ax.set_xlabel(xlabel)
@@ -345,4 +374,4 @@ def box_strip(
         lin = iqr if iqr > 0 else (float(nonzero.min()) if nonzero.size else 1.0)
         if symlog and float(np.max(np.abs(both))) > 100 * lin:
             ax.set_yscale("symlog", linthresh=lin)
-            ax.set_ylabel("symmetric-log axis", fontsize=7)
+            ax.set_ylabel("symmetric-log axis", fontsize=8)

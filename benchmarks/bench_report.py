@@ -56,6 +56,7 @@ def identify(edf: Path, out: Path, channels: list[str]) -> Path:
 
 def extract(commit: str, dest: Path) -> Path:
     """The ``eegctl`` package of ``commit`` extracted into ``dest`` (its PYTHONPATH entry)."""
+    dest.mkdir(parents=True, exist_ok=True)
     archive = dest / "ref.tar"
     subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), commit, "eegctl"],
                    check=True)

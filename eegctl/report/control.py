@@ -120,7 +120,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     onset_j = res.phases.onset_index - res.phases.data_offset
     for ax in axes:
         ax.axvline(tj(onset_j), color=PALETTE[3], lw=0.9, ls="-.")
-    axes[0].text(tj(onset_j), 0.98, " seizure onset", transform=axes[0].get_xaxis_transform(), va="top", fontsize=7, color=PALETTE[3])
+    axes[0].text(tj(onset_j), 0.98, " seizure onset", transform=axes[0].get_xaxis_transform(), va="top", fontsize=8, color=PALETTE[3])
     ax = axes[0]
     ax.plot(tj(j_all), data[j_all], color="0.6", lw=0.7, label="original data (seizure-state)")
     ax.plot(tj(np.arange(T + 1)), arrays["train_x"][: T + 1], color=PALETTE[0], lw=0.8, label="perturbed trajectory (model)")
@@ -131,7 +131,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"], color=PALETTE[3], lw=0.8, alpha=0.8, label="uncontrolled (same noise)")
     ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.2, label=f"controlled ({res.noise_mode})")
     ax.set(ylabel="state X (normalized)")
-    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax.legend(fontsize=8, loc="lower left", ncol=3)
     ax = axes[1]
     ax.step(tj(np.arange(T + V)), arrays["train_u"], where="post", color=PALETTE[0], lw=0.6, label="training perturbation")
     ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0, label="control u")
@@ -139,7 +139,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
         for s in (-1, 1):
             ax.hlines(s * c.u_max, tj(t0), tj(ax_.end), color="k", lw=0.7, ls="--")
     ax.set(ylabel="u (normalized / s)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=8, loc="lower left")
     ax = axes[2]
     ax.plot(tj(np.arange(T + 1, T + V + 1)), arrays["pred_b"] - arrays["train_x"][T + 1:], color=PALETTE[1], lw=0.8,
             label="one-step prediction error")
@@ -149,7 +149,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     f = c.causal_floor_reference
     ax.hlines([-f, f], tj(t0), tj(ax_.end), color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g}")
     ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
-    ax.legend(fontsize=7, loc="lower left", ncol=2)
+    ax.legend(fontsize=8, loc="lower left", ncol=2)
     return fig
 
 
@@ -163,7 +163,7 @@ def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"], color=PALETTE[3], lw=0.9, alpha=0.8, label="uncontrolled (same noise)")
     ax.plot(tj(t0 + np.arange(n_c)), arrays["ctrl_x"], color=PALETTE[2], lw=1.3, label=f"controlled ({res.noise_mode})")
     ax.set(ylabel="state X (normalized)", title="Phase C (control), zoomed")
-    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax.legend(fontsize=8, loc="lower left", ncol=3)
     ax = axes[1]
     ax.step(tj(t0 + np.arange(arrays["ctrl_u"].size)), arrays["ctrl_u"], where="post", color=PALETTE[2], lw=1.0,
             label="control u")
@@ -171,7 +171,7 @@ def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
         for s in (-1, 1):
             ax.axhline(s * c.u_max, color="k", lw=0.7, ls="--")
     ax.set(ylabel="u (normalized / s)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=8, loc="lower left")
     ax = axes[2]
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"] - arrays["x_des"][:n_u], color=PALETTE[3], lw=0.8, alpha=0.8,
             label="uncontrolled error")
@@ -180,7 +180,7 @@ def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     ax.axhline(f, color="k", lw=0.7, ls="--", label=f"+- causal floor {f:.3g} (an RMSE)")
     ax.axhline(-f, color="k", lw=0.7, ls="--")
     ax.set(ylabel="error (normalized)", xlabel="time in analysis window (s)")
-    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax.legend(fontsize=8, loc="lower left", ncol=3)
     return fig
 
 

@@ -68,18 +68,8 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
     for ch, d in chans.items():
         verdicts.setdefault(d.diagnostics.verdict, []).append(ch)
     for verdict, names in verdicts.items():
-        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
-        paras.append(f"{len(names)} channel(s) ({shown}): the fitted model {_VERDICT_WORDS.get(verdict, verdict)}.")
-    warnings = []
-    for ch, d in chans.items():
-        dg = d.diagnostics
-        if dg.verdict in ("collapses", "blows up"):
-            warnings.append(f"{ch}: the model {dg.verdict} in simulation; do not use it for control without changes.")
-        if dg.negative_g2_fraction > 0:
-            warnings.append(
-                f"{ch}: the fitted noise strength g^2 is negative for {100 * dg.negative_g2_fraction:.1f} % of the "
-                "samples; simulations clip it at 0 there."
-            )
+        paras.append(f"{len(names)} channel(s) ({_names(names)}): the fitted model {_VERDICT_WORDS.get(verdict, verdict)}.")
+    warnings = _channel_warnings(result) if len(chans) <= DETAIL_ALL_UP_TO else _grouped_warnings(result)
     naive = [ch for ch, d in chans.items() if d.corrections.drift == "naive" and d.estimator == "corrected"]
     if naive:
         warnings.append(
@@ -89,6 +79,46 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
     if result.skipped:
         warnings.append(f"{len(result.skipped)} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result.skipped.items()))
     rep.summary(paras, warnings)
+
+
+def _names(names: Sequence[str], n: int = 6) -> str:
+    return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
+
+
+def _channel_warnings(result: IdentifyResult) -> list[str]:
+    """One warning per channel and problem (few channels)."""
+    warnings = []
+    for ch, d in result.channels.items():
+        dg = d.diagnostics
+        if dg.verdict in ("collapses", "blows up"):
+            warnings.append(f"{ch}: the model {dg.verdict} in simulation; do not use it for control without changes.")
+        if dg.negative_g2_fraction > 0:
+            warnings.append(
+                f"{ch}: the fitted noise strength g^2 is negative for {100 * dg.negative_g2_fraction:.1f} % of the "
+                "samples; simulations clip it at 0 there."
+            )
+    return warnings
+
+
+def _grouped_warnings(result: IdentifyResult) -> list[str]:
+    """One warning per problem, naming the channels (many channels: the summary stays short;
+    each channel's value is in its table row and diagnostics.csv)."""
+    warnings = []
+    for verdict in ("collapses", "blows up"):
+        names = [ch for ch, d in result.channels.items() if d.diagnostics.verdict == verdict]
+        if names:
+            warnings.append(f"{len(names)} channel(s) ({_names(names)}): the model {verdict} in simulation; "
+                            "do not use them for control without changes.")
+    neg = sorted(((d.diagnostics.negative_g2_fraction, ch) for ch, d in result.channels.items()
+                  if d.diagnostics.negative_g2_fraction > 0), reverse=True)
+    if neg:
+        worst = ", ".join(f"{ch} {100 * f:.1f} %" for f, ch in neg[:3])
+        warnings.append(
+            f"{len(neg)} channel(s): the fitted noise strength g^2 is negative for part of the samples "
+            f"({100 * neg[-1][0]:.1f}-{100 * neg[0][0]:.1f} %; most: {worst}); simulations clip it at 0 there "
+            "(per channel: negative_g2_fraction in diagnostics.csv)."
+        )
+    return warnings
 
 
 def _overview(rep: Report, result: IdentifyResult, arrays: Arrays) -> None:
@@ -167,20 +197,20 @@ def _models(rep: Report, sec: Section, result: IdentifyResult, arrays: Arrays, a
     rows: list[dict[str, Any]] = []
     ids: list[str] = []
     for ch, d in result.channels.items():
-        img = rep.embed(spark.draw(d, arrays, rec.dt), alt=f"{ch}: data and one simulated path over the window",
-                        dpi=Sparkline.DPI)
+        img = rep.embed(spark.draw(d, arrays, rec.dt), dpi=Sparkline.DPI,
+                        alt=f"{ch}: the data above, one path simulated from the model below")
         rows.append({"channel": Cell(ch, href=f"#{anchors[ch]}" if ch in anchors else None),
                      "data | simulated": Cell("", img=img), "verdict": d.diagnostics.verdict,
                      "f(x)": d.equations[0].removeprefix("f(x) = "),
                      "g^2(x)": d.equations[1].removeprefix("g^2(x) = "),
-                     "drift test RMSE": d.drift.rmse_test, "diffusion test RMSE": d.diffusion.rmse_test})
+                     "test RMSE f": d.drift.rmse_test, "test RMSE g^2": d.diffusion.rmse_test})
         ids.append(rep.anchor(f"row {ch}"))
     for ch, why in result.skipped.items():
         rows.append({"channel": Cell(ch), "data | simulated": Cell(""), "verdict": f"skipped: {why}",
-                     "f(x)": "-", "g^2(x)": "-", "drift test RMSE": None, "diffusion test RMSE": None})
+                     "f(x)": "-", "g^2(x)": "-", "test RMSE f": None, "test RMSE g^2": None})
         ids.append(rep.anchor(f"row {ch}"))
-    sec.table(rows, caption="Identified drift f and squared diffusion g^2 per channel (the picture: the data in grey "
-              "and one path simulated from the model in blue, normalized, over the window)", row_ids=ids,
+    sec.table(rows, caption="Identified drift f and squared diffusion g^2 per channel (the picture, over the window: "
+              "the data in grey above, one path simulated from the model in blue below, on the data's scale)", row_ids=ids,
               css="channels")
     add_exports(sec, result, arrays)
 

@@ -99,30 +99,35 @@ def _width_px(ax: Any) -> int:
 
 
 class Sparkline:
-    """The compact row's picture: the data (grey) and one simulated path (blue), normalized,
-    over the window; no text (100 dpi, 2.2 x 0.42 in)."""
+    """The compact row's picture: above, the data (grey); below, one path simulated from the
+    model (blue), on the data's scale and clipped at 1.5 times its largest value (a path that
+    blows up runs into the edge, one that collapses is a flat line); no text (100 dpi)."""
 
     DPI = 100
+    SIZE = (2.2, 0.6)
 
     def __init__(self) -> None:
-        self.fig, ax = figure(figsize=(2.2, 0.42), margins={"left": 0.01, "right": 0.99,
-                                                            "bottom": 0.04, "top": 0.96})
+        self.fig, ax = figure(figsize=self.SIZE, margins={"left": 0.01, "right": 0.99,
+                                                          "bottom": 0.03, "top": 0.97})
         ax.set_axis_off()
-        (self.data,) = ax.plot([], [], lw=0.6, color="0.45")
-        (self.sim,) = ax.plot([], [], lw=0.8, color=PALETTE[0])
+        (self.data,) = ax.plot([], [], lw=0.6, color="0.35")
+        (self.sim,) = ax.plot([], [], lw=0.7, color=PALETTE[0])
+        ax.set_ylim(-2.6, 2.6)
         self.ax = ax
-        self.bins = int(2.2 * self.DPI)
+        self.bins = int(self.SIZE[0] * self.DPI)
 
     def draw(self, d: ChannelFit, arrays: Arrays, dt: float) -> Any:
         x = arrays["overview_normalized"][:, d.index]
-        self.data.set_data(*minmax_decimate(np.arange(x.size) * dt, x, self.bins))
+        centre = float(np.nanmedian(x)) if np.isfinite(x).any() else 0.0
+        scale = float(np.nanmax(np.abs(x - centre))) if np.isfinite(x).any() else 1.0
+        scale = scale if scale > 0 else 1.0
+        self.data.set_data(*minmax_decimate(np.arange(x.size) * dt, (x - centre) / scale + 1.25, self.bins))
         sim = arrays[f"ch{d.index}/simulated"]
         path = sim[:, 0] if sim.ndim == 2 and sim.shape[1] else np.array([])
         ok = np.isfinite(path)
-        t = np.arange(path.size) * dt
-        self.sim.set_data(*minmax_decimate(t[ok], path[ok], self.bins))
-        self.ax.relim()
-        self.ax.autoscale_view()
+        y = np.clip((path[ok] - centre) / scale, -1.5, 1.5) * (1.1 / 1.5) - 1.25
+        self.sim.set_data(*minmax_decimate((np.arange(path.size) * dt)[ok], y, self.bins))
+        self.ax.set_xlim(0, max(x.size, path.size, 2) * dt)
         return self.fig
 
 

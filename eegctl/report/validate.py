@@ -41,7 +41,7 @@ def _phase(sec, arr, case, dt):
     ax[0].plot(orig[:, 0], orig[:, 1], color=PALETTE[0], lw=0.8, label="original (u = 0)")
     ax[0].plot(pert[:, 0], pert[:, 1], color=PALETTE[1], lw=0.6, alpha=0.8, label="perturbed (training)")
     ax[0].set(xlabel="x (a.u.)", ylabel="y (a.u.)", title="Training run: original vs perturbed")
-    ax[0].legend(loc="upper right", fontsize=7)
+    ax[0].legend(loc="upper right", fontsize=8)
     ax[1].plot(des[:, 0], des[:, 1], color=PALETTE[2], lw=1.0)
     ax[1].set(xlabel="x (a.u.)", ylabel="y (a.u.)", title="Desired trajectory (1.2x, 0.8x, 0.5x cycle)")
     sec.figure(fig, alt=f"Phase portraits (x against y) of the original, perturbed and desired "
@@ -69,7 +69,7 @@ def _onestep(sec, arr, case):
             ax[j].semilogy(np.arange(e.size), np.maximum(e, 1e-17), lw=0.6, color=PALETTE[k], label=_LABEL[m])
         ax[j].set(xlabel="test sample", ylabel=f"|error in {comp}| (a.u.)",
                   title=f"One-step prediction error, {comp}")
-    ax[0].legend(fontsize=7)
+    ax[0].legend(fontsize=8)
     sec.figure(fig, alt=f"Absolute one-step prediction errors of S-NGRC and NG-RC on the 500 test "
                f"samples of case {case}, log scale.",
                caption="Floored at 1e-17 for the log scale; S-NGRC with the exact noise feature is exact to rounding.")
@@ -89,14 +89,14 @@ def _control(sec, arr, case, dt, params: SettingParams, mode):
         ax[j].plot(t[:n], des[:n, j], color="black", lw=0.8, label="desired")
         ax[j].plot(t[:n], x[:n, j], color=PALETTE[0], lw=0.6, label=f"controlled (S-NGRC, {mode})")
         ax[j].set(ylabel=f"{comp} (a.u.)")
-    ax[0].legend(fontsize=7, loc="upper right")
+    ax[0].legend(fontsize=8, loc="upper right")
     for j in range(2):
         ax[2].plot(t[: max(n - 1, 0)], u[: max(n - 1, 0), j], lw=0.6, color=PALETTE[j], label=f"u{j + 1}")
         ax[3].plot(t[:n], e[:n, j], lw=0.6, color=PALETTE[j], label=f"e_{'xy'[j]}")
     ax[2].set(ylabel="control u (a.u./s)")
     ax[3].set(ylabel="error e = x - x_des (a.u.)", xlabel="time (s)")
-    ax[2].legend(fontsize=7)
-    ax[3].legend(fontsize=7)
+    ax[2].legend(fontsize=8)
+    ax[3].legend(fontsize=8)
     for a in ax:
         for s in params.switches:
             a.axvline(s * dt, color="grey", ls="--", lw=0.8)
@@ -127,7 +127,7 @@ def _divergence(sec, arr, case, dt):
         ax[j].set(ylabel=f"{comp} (a.u.)")
         lim = 1.5 * np.nanmax(np.abs(des[:n_show, j])) + 1
         ax[j].set_ylim(-lim, lim)
-    ax[0].legend(fontsize=7)
+    ax[0].legend(fontsize=8)
     ax[0].set_title(f"NG-RC diverges at control step {step} (seed {seed}); S-NGRC keeps tracking")
     ax[1].set_xlabel(f"control step (dt = {dt} s)")
     sec.figure(fig, alt=f"NG-RC and S-NGRC controlled trajectories of seed {seed}; NG-RC leaves the "
@@ -161,7 +161,7 @@ def _robustness(rep, entries: list[SettingResult]) -> None:
         a.set_xticks(range(len(sigmas)), [f"{s:g}" for s in sigmas])
         a.set_yticks(range(len(epss)), [f"{v:g}" for v in epss])
         for (r, c), v in np.ndenumerate(grid):
-            a.text(c, r, fmt.format(v), ha="center", va="center", fontsize=7,
+            a.text(c, r, fmt.format(v), ha="center", va="center", fontsize=8,
                    color="white" if v < np.nanmean(grid) else "black")
         a.set(xlabel="sigma = s1 = s2 (1/sqrt(s))", ylabel="eps", title=title)
         fig.colorbar(im, ax=a, shrink=0.8)
@@ -176,7 +176,7 @@ def _robustness(rep, entries: list[SettingResult]) -> None:
             a.plot(sub.sigma, sub[comp], marker="o", color=PALETTE[k], label=f"{comp} RMSE")
         a.plot(sub.sigma, sub.floor, ls="--", color="black", label="causal floor (total)")
         a.set(xlabel="sigma (1/sqrt(s))", ylabel="RMSE (a.u.)", title=f"RMSE against sigma, eps = {ev:g}")
-        a.legend(fontsize=7)
+        a.legend(fontsize=8)
     sec.figure(fig, alt="RMSE of S-NGRC causal control against sigma for eps 0.5 and 0.1, with the causal floor.")
     sec.csv_export("robustness", df, "S-NGRC causal RMSE per (sigma, eps) cell")
 

@@ -49,7 +49,7 @@ def identify(edf: Path, out: Path, channels: list[str]) -> Path:
     cmd = [sys.executable, "-m", "eegctl.cli.main", "identify", str(edf), "--no-report", "--out", str(out)]
     for ch in channels:
         cmd += ["--channel", ch]
-    subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)})
     (found,) = out.rglob("result.json")
     return found
 
@@ -67,8 +67,9 @@ def extract(commit: str, dest: Path) -> Path:
 
 def render_times(pythonpath: Path, result: Path, out: Path, repeats: int) -> dict:
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(pythonpath)}
+    # run from the output folder: the current directory comes first on sys.path, before PYTHONPATH
     done = subprocess.run([sys.executable, "-c", TIMER, str(result), str(out), str(repeats)],
-                          check=True, capture_output=True, text=True, env=env)
+                          check=True, capture_output=True, text=True, env=env, cwd=out.parent)
     return json.loads(done.stdout.splitlines()[-1])
 
 

@@ -24,6 +24,7 @@ from .identify_detail import (
     Sparkline,
     channel_arrays,
     channel_section,
+    detail_figures,
     est,
 )
 from .identify_exports import add_exports
@@ -231,7 +232,7 @@ def render_identify(
     chosen = detail_channels(result, detail)
     rep = Report(f"Stochastic models of {_input_name(result)}", "identify", result, show_identifiers=show_identifiers,
                  result_path=result_path)
-    rep.expect_figures(1 + len(result.channels) + len(chosen) * (1 + sum(b.figures for b in DETAIL_BLOCKS)))
+    rep.expect_figures(1 + len(result.channels) + len(chosen) * detail_figures())
     _summary(rep, result)
     _overview(rep, result, arrays)
     models = rep.section("Identified models")

@@ -33,7 +33,7 @@ from .html import Section
 from .style import PALETTE, bandwidth_rule, figure, kde_curve
 
 __all__ = ["DETAIL_BLOCKS", "ChannelContext", "ChannelFigure", "DetailBlock", "Sparkline",
-           "channel_arrays", "channel_section"]
+           "channel_arrays", "channel_section", "detail_figures"]
 
 Arrays = Mapping[str, np.ndarray]
 
@@ -84,6 +84,11 @@ class DetailBlock:
 
 #: Extra blocks of every detail section, in order (see the module docstring).
 DETAIL_BLOCKS: list[DetailBlock] = []
+
+
+def detail_figures() -> int:
+    """Figures one detail section embeds: its own four-panel figure and those of the blocks."""
+    return 1 + sum(b.figures for b in DETAIL_BLOCKS)
 
 
 def channel_arrays(d: ChannelFit, arrays: Arrays) -> dict[str, np.ndarray]:

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.helpers import shared_file  # noqa: F401
+from tests.helpers import shared_file
 
 HOSTILE_FILE = "<img src=x onerror=alert(1)>"  # a file name cannot hold "/"
 HOSTILE_LABEL = "<b>x</b><script>"  # EDF labels hold 16 characters
@@ -91,8 +91,6 @@ def test_report_names_an_invalid_field(run_cli, tmp_path):
 @pytest.fixture(scope="module")
 def s001_result(tmp_path_factory):
     """The 64-channel EEGMMIDB S001R03 identified once, without a report."""
-    from tests.helpers import shared_file
-
     from eegctl.pipeline.identify import run_identify
 
     path = shared_file("eegmmidb", "S001R03.edf")
@@ -120,7 +118,7 @@ def test_64_channel_report_is_one_row_per_channel_with_every_number_in_csv(run_c
     assert len(names) == 64
     # no detail section by default above DETAIL_ALL_UP_TO channels; one anchored row each
     assert "<h2 id=\"s-channel-" not in html
-    for ch, d in result.channels.items():
+    for d in result.channels.values():
         assert d.equations[0].removeprefix("f(x) = ") in html
     imgs = _imgs(html)
     assert len(imgs) == 1 + 64 and sum('class="spark"' in i for i in imgs) == 64

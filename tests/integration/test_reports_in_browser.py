@@ -51,3 +51,27 @@ def test_report_in_browser(kind, reports, chromium, tmp_path):
     assert (tmp_path / f"{kind}.png").stat().st_size > 10_000
     text = html.read_text()
     assert "Summary" in text and "Provenance" in text
+
+
+def test_64_channel_report_in_browser(chromium, eegmmidb_s001, tmp_path):
+    """The shared 64-channel S001R03 (issue 18): one compact row per channel and the detail of
+    one, every image loaded, no table cut off, every in-page link has its target, a few MB."""
+    import re
+
+    from eegctl.pipeline.identify import run_identify
+
+    run = run_identify(eegmmidb_s001, out=tmp_path / "out", detail=["Cz.."])
+    html_path = run.report_path
+    info = check_in_browser(html_path, tmp_path / "s001.png", full_page_path=tmp_path / "s001-full.png",
+                            pdf_path=tmp_path / "s001.pdf", chromium=chromium)
+    assert browser_problems(info, min_images=66) == []
+    assert info["clipped_tables"] == [] and info["client_width"] == 1280
+    assert len(info["images"]) == 1 + 64 + 1
+    assert all(im["naturalWidth"] > 0 for im in info["images"])
+    assert info["external_requests"] == [] and info["console_errors"] == []
+    text = html_path.read_text()
+    ids = set(re.findall(r' id="([^"]+)"', text))
+    links = re.findall(r'href="#([^"]+)"', text)
+    assert "s-channel-cz" in links and set(links) <= ids
+    assert html_path.stat().st_size < 6e6
+    assert (tmp_path / "s001.pdf").read_bytes()[:5] == b"%PDF-"

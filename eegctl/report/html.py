@@ -3,7 +3,7 @@
 A :class:`Report` is built from a result and filled by a kind-specific renderer with a
 clinician summary and researcher sections (text, equations, tables, figures, CSV exports).
 :meth:`Report.write` produces one HTML file that needs nothing else: the stylesheet is inline,
-figures are PNG data URIs, there is no script and no external URL (a Content-Security-Policy
+figures are data URIs (palette PNG or SVG, :mod:`eegctl.report.figures`), there is no script and no external URL (a Content-Security-Policy
 forbids both), and it prints cleanly. Page layout: title, summary (paragraphs and a warnings
 box), contents, the renderer's sections (h2, with h3 subsections), then "Configuration" and
 "Provenance", which the report adds itself from the result.

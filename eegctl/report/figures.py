@@ -65,21 +65,12 @@ class Encoded:
 
 
 def min_font_pt(fig: Any) -> float | None:
-    """The size in points of the smallest visible, non-empty text of a drawn figure."""
+    """The size in points of the smallest visible, non-empty text of a figure (a tick label
+    outside the view counts too: it has its visible neighbours' size)."""
     from matplotlib.text import Text
 
-    sizes = [t.get_fontsize() for t in fig.findobj(Text)
-             if t.get_visible() and t.get_text().strip() and _shown(t)]
+    sizes = [t.get_fontsize() for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
     return float(min(sizes)) if sizes else None
-
-
-def _shown(text: Any) -> bool:
-    """False for a tick label outside its axis's view (drawn nowhere)."""
-    axes = text.axes
-    if axes is None or not hasattr(text, "get_position"):
-        return True
-    return bool(text.get_clip_on() is False or text.get_window_extent().overlaps(axes.bbox)
-                or text.figure is None)
 
 
 def encode(fig: Any, *, fmt: str = "png", dpi: float = 110) -> Encoded:

@@ -19,6 +19,7 @@ stylesheet, in :func:`_render_page`. EDF header identifiers are shown only on re
 from __future__ import annotations
 
 import functools
+import hashlib
 import logging
 import os
 import re
@@ -160,13 +161,19 @@ class Section:
         """Embed a matplotlib figure (or an object with a ``.figure``, such as a seaborn grid) as
         a data URI (:func:`eegctl.report.figures.encode`: ``fmt`` "png" at ``dpi``, or "svg")
         and close it (``close=False`` keeps a figure that is drawn again, with new data, for the
-        next one); ``alt`` (required) says what it shows."""
+        next one); ``alt`` (required) says what it shows. An image identical to one already in
+        the report is not embedded again: a note names the section that shows it."""
         if not isinstance(alt, str) or not alt.strip():
             raise ValueError(
                 "figure() needs alt text describing what the figure shows (for screen readers "
                 f"and when images are off), got {alt!r}."
             )
         image = self.report.embed(fig, alt=alt, fmt=fmt, dpi=dpi, close=close)
+        digest = hashlib.sha256(image["src"].encode("ascii")).hexdigest()
+        if digest in self.report._images:  # no duplicate images: point at the first
+            return self.note(f"{alt.strip()}: the same image as in section "
+                             f"'{self.report._images[digest]}' (identical data), not repeated.")
+        self.report._images[digest] = self.title
         return self._add("figure", **image, caption=caption, css=css)
 
     def csv_export(self, name: str, data: pd.DataFrame, description: str) -> Section:
@@ -271,6 +278,7 @@ class Report:
         self._ids: set[str] = {"title", "summary", "contents"}
         self._csvs: dict[str, pd.DataFrame] = {}
         self._n_figures = 0
+        self._images: dict[str, str] = {}  # SHA-256 of each embedded image -> its section
         self._expected = 0
         self._progress = progress if progress is not None else current_progress()
 

@@ -74,9 +74,9 @@ def test_every_report_kind_is_legible_and_reports_progress(kind, tmp_path):
     out = render_result(V1 / kind, tmp_path / "report.html", progress=lambda d, t: calls.append((d, t)))
     html = out.read_text()
     assert_legible(html)
-    n_img = len(re.findall(r"<img ", html))
+    n_img = len(re.findall(r"<img ", html)) + html.count("(identical data), not repeated.")
     done = [d for d, _ in calls]
-    assert done == sorted(done) and done[-1] == n_img  # one step per embedded figure
+    assert done == sorted(done) and done[-1] == n_img  # one step per figure drawn
     assert calls[-1][0] == calls[-1][1]  # ends at the total
 
 
@@ -130,3 +130,20 @@ def test_detail_blocks_hook_adds_to_each_detail_section(tmp_path):
     html = out.read_text()
     assert seen == ["FP1-F7"] and 'alt="x of FP1-F7"' in html
     assert calls[-1][0] == calls[-1][1]  # the block's figure was in the announced total
+
+
+def test_an_identical_figure_is_embedded_once(tmp_path):
+    from eegctl.report.html import Report
+    from tests.report_helpers import make_typed_result
+
+    def draw():
+        fig, ax = figure(figsize=(4.0, 2.0))
+        ax.plot([0, 1, 0])
+        return fig
+
+    rep = Report("t", "identify", make_typed_result())
+    rep.section("First").figure(draw(), alt="a zigzag")
+    rep.section("Second").figure(draw(), alt="a zigzag again")
+    html = rep.to_html()
+    assert html.count("<img ") == 1
+    assert "a zigzag again: the same image as in section &#39;First&#39;" in html

@@ -189,6 +189,9 @@ def render_batch(
     coefs = _coef_columns(rows)
     rep = Report(f"Batch of {result.run.counts.total} recordings ({result.run.stage})", "batch",
                  result, show_identifiers=show_identifiers, result_path=result_json)
+    if coefs:  # the coefficient distributions, over the window and by regime
+        rep.expect_figures(int((fitted["regime"] == "window").any())
+                           + int(fitted["regime"].isin(["pre-ictal", "ictal"]).any()))
     _summary(rep, result, fitted)
     _recordings(rep, result)
     if coefs:

@@ -316,6 +316,7 @@ def render_control(result: ControlResult, arrays: Arrays, out: str | os.PathLike
                  show_identifiers=show_identifiers,
                  result_path=Path(result_path) if result_path is not None else out.parent / "result.json")
     _summary(rep, result)
+    rep.expect_figures(3)  # the two phase figures and the KDE
     ax_ = _Axis.of(result, arrays)
     _phases_section(rep, result, arrays, ax_)
     _distributions_section(rep, result, arrays, ax_)

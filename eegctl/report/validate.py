@@ -234,6 +234,19 @@ def _outcome_sentence(result: ValidateResult) -> str:
     return " ".join(parts)
 
 
+def _n_figures(result: ValidateResult, arr: Mapping[str, np.ndarray]) -> int:
+    """The figures :func:`render_validate` draws (for the progress total)."""
+    n = 0
+    for case, c in result.cases.items():
+        if not c.settings:
+            continue
+        if f"{case}__original" in arr:
+            n += 3 + len(NOISE_MODES) + (f"{case}__ngrc_div_x" in arr)
+        if len(c.settings) > 1 and all(e.models["sngrc"].get("causal") is not None for e in c.settings):
+            n += 2
+    return n
+
+
 def render_validate(
     result: ValidateResult,
     arrays: Mapping[str, np.ndarray],
@@ -273,6 +286,7 @@ def render_validate(
         paras.append("The conventional model without the noise feature (NG-RC) lost control (diverged) in "
                      + "; ".join(f"{r['case']} (s1={r['s1']}, eps={r['eps']}) {r['NG-RC diverged']} seeds" for r in n_div) + ".")
     rep.summary(paras, warnings)
+    rep.expect_figures(_n_figures(result, arr))
     sec = rep.section("Paper vs ours")
     sec.text("RMSE over the states reached under control (X_t0+1 .. X_end), sqrt of the mean over time "
              "and components, mean over seeds (diverged seeds excluded and counted). 'paper' is the value "

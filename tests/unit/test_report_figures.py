@@ -78,6 +78,7 @@ def test_every_report_kind_is_legible_and_reports_progress(kind, tmp_path):
     done = [d for d, _ in calls]
     assert done == sorted(done) and done[-1] == n_img  # one step per figure drawn
     assert calls[-1][0] == calls[-1][1]  # ends at the total
+    assert calls[0][1] == n_img  # the total was announced before the first figure
 
 
 def test_identify_progress_total_is_announced_before_drawing(tmp_path):

@@ -17,6 +17,7 @@ from eegctl.cli.common import (
     command_line,
     drop_none,
     naming_flags,
+    report_progress,
 )
 from eegctl.io.paths import check_out_folder
 
@@ -88,11 +89,12 @@ def batch(
         def progress(done: int, total: int) -> None:
             bar.update(task, completed=done, total=total)
 
-        res = run_batch(
-            inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
-            n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
-            command_line=command_line(), bids_derivatives=bids_derivatives,
-        )
+        with report_progress(bar):
+            res = run_batch(
+                inputs, stage=stage.value, channels=channel or None, config=cfg, out=out, scheduler=scheduler,
+                n_workers=workers, force=force, report=not no_report, progress=progress, on_outcome=on_outcome,
+                command_line=command_line(), bids_derivatives=bids_derivatives,
+            )
     run, c = res.result.run, res.counts
     console.print(
         f"batch: {c.total} recording(s) on {run.n_workers} worker(s) ({run.scheduler}) in {run.seconds:.1f} s: "

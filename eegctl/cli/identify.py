@@ -11,6 +11,7 @@ from eegctl.cli.common import (
     AntialiasOption,
     BidsDerivativesOption,
     ConfigOption,
+    DetailOption,
     Estimator,
     IntervalsOption,
     NoReportOption,
@@ -51,6 +52,7 @@ def identify(
     no_report: NoReportOption = False,
     show_identifiers: ShowIdentifiersOption = False,
     bids_derivatives: BidsDerivativesOption = False,
+    detail: DetailOption = None,
 ) -> None:
     """Identify dX = f(X)dt + g(X)dW per channel (Kramers-Moyal + LassoCV), with diagnostics.
 
@@ -70,7 +72,7 @@ def identify(
     with naming_flags(data), progress_bar("identifying channels") as update:
         run = run_identify(
             recording, channels=channel or None, config=cfg, summary=summary, out=out,
-            report=not no_report, show_identifiers=show_identifiers, progress=update,
+            report=not no_report, show_identifiers=show_identifiers, progress=update, detail=detail or None,
             command_line=command_line(), bids_derivatives=bids_derivatives,
         )
     res = run.result

@@ -240,6 +240,7 @@ def run_identify(
     command_line: list[str] | str | None = None,
     sha256: str | None = None,
     bids_derivatives: bool = False,
+    detail: Sequence[str] | None = None,
 ) -> RunOutput[IdentifyResult]:
     """Identify ``dX = f(X)dt + g(X)dW`` for each channel of a recording and save the result.
 
@@ -272,6 +273,9 @@ def run_identify(
         Lay ``out`` out as a BIDS derivatives dataset (:mod:`eegctl.io.bids_derivatives`): the
         files go to ``out/sub-<label>/[ses-<label>/]eeg/<entities>_desc-<run>_sde.json`` (and
         ``_sde.npz``, ``_report.html``) instead of ``out/<stem>/<run>/``.
+    detail : list of str, optional
+        The channels with a full section in the report, or ``["all"]`` (default: every channel
+        of a report of up to 8, else none; see :func:`eegctl.report.identify.detail_channels`).
 
     Returns
     -------
@@ -295,27 +299,34 @@ def run_identify(
     name = run_folder("identify", result.config, channels=list(result.recording.channels) if channels else None,
                       summary=os.fspath(Path(summary).resolve()) if summary is not None else None)
     kept = arrays if save_arrays or report else None
+    if report and detail is not None:
+        from eegctl.report.identify import detail_channels
+
+        detail_channels(result, detail)  # a wrong name stops here, before anything is written
     if bids_derivatives:
         from eegctl.io.bids_derivatives import derivative_name, write_dataset_description
 
         where = derivative_name(result.input.path, out, name)
         write_dataset_description(out, source, __version__)
         return write_run(where.folder, result, kept, report=report, show_identifiers=show_identifiers,
-                         stem=where.stem)
+                         stem=where.stem, detail=detail)
     folder = output_dir(out, Path(result.input.path).stem, name)
-    return write_run(folder, result, kept, report=report, show_identifiers=show_identifiers)
+    return write_run(folder, result, kept, report=report, show_identifiers=show_identifiers, detail=detail)
 
 
 def write_run(folder: Path, result: R, arrays: dict[str, np.ndarray] | None, *, report: bool,
-              show_identifiers: bool = False, stem: str | None = None) -> RunOutput[R]:
+              show_identifiers: bool = False, stem: str | None = None,
+              detail: Sequence[str] | None = None) -> RunOutput[R]:
     """Save a typed result (``arrays.npz`` first, then ``result.json``) and render its report
     from the objects in memory (nothing is read back). ``stem``: the BIDS derivatives names
-    ``<stem>_sde.json``, ``<stem>_sde.npz`` and ``<stem>_report.html`` instead."""
+    ``<stem>_sde.json``, ``<stem>_sde.npz`` and ``<stem>_report.html`` instead; ``detail`` as
+    :func:`eegctl.report.render.render`."""
     result_path = save(folder, result, arrays, stem=f"{stem}_sde" if stem else None)
     report_path = None
     if report:
         from eegctl.report.render import render
 
         html = folder / (f"{stem}_report.html" if stem else "report.html")
-        report_path = render(result, arrays or {}, html, show_identifiers=show_identifiers, result_path=result_path)
+        report_path = render(result, arrays or {}, html, show_identifiers=show_identifiers, result_path=result_path,
+                             detail=detail)
     return RunOutput(result=result, result_path=result_path, report_path=report_path, out_dir=folder)

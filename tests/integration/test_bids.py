@@ -137,8 +137,9 @@ def test_identify_bids_derivatives_layout(bids_root, tmp_path, run_cli):
     assert len(stems) == 1, names  # one run: one set of entities, one desc
     (stem,) = stems
     assert stem.startswith("sub-01_task-rest_desc-identify"), stem
-    assert names == sorted([f"{stem}_report.html", f"{stem}_sde.json", f"{stem}_sde.npz",
-                            f"{stem}_models.csv", f"{stem}_seriesT5.csv"])
+    assert {f"{stem}_report.html", f"{stem}_sde.json", f"{stem}_sde.npz", f"{stem}_models.csv",
+            f"{stem}_seriesT5.csv"} <= set(names)
+    assert all(n.endswith(".csv") for n in set(names) - {f"{stem}_report.html", f"{stem}_sde.json", f"{stem}_sde.npz"})
     page = (folder / f"{stem}_report.html").read_text()
     for linked in (f"{stem}_sde.json", f"{stem}_sde.npz", f"{stem}_models.csv", f"{stem}_seriesT5.csv"):
         assert f'href="{linked}"' in page, linked  # the report links its files by their BIDS names

@@ -189,7 +189,7 @@ class OscillatorSDE:
         cv = -self.force_coef[..., idx[(0, 1)]] if (0, 1) in idx else zero
         return np.asarray(kx, dtype=float), np.asarray(cv, dtype=float)
 
-    def default_substeps(self, dt: float, max_phase: float = 0.05) -> int:
+    def default_substeps(self, dt: float, max_phase: float = 0.15) -> int:
         """Substeps so that the linear rates turn at most ``max_phase`` rad per substep."""
         kx, cv = self.linear_rates()
         rate = float(np.max(np.sqrt(np.abs(kx)) + np.abs(cv), initial=0.0))
@@ -208,6 +208,7 @@ class OscillatorSDE:
         u: np.ndarray | None = None,
         noise: np.ndarray | None = None,
         bound: float = 1e6,
+        mean_x: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
         """(x, v), each shape (n_steps + 1, n_paths), at step dt.
 
@@ -233,6 +234,9 @@ class OscillatorSDE:
             ``sqrt(dt) * noise[i]``.
         bound : float
             A path leaving ``|x|, |v| <= bound`` (or becoming non-finite) is NaN from then on.
+        mean_x : bool
+            Return as ``x[i + 1]`` the mean of x at the ``substeps`` substep ends of step i
+            (block averaging by the integrator) instead of x at the end of the step.
         """
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
@@ -267,16 +271,19 @@ class OscillatorSDE:
             for i in range(n_steps):
                 dw = self._step_increments(noise[i] * sq, m, h, gen)
                 push = 0.0 if u is None else self.input_gain * u[i]
+                acc = 0.0
                 for j in range(m):
                     xp, vp = _powers(x, top), _powers(v, top)
                     g = np.sqrt(np.maximum(_apply(g_plan, xp, vp), 0.0))
                     v = v + (_apply(f_plan, xp, vp) + push) * h + g * dw[j]
                     x = x + v * h
+                    if mean_x:
+                        acc = acc + x
                 ok = np.isfinite(x) & np.isfinite(v) & (np.abs(x) <= bound) & (np.abs(v) <= bound)
                 alive &= ok
                 x[~ok] = 0.0
                 v[~ok] = 0.0
-                xs[i + 1] = np.where(alive, x, np.nan)
+                xs[i + 1] = np.where(alive, acc / m if mean_x else x, np.nan)
                 vs[i + 1] = np.where(alive, v, np.nan)
                 if not alive.any():
                     break

@@ -1,0 +1,326 @@
+"""Identification of the oscillator model class: a second-order Langevin model of each series.
+
+Model (issue 13, item 5): ``dx = v dt, dv = F(x, v) dt + G(x, v) dW``, F a polynomial in
+``(x, v)`` up to cubic, G^2 a low-order polynomial in x. Only x is observed; v is a coordinate
+of the embedding (it is the derivative of the observed, normalized x), not a physiological
+quantity.
+
+Estimator, in three steps:
+
+1. **Selection** (:func:`eegctl.identify.oscillator_aux.select_terms`): the finite-difference
+   acceleration is regressed on the 10 cubic monomials of (x, v) by cross-validated Lasso on
+   contiguous folds, small terms are dropped with the 1-D class's relative threshold.
+2. **Auxiliary fit**: least squares of the finite-difference acceleration on the kept terms,
+   and of the scaled squared residual on G^2's basis (Lehle & Peinke 2018). At finite dt this
+   is biased (for a harmonic oscillator sampled every dt the centred second difference sees
+   ``2 (1 - cos w dt) / dt^2`` instead of ``w^2``: 10 % low at ``w dt = 1.1``, the 4.4 Hz
+   rhythm at 25 Hz) and block averaging biases it further.
+3. **Indirect inference** (Gourieroux, Monfort & Renault 1993; Smith 1993): the model's
+   coefficients are moved until the *same* auxiliary fit on the model's own simulated paths,
+   sampled exactly as the data were (every dt, or as means of ``block_size`` fine samples),
+   returns the data's auxiliary coefficients. Quasi-Newton (Broyden) steps from the auxiliary
+   estimate, common random numbers across iterations. This is consistent at finite dt for any
+   member of the class, whatever the finite-difference bias, as long as the auxiliary map is
+   invertible (it is for ``w dt < pi``; near Nyquist the auxiliary statistics flatten and the
+   correction becomes noisy, see the README's limits).
+
+All series of one call are simulated in one vectorized run (one model per path).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from eegctl.errors import EegctlError, InputError
+from eegctl.seeds import spawn
+from eegctl.simulate.oscillator import OscillatorSDE, monomials_2d
+
+from .km_data import validate_series
+from .oscillator_aux import aux_statistics, design, reconstruct, select_terms
+
+__all__ = [
+    "DIFF2_TERMS",
+    "OscillatorIdentification",
+    "fit_oscillators",
+    "simulate_observed",
+]
+
+MIN_MEAN_POINTS = 8
+"""Fewest substeps over which a simulated block mean is taken (see :func:`simulate_observed`)."""
+
+SIM_LENGTH = 256
+"""Samples per simulated path of the binding function."""
+
+DIFF2_TERMS: tuple[tuple[int, int], ...] = ((0, 0), (1, 0), (2, 0))
+"""G^2's basis: 1, x, x^2 (low order, in the observed coordinate only)."""
+
+
+@dataclass(frozen=True, eq=False)
+class OscillatorIdentification:
+    """One series' identified oscillator.
+
+    Attributes
+    ----------
+    model : OscillatorSDE
+        The corrected model (indirect inference), coefficients of all candidate terms (0 where
+        not selected).
+    naive : OscillatorSDE
+        The auxiliary finite-difference least-squares fit on the same terms (biased; kept for
+        comparison).
+    dt : float
+        Sampling interval, s.
+    block_size : int
+        Fine samples averaged per observed sample.
+    selected : ndarray of bool, shape (n_force,)
+        Force terms kept by the Lasso step.
+    lasso_alpha : float
+        Penalty chosen by cross-validation.
+    iterations : int
+        Indirect-inference iterations run.
+    converged : bool
+        Whether the simulated auxiliary statistics matched the data's within ``tol``.
+    mismatch : float
+        Final relative mismatch of the auxiliary statistics.
+    n_samples : int
+    """
+
+    model: OscillatorSDE
+    naive: OscillatorSDE
+    dt: float
+    block_size: int
+    selected: np.ndarray
+    lasso_alpha: float
+    iterations: int
+    converged: bool
+    mismatch: float
+    n_samples: int
+
+    def equations(self) -> tuple[str, str]:
+        """``F(x, v) = ...`` and ``G^2(x, v) = ...`` of the corrected model."""
+        return self.model.equations()
+
+
+def simulate_observed(
+    model: OscillatorSDE,
+    x0: np.ndarray | float,
+    v0: np.ndarray | float,
+    n: int,
+    dt: float,
+    rng: int | np.random.Generator | None,
+    *,
+    block_size: int = 1,
+    n_paths: int = 1,
+    noise: np.ndarray | None = None,
+    min_points: int = MIN_MEAN_POINTS,
+) -> np.ndarray:
+    """Paths of the observed x, shape (n_paths, n), sampled as data are: every ``dt``
+    (``block_size = 1``) or as block means (``block_size > 1``).
+
+    The model is integrated with its stable substeps (:meth:`OscillatorSDE.default_substeps`).
+    A block mean is the mean of x at the substep ends inside each ``dt``, with at least
+    ``min(block_size, min_points)`` substeps: the exact mean of ``block_size`` equally spaced
+    samples when the substeps are ``block_size``; with fewer, a Riemann mean of the smooth
+    (once-integrated) x, whose second-difference variance differs from the 16-sample mean's by
+    well under 1 % at 8 points. ``noise`` (shape (n, n_paths)) fixes the draws per ``dt``.
+    """
+    b = int(block_size)
+    m = model.default_substeps(dt)
+    if b > 1:
+        m = max(m, min(b, int(min_points)))
+    xs, _ = model.simulate(x0, v0, n, dt, rng, n_paths=n_paths, substeps=m, noise=noise, mean_x=b > 1)
+    return xs[1:].T.copy()
+
+
+@dataclass
+class _Problem:
+    """Working state of one series during the indirect inference."""
+
+    x: np.ndarray
+    keep: np.ndarray
+    alpha: float
+    target: np.ndarray  # packed auxiliary statistics of the data
+    scale: np.ndarray  # per packed component, for the mismatch
+    theta: np.ndarray
+    h_inv: np.ndarray
+    starts: tuple[np.ndarray, np.ndarray]
+    best: tuple[float, np.ndarray] | None = None
+    prev: tuple[np.ndarray, np.ndarray] | None = None
+    iterations: int = 0
+    done: bool = False
+
+
+def fit_oscillators(
+    series: Mapping[str, np.ndarray],
+    dt: float,
+    *,
+    block_size: int = 1,
+    random_state=None,
+    degree: int = 3,
+    threshold: float = 0.1,
+    cv: int = 5,
+    n_alphas: int = 100,
+    sim_factor: float = 2.0,
+    max_sim: int = 20000,
+    iterations: int = 12,
+    tol: float = 0.01,
+) -> dict[str, OscillatorIdentification | EegctlError]:
+    """Fit the oscillator class to every series (all sampled every ``dt`` s).
+
+    Parameters
+    ----------
+    series : mapping name -> array of shape (n_samples,)
+    dt : float
+        Sampling interval, s.
+    block_size : int
+        Fine samples averaged per observed sample (the downsampling factor).
+    random_state : int, Generator, None or mapping name -> seed
+        Seeds the simulations of the indirect inference (one stream per series).
+    degree : int
+        Highest total degree of F's monomials (3: the 10 cubic terms).
+    threshold, cv, n_alphas
+        Term selection as for the 1-D class (relative threshold, folds, alpha grid length).
+    sim_factor, max_sim : float, int
+        The binding function is computed on ``min(sim_factor * n, max_sim)`` simulated samples
+        per series, as paths of :data:`SIM_LENGTH` samples started at data states spread over
+        the window (short paths vectorize well; the states come from the attractor).
+    iterations, tol
+        Indirect-inference budget and tolerance (relative mismatch of the auxiliary fit).
+
+    Returns
+    -------
+    dict name -> OscillatorIdentification, or the EegctlError that made the series unusable.
+    """
+    candidates = monomials_2d(degree)
+    names = list(series)
+    if isinstance(random_state, Mapping):
+        gens = [np.random.default_rng(random_state[n]) for n in names]
+    else:
+        gens = spawn(random_state, len(names))
+    out: dict[str, OscillatorIdentification | EegctlError] = {}
+    valid: dict[str, np.ndarray] = {}
+    for name in names:
+        try:
+            x, _ = validate_series(series[name], dt)
+            if np.ptp(x) == 0:
+                raise InputError("the series is flat (max = min): nothing to model.")
+            valid[name] = x
+        except EegctlError as exc:
+            out[name] = exc
+    picks = select_terms(list(valid.values()), dt, candidates, threshold=threshold, cv=cv,
+                         n_alphas=n_alphas) if valid else []
+    problems = {
+        name: _start(x, dt, candidates, keep, alpha, _n_paths(x.size, sim_factor, max_sim))
+        for (name, x), (keep, alpha) in zip(valid.items(), picks, strict=True)
+    }
+    seeds = {n: int(g.integers(2**63)) for n, g in zip(names, gens, strict=True)}
+    by_paths: dict[int, list[str]] = {}
+    for name, p in problems.items():
+        by_paths.setdefault(p.starts[0].size, []).append(name)
+    for n_paths, group in by_paths.items():
+        _iterate([problems[n] for n in group], [seeds[n] for n in group], SIM_LENGTH, dt, int(block_size),
+                 candidates, n_paths, iterations, tol)
+    for name in names:
+        if name in problems:
+            out[name] = _finish(problems[name], candidates, dt, int(block_size), tol)
+    return {n: out[n] for n in names}
+
+
+def _pack(p_keep: np.ndarray, coef_f: np.ndarray, coef_g: np.ndarray) -> np.ndarray:
+    return np.concatenate([coef_f[p_keep] if coef_f.size == p_keep.size else coef_f, coef_g])
+
+
+def _n_paths(n: int, sim_factor: float, max_sim: int) -> int:
+    return max(2, math.ceil(min(sim_factor * n, max_sim) / SIM_LENGTH))
+
+
+def _start(x, dt, candidates, keep, alpha, sim_paths) -> _Problem:
+    kept = tuple(t for t, k in zip(candidates, keep, strict=True) if k)
+    cf, cg = aux_statistics(x, dt, kept, DIFF2_TERMS)
+    target = np.concatenate([cf, cg])
+    xi, vi, _ = reconstruct(x, dt)
+    rms_f = np.sqrt(np.mean(design(kept, xi, vi) ** 2, axis=0))
+    rms_g = np.sqrt(np.mean(design(DIFF2_TERMS, xi, vi) ** 2, axis=0))
+    sf = np.full(cf.size, max(float(np.max(np.abs(cf) * rms_f)), 1e-300)) / np.maximum(rms_f, 1e-300)
+    sg = np.full(cg.size, max(float(np.max(np.abs(cg) * rms_g)), 1e-300)) / np.maximum(rms_g, 1e-300)
+    idx = np.linspace(0, xi.size - 1, sim_paths).astype(int)
+    return _Problem(
+        x=x, keep=keep, alpha=alpha, target=target, scale=np.concatenate([sf, sg]),
+        theta=target.copy(), h_inv=np.eye(target.size), starts=(xi[idx], vi[idx]),
+    )
+
+
+def _unpack(p: _Problem, theta: np.ndarray, n_cand: int) -> tuple[np.ndarray, np.ndarray]:
+    nk = int(p.keep.sum())
+    coef_f = np.zeros(n_cand)
+    coef_f[p.keep] = theta[:nk]
+    return coef_f, theta[nk:]
+
+
+def _iterate(problems, seeds, n_sim, dt, block, candidates, sim_paths, iterations, tol) -> None:
+    n_cand = len(candidates)
+    for it in range(iterations):
+        if all(p.done for p in problems):
+            return
+        live = problems  # every series stays in the run: the same random numbers each time
+        rows = [_unpack(p, p.theta, n_cand) for p in live]
+        force = np.repeat(np.stack([r[0] for r in rows]), sim_paths, axis=0)
+        diff2 = np.repeat(np.stack([r[1] for r in rows]), sim_paths, axis=0)
+        model = OscillatorSDE(force, candidates, diff2, DIFF2_TERMS)
+        x0 = np.concatenate([p.starts[0] for p in live])
+        v0 = np.concatenate([p.starts[1] for p in live])
+        # common random numbers: the same draws for every iteration of a series
+        noise = np.concatenate(
+            [np.random.default_rng(s).standard_normal((n_sim, sim_paths)) for s in seeds], axis=1
+        )
+        sims = simulate_observed(model, x0, v0, n_sim, dt, np.random.default_rng(seeds[0]),
+                                 block_size=block, n_paths=force.shape[0], noise=noise)
+        for j, p in enumerate(live):
+            if p.done:
+                continue
+            _update(p, sims[j * sim_paths : (j + 1) * sim_paths], dt, candidates, tol, it)
+
+
+def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it: int) -> None:
+    p.iterations = it + 1
+    ok = np.all(np.isfinite(sim), axis=1)
+    if ok.sum() < max(1, sim.shape[0] // 2):  # the step made the model blow up: halve it
+        if p.prev is None:
+            p.done = True
+            return
+        p.theta = p.prev[0] + 0.5 * (p.theta - p.prev[0])
+        return
+    kept = tuple(t for t, k in zip(candidates, p.keep, strict=True) if k)
+    cf, cg = aux_statistics(sim[ok], dt, kept, DIFF2_TERMS)
+    g = np.concatenate([cf, cg]) - p.target
+    mismatch = float(np.max(np.abs(g) / p.scale))
+    if p.best is None or mismatch < p.best[0]:
+        p.best = (mismatch, p.theta.copy())
+    if mismatch < tol:
+        p.done = True
+        return
+    if p.prev is not None:  # Broyden's ("good") update of the inverse Jacobian
+        s, y = p.theta - p.prev[0], g - p.prev[1]
+        hy = p.h_inv @ y
+        den = float(s @ hy)
+        if abs(den) > 1e-12 * float(np.linalg.norm(s) * np.linalg.norm(hy) + 1e-300):
+            p.h_inv = p.h_inv + np.outer(s - hy, s @ p.h_inv) / den
+    p.prev = (p.theta.copy(), g)
+    p.theta = p.theta - p.h_inv @ g
+
+
+def _finish(p: _Problem, candidates, dt: float, block: int, tol: float) -> OscillatorIdentification:
+    n_cand = len(candidates)
+    mismatch, theta = p.best if p.best is not None else (float("inf"), p.theta)
+    cf, cg = _unpack(p, theta, n_cand)
+    nf, ng = _unpack(p, p.target, n_cand)
+    return OscillatorIdentification(
+        model=OscillatorSDE(cf, candidates, cg, DIFF2_TERMS),
+        naive=OscillatorSDE(nf, candidates, ng, DIFF2_TERMS),
+        dt=float(dt), block_size=block, selected=p.keep.copy(), lasso_alpha=float(p.alpha),
+        iterations=p.iterations, converged=bool(mismatch < tol),
+        mismatch=float(mismatch), n_samples=int(p.x.size),
+    )

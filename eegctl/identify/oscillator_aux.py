@@ -1,0 +1,119 @@
+"""The auxiliary (finite-difference) regression of the oscillator class, and its term selection.
+
+From the observed ``x`` at step ``dt`` the velocity and acceleration are reconstructed by
+centred differences, ``v_i = (x_{i+1} - x_{i-1}) / (2 dt)``, ``a_i = (x_{i+1} - 2 x_i +
+x_{i-1}) / dt^2``, and ``a`` is regressed on monomials of ``(x_i, v_i)``: the second-order
+Kramers-Moyal estimate of Lehle & Peinke (2018, Phys. Rev. E 97:012113) and Gottschall et
+al. (2008). The squared residual gives ``G^2`` with the Brownian-limit factor ``3/2 dt``
+(the second difference of a once-integrated white noise has variance ``2/3 G^2 / dt``).
+
+These estimates are biased at finite ``dt`` (centred differences see ``2 (1 - cos w dt) /
+dt^2`` instead of ``w^2``; the noise in ``a_i`` is correlated with ``v_i``; block averaging
+smooths both). They are not the model: they are the auxiliary statistics that
+:mod:`eegctl.identify.oscillator` matches by indirect inference. The selection of F's terms
+is the 1-D class's sparse regression (cross-validated Lasso on RMS-scaled columns, relative
+threshold, refit of the kept terms).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eegctl.simulate.oscillator import eval_monomials
+
+from .basis import threshold_terms
+from .lasso_cv import LassoRequest, fold_stats, lasso_cv_batch, solve_lstsq
+
+__all__ = ["reconstruct", "design", "aux_statistics", "select_terms", "G2_FACTOR"]
+
+G2_FACTOR = 1.5
+"""``G^2 ~ G2_FACTOR * dt * E[residual^2]`` for a once-integrated white noise (Brownian limit)."""
+
+
+def reconstruct(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(x_i, v_i, a_i)`` at the interior samples, by centred differences; the last axis is
+    time (paths, if any, first)."""
+    x = np.asarray(x, dtype=float)
+    xm, x0, xp = x[..., :-2], x[..., 1:-1], x[..., 2:]
+    return x0, (xp - xm) / (2.0 * dt), (xp - 2.0 * x0 + xm) / (dt * dt)
+
+
+def design(terms: tuple[tuple[int, int], ...], x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Monomial design matrix, shape (x.size, len(terms)), of flattened ``x`` and ``v``."""
+    x, v = np.ravel(x), np.ravel(v)
+    eye = np.eye(len(terms))
+    return np.stack([eval_monomials(eye[k], terms, x, v) for k in range(len(terms))], axis=1)
+
+
+def _ols(a: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    coef = solve_lstsq(a.T @ a, a.T @ y) if a.shape[1] else np.zeros(0)
+    return coef, y - a @ coef
+
+
+def aux_statistics(
+    x: np.ndarray,
+    dt: float,
+    force_terms: tuple[tuple[int, int], ...],
+    diff2_terms: tuple[tuple[int, int], ...],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-difference least-squares estimates ``(force coef, diff2 coef)``.
+
+    ``x`` of shape (n,) or (n_paths, n): the rows of all paths are pooled (non-finite rows,
+    e.g. after a simulated path diverged, are dropped).
+    """
+    xi, vi, ai = (np.ravel(r) for r in reconstruct(np.atleast_2d(x), dt))
+    ok = np.isfinite(xi) & np.isfinite(vi) & np.isfinite(ai)
+    xi, vi, ai = xi[ok], vi[ok], ai[ok]
+    coef_f, resid = _ols(design(force_terms, xi, vi), ai)
+    coef_g, _ = _ols(design(diff2_terms, xi, vi), G2_FACTOR * dt * resid**2)
+    return coef_f, coef_g
+
+
+def select_terms(
+    xs: list[np.ndarray],
+    dt: float,
+    candidates: tuple[tuple[int, int], ...],
+    *,
+    threshold: float,
+    cv: int,
+    n_alphas: int,
+) -> list[tuple[np.ndarray, float]]:
+    """Which candidate force terms to keep, for each series of ``xs``: boolean mask
+    (n_candidates,) and the Lasso penalty chosen by contiguous-fold cross-validation.
+
+    The exact Lasso of the 1-D class (:func:`eegctl.identify.lasso_cv.lasso_cv_batch`, all
+    series in one batch) handles at most 6 features, so the cubic library is split by parity:
+    the odd monomials (x, v, x^3, x^2 v, x v^2, v^3: the restoring and damping forces of a
+    symmetric oscillator) are selected first, the even ones (1, x^2, x v, v^2: asymmetry) on
+    the residual. For a near-symmetric distribution of (x, v) the two groups are nearly
+    orthogonal. Columns are scaled by their RMS; terms whose RMS contribution is below
+    ``threshold`` times the largest are dropped. ``x`` and ``v`` are always kept: without them
+    the model has no rhythm to correct.
+    """
+    groups = [[k for k, t in enumerate(candidates) if sum(t) % 2 == r] for r in (1, 0)]
+    groups = [g for g in groups if g]
+    rows = [reconstruct(x, dt) for x in xs]
+    designs = [design(candidates, xi, vi) for xi, vi, _ in rows]
+    rms = [np.sqrt(np.mean(a * a, axis=0)) for a in designs]
+    resid = [r[2].copy() for r in rows]
+    coefs = [np.zeros(len(candidates)) for _ in xs]
+    alphas = [0.0 for _ in xs]
+    for gi, g in enumerate(groups):
+        reqs: list[LassoRequest] = []
+        for a, r, y in zip(designs, rms, resid, strict=True):
+            sc = np.where(r[g] > 0, r[g], 1.0)
+            reqs.append((fold_stats(a[:, g] / sc, y, cv), n_alphas, 1e-3, None))
+        for i, (res, _) in enumerate(lasso_cv_batch(reqs)):
+            sc = np.where(rms[i][g] > 0, rms[i][g], 1.0)
+            coefs[i][g] = res.coef / sc
+            resid[i] = resid[i] - designs[i][:, g] @ coefs[i][g]
+            if gi == 0:
+                alphas[i] = float(res.alpha)
+    out: list[tuple[np.ndarray, float]] = []
+    for c, r in zip(coefs, rms, strict=True):
+        keep = threshold_terms(c, r, threshold) != 0.0
+        for t in ((1, 0), (0, 1)):
+            if t in candidates:
+                keep[candidates.index(t)] = True
+        out.append((keep, alphas[len(out)]))
+    return out

@@ -53,7 +53,11 @@ MIN_MEAN_POINTS = 8
 """Fewest substeps over which a simulated block mean is taken (see :func:`simulate_observed`)."""
 
 SIM_LENGTH = 256
-"""Samples per simulated path of the binding function."""
+"""Samples per simulated path of the binding function (after :data:`SIM_BURN_IN`)."""
+
+SIM_BURN_IN = 64
+"""Samples dropped at the start of each simulated path: it starts from a data state whose
+velocity is a finite difference, and relaxes to the model's own law first."""
 
 DIFF2_TERMS: tuple[tuple[int, int], ...] = ((0, 0), (1, 0), (2, 0))
 """G^2's basis: 1, x, x^2 (low order, in the observed coordinate only)."""
@@ -274,10 +278,10 @@ def _iterate(problems, seeds, n_sim, dt, block, candidates, sim_paths, iteration
         v0 = np.concatenate([p.starts[1] for p in live])
         # common random numbers: the same draws for every iteration of a series
         noise = np.concatenate(
-            [np.random.default_rng(s).standard_normal((n_sim, sim_paths)) for s in seeds], axis=1
+            [np.random.default_rng(s).standard_normal((n_sim + SIM_BURN_IN, sim_paths)) for s in seeds], axis=1
         )
-        sims = simulate_observed(model, x0, v0, n_sim, dt, np.random.default_rng(seeds[0]),
-                                 block_size=block, n_paths=force.shape[0], noise=noise)
+        sims = simulate_observed(model, x0, v0, n_sim + SIM_BURN_IN, dt, np.random.default_rng(seeds[0]),
+                                 block_size=block, n_paths=force.shape[0], noise=noise)[:, SIM_BURN_IN:]
         for j, p in enumerate(live):
             if p.done:
                 continue

@@ -35,7 +35,7 @@ def reconstruct(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.nd
     time (paths, if any, first)."""
     x = np.asarray(x, dtype=float)
     xm, x0, xp = x[..., :-2], x[..., 1:-1], x[..., 2:]
-    return x0, (xp - xm) / (2.0 * dt), (xp - 2.0 * x0 + xm) / (dt * dt)
+    return x0, (x0 - xm) / dt, (xp - 2.0 * x0 + xm) / (dt * dt)
 
 
 def design(terms: tuple[tuple[int, int], ...], x: np.ndarray, v: np.ndarray) -> np.ndarray:

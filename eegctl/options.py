@@ -7,7 +7,7 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "MODEL_CLASSES", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
            "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
@@ -17,6 +17,11 @@ ESTIMATORS = ("corrected", "paper")
 ESTIMATOR_LABELS = {"corrected": "corrected estimator", "paper": "naive estimator (the paper's method)"}
 """How reports and the CLI name each estimator: ``paper`` is the paper's *method* run by eegctl,
 not the paper's published coefficients (those are labelled "paper, reported")."""
+
+MODEL_CLASSES = ("1d", "oscillator", "auto")
+"""Model classes per channel: ``1d`` (the paper's dX = f dt + g dW, the default), ``oscillator``
+(dx = v dt, dv = F(x, v) dt + G dW: can carry a rhythm) and ``auto`` (both; keep the one with
+the better held-out one-step prediction)."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

@@ -59,6 +59,21 @@ SIM_BURN_IN = 64
 """Samples dropped at the start of each simulated path: it starts from a data state whose
 velocity is a finite difference, and relaxes to the model's own law first."""
 
+MAX_STEP = 0.5
+"""Largest quasi-Newton step, per coefficient, in units of its scale (the largest term's
+RMS contribution over the coefficient's own RMS)."""
+
+STALL, MAX_STALLS = 0.05, 3
+"""A series stops after ``MAX_STALLS`` accepted steps that each improved the mismatch by less
+than ``STALL`` (relative): the class cannot reach the data's auxiliary statistics."""
+
+MAX_BACKTRACKS = 4
+"""Consecutive rejected steps after which a series stops at its best point."""
+
+MAX_SUBSTEPS = 64
+"""Most integrator substeps per sample: a model stiffer than that at the sampling step is
+outside what the samples resolve (its paths are then rejected as blown up)."""
+
 DIFF2_TERMS: tuple[tuple[int, int], ...] = ((0, 0), (1, 0), (2, 0))
 """G^2's basis: 1, x, x^2 (low order, in the observed coordinate only)."""
 
@@ -132,7 +147,7 @@ def simulate_observed(
     well under 1 % at 8 points. ``noise`` (shape (n, n_paths)) fixes the draws per ``dt``.
     """
     b = int(block_size)
-    m = model.default_substeps(dt)
+    m = min(model.default_substeps(dt), MAX_SUBSTEPS)
     if b > 1:
         m = max(m, min(b, int(min_points)))
     xs, _ = model.simulate(x0, v0, n, dt, rng, n_paths=n_paths, substeps=m, noise=noise, mean_x=b > 1)
@@ -152,6 +167,8 @@ class _Problem:
     h_inv: np.ndarray
     starts: tuple[np.ndarray, np.ndarray]
     best: tuple[float, np.ndarray] | None = None
+    backtracks: int = 0
+    stalls: int = 0
     prev: tuple[np.ndarray, np.ndarray] | None = None
     iterations: int = 0
     done: bool = False
@@ -169,7 +186,7 @@ def fit_oscillators(
     n_alphas: int = 100,
     sim_factor: float = 2.0,
     max_sim: int = 20000,
-    iterations: int = 12,
+    iterations: int = 10,
     tol: float = 0.01,
 ) -> dict[str, OscillatorIdentification | EegctlError]:
     """Fit the oscillator class to every series (all sampled every ``dt`` s).
@@ -289,20 +306,33 @@ def _iterate(problems, seeds, n_sim, dt, block, candidates, sim_paths, iteration
 
 
 def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it: int) -> None:
+    """One safeguarded quasi-Newton step: a step that blows the model up or worsens the
+    mismatch is halved back towards the best point so far (no Jacobian update); an accepted
+    one updates the inverse Jacobian (Broyden) and the next step is clipped to
+    :data:`MAX_STEP` times each coefficient's scale."""
     p.iterations = it + 1
     ok = np.all(np.isfinite(sim), axis=1)
-    if ok.sum() < max(1, sim.shape[0] // 2):  # the step made the model blow up: halve it
-        if p.prev is None:
+    mismatch, g = float("inf"), None
+    if ok.sum() >= max(1, sim.shape[0] // 2):
+        kept = tuple(t for t, k in zip(candidates, p.keep, strict=True) if k)
+        cf, cg = aux_statistics(sim[ok], dt, kept, DIFF2_TERMS)
+        g = np.concatenate([cf, cg]) - p.target
+        mismatch = float(np.max(np.abs(g) / p.scale))
+    if g is None or (p.best is not None and mismatch >= p.best[0]):
+        if p.best is None:  # the auxiliary fit itself blows up: nothing to correct from
             p.done = True
             return
-        p.theta = p.prev[0] + 0.5 * (p.theta - p.prev[0])
+        p.theta = p.best[1] + 0.5 * (p.theta - p.best[1])
+        p.backtracks += 1
+        p.done = p.backtracks > MAX_BACKTRACKS
         return
-    kept = tuple(t for t, k in zip(candidates, p.keep, strict=True) if k)
-    cf, cg = aux_statistics(sim[ok], dt, kept, DIFF2_TERMS)
-    g = np.concatenate([cf, cg]) - p.target
-    mismatch = float(np.max(np.abs(g) / p.scale))
-    if p.best is None or mismatch < p.best[0]:
-        p.best = (mismatch, p.theta.copy())
+    if p.best is not None and mismatch > (1 - STALL) * p.best[0]:
+        p.stalls += 1
+    p.best = (mismatch, p.theta.copy())
+    p.backtracks = 0
+    if p.stalls >= MAX_STALLS:  # the class cannot match these statistics: keep the best
+        p.done = True
+        return
     if mismatch < tol:
         p.done = True
         return
@@ -313,7 +343,11 @@ def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it:
         if abs(den) > 1e-12 * float(np.linalg.norm(s) * np.linalg.norm(hy) + 1e-300):
             p.h_inv = p.h_inv + np.outer(s - hy, s @ p.h_inv) / den
     p.prev = (p.theta.copy(), g)
-    p.theta = p.theta - p.h_inv @ g
+    step = -(p.h_inv @ g)
+    big = float(np.max(np.abs(step) / p.scale))
+    if big > MAX_STEP:
+        step *= MAX_STEP / big
+    p.theta = p.theta + step
 
 
 def _finish(p: _Problem, candidates, dt: float, block: int, tol: float) -> OscillatorIdentification:

@@ -38,6 +38,7 @@ from eegctl.seeds import CHANNEL_SEED_SCHEME, channel_seed
 from .config import config_to_dict, load_config
 from .eeg_config import EEGConfig
 from .files import pipeline_path
+from .identify_classes import class_fields
 from .provenance import file_sha256, provenance
 
 __all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_recording", "identify_channel", "channel_seed"]
@@ -200,6 +201,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
     ) if todo else {}
+    fine = [n for n in todo if not isinstance(found.get(n), EegctlError)]
+    classes = class_fields({n: todo[n] for n in fine}, prep.dt, prep.downsample, cfg)
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):
         fit = found.get(name)
@@ -211,7 +214,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
             continue
         regimes = (_regimes(prep.data[:, i], prep, cfg, np.random.default_rng(channel_seed(cfg.seed, name)))
                    if ic.regimes else None)
-        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes)
+        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes,
+                                   **classes.get(name, {}))
         arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
     if progress:
         progress(len(prep.ch_names), len(prep.ch_names))

@@ -21,6 +21,7 @@ from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
 
 from .base import SCHEMA_VERSION, Result, from_json, register, to_json
+from .oscillator import Alternative, ClassSelection, OscillatorFit
 
 __all__ = [
     "IdentifyResult",
@@ -228,17 +229,31 @@ class ChannelFit(SeriesFit):
         The analysis window the channel was fitted on.
     regimes : RegimeFits or None
         With ``--regimes``: the pre-ictal and ictal parts fitted separately.
+    model_class : str
+        The channel's model: ``"1d"`` (the fields above; always computed) or ``"oscillator"``.
+    oscillator : OscillatorFit or None
+        The oscillator class's fit (``--model-class oscillator`` or ``auto``).
+    selection : ClassSelection or None
+        Under ``auto``: which class was kept and why.
+    alternatives : dict of str to Alternative
+        Under ``auto``: the class not kept.
     """
 
     index: int
     window: Window
     regimes: RegimeFits | None = None
+    model_class: str = "1d"
+    oscillator: OscillatorFit | None = None
+    selection: ClassSelection | None = None
+    alternatives: dict[str, Alternative] = field(default_factory=dict)
 
     @classmethod
-    def of(cls, fit: SeriesFit, *, index: int, window: Window, regimes: RegimeFits | None = None) -> ChannelFit:
-        """A :class:`SeriesFit` placed in a run."""
+    def of(cls, fit: SeriesFit, *, index: int, window: Window, regimes: RegimeFits | None = None,
+           **oscillator_fields: Any) -> ChannelFit:
+        """A :class:`SeriesFit` placed in a run (``oscillator_fields``: ``model_class``,
+        ``oscillator``, ``selection``, ``alternatives``)."""
         parts = {name: getattr(fit, name) for name in SeriesFit.__dataclass_fields__}
-        return cls(**parts, index=index, window=window, regimes=regimes)
+        return cls(**parts, index=index, window=window, regimes=regimes, **oscillator_fields)
 
 
 @dataclass(frozen=True)

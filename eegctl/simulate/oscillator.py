@@ -189,10 +189,11 @@ class OscillatorSDE:
         cv = -self.force_coef[..., idx[(0, 1)]] if (0, 1) in idx else zero
         return np.asarray(kx, dtype=float), np.asarray(cv, dtype=float)
 
-    def default_substeps(self, dt: float, max_phase: float = 0.15) -> int:
-        """Substeps so that the linear rates turn at most ``max_phase`` rad per substep."""
+    def default_substeps(self, dt: float, max_phase: float = 0.2) -> int:
+        """Substeps so that the linear rates (``sqrt|k| + |c|/2``: rotation and decay) move at
+        most ``max_phase`` rad per substep (at least 4, at most 512)."""
         kx, cv = self.linear_rates()
-        rate = float(np.max(np.sqrt(np.abs(kx)) + np.abs(cv), initial=0.0))
+        rate = float(np.max(np.sqrt(np.abs(kx)) + np.abs(cv) / 2, initial=0.0))
         return int(min(max(4, math.ceil(dt * rate / max_phase)), 512))
 
     def simulate(

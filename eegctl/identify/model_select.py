@@ -1,0 +1,86 @@
+"""``--model-class auto``: keep, per series, the class with the better held-out prediction.
+
+Interim rule until the model checks' ``predictive`` check (issue 13, item 1) is wired in:
+two blocked folds (the first and second half of the window). Each class is fitted on one
+half and scored on the other by its mean one-step Gaussian log-likelihood per sample; the
+score is the mean over the two directions. Both classes use the same predictive form: the
+model's one-step mean and the residual variance of that mean on the training half. With the
+paper's layout the second half holds most of the seizure, so each direction scores a model
+on a regime it was not fitted on; both classes face the same split.
+
+:func:`choose_class` takes the scores and returns the winner; swapping in another score (the
+checks' ``predictive``) needs only other scores.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from eegctl.errors import EegctlError
+
+from .kramers_moyal import KramersMoyal
+from .oscillator import OscillatorIdentification, fit_oscillators
+from .oscillator_model import _lag_design, gaussian_loglik, loglik_1d, one_step_gaussians
+
+__all__ = ["ClassScores", "choose_class", "heldout_scores"]
+
+
+@dataclass(frozen=True)
+class ClassScores:
+    """Mean held-out one-step log-likelihood per sample of each class (None: not fitted)."""
+
+    oscillator: float | None
+    one_d: float | None
+    method: str = "2 blocked folds (window halves), one-step Gaussian log-likelihood per sample"
+
+
+def choose_class(scores: ClassScores) -> tuple[str, str]:
+    """``("1d" | "oscillator", why)`` from the held-out scores (ties keep 1d, the paper's class)."""
+    o, d = scores.oscillator, scores.one_d
+    if o is None or not np.isfinite(o):
+        return "1d", "the oscillator could not be scored on held-out data"
+    if d is None or not np.isfinite(d) or o > d:
+        return "oscillator", f"better held-out one-step log-likelihood ({o:.3f} vs {d if d is not None else float('nan'):.3f} per sample)"
+    return "1d", f"better or equal held-out one-step log-likelihood ({d:.3f} vs {o:.3f} per sample)"
+
+
+def _osc_score(coef: np.ndarray, train: np.ndarray, test: np.ndarray, dt: float) -> float:
+    a_tr, y_tr = _lag_design(train, dt)
+    var = float(np.mean((y_tr - a_tr @ coef) ** 2))
+    a_te, y_te = _lag_design(test, dt)
+    return float(np.mean(gaussian_loglik(y_te - a_te @ coef, var)))
+
+
+def heldout_scores(series: Mapping[str, np.ndarray], dt: float, *, block_size: int, seed: int,
+                   estimator: str = "corrected", degree: int = 3,
+                   osc_kwargs: Mapping | None = None) -> dict[str, ClassScores]:
+    """Held-out scores of both classes for every series (oscillator fits of all halves in one
+    vectorized call)."""
+    halves: dict[str, np.ndarray] = {}
+    for name, x in series.items():
+        x = np.asarray(x, dtype=float)
+        m = x.size // 2
+        halves[f"{name}\0a"], halves[f"{name}\0b"] = x[:m], x[m:]
+    fits = fit_oscillators(halves, dt, block_size=block_size, random_state=seed, **dict(osc_kwargs or {}))
+    ok = {k: f for k, f in fits.items() if isinstance(f, OscillatorIdentification)}
+    preds = dict(zip(ok, one_step_gaussians([f.model for f in ok.values()], dt, block_size,
+                                            np.random.default_rng(seed),
+                                            x0=np.array([halves[k][0] for k in ok])), strict=True)) if ok else {}
+    out: dict[str, ClassScores] = {}
+    for name in series:
+        a, b = halves[f"{name}\0a"], halves[f"{name}\0b"]
+        osc, one = [], []
+        for tr, te, key in ((a, b, "a"), (b, a, "b")):
+            if f"{name}\0{key}" in preds:
+                osc.append(_osc_score(preds[f"{name}\0{key}"][0], tr, te, dt))
+            try:
+                km = KramersMoyal(estimator=estimator, degree=degree, block_size=block_size).fit(tr, dt)
+                one.append(loglik_1d(km.drift_map_coef_, km.diffusion_coef_, tr, te, dt))
+            except EegctlError:
+                pass
+        out[name] = ClassScores(oscillator=float(np.mean(osc)) if len(osc) == 2 else None,
+                                one_d=float(np.mean(one)) if len(one) == 2 else None)
+    return out

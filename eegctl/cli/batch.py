@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from eegctl.cli.app import console, err_console, warn
-from eegctl.cli.common import Estimator, command_line, drop_none, naming_flags
+from eegctl.cli.common import Estimator, ModelClassOption, command_line, drop_none, naming_flags
 from eegctl.io.paths import check_out_folder
 
 if TYPE_CHECKING:
@@ -29,6 +29,7 @@ def batch(
     scheduler: str | None = typer.Option(None, "--scheduler", help="Running Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)."),
     workers: int | None = typer.Option(None, "--workers", min=1, help="Local cluster worker processes [default: one per core]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [default: corrected, from the pipeline file]."),
+    model_class: ModelClassOption = None,
     config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
     force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),
@@ -53,7 +54,8 @@ def batch(
     from eegctl.pipeline.batch import run_batch
     from eegctl.pipeline.identify import load_eeg_config
 
-    data = drop_none({"identify": {"estimator": estimator, "regimes": True if regimes else None}})
+    data = drop_none({"identify": {"estimator": estimator, "regimes": True if regimes else None,
+                                   "model_class": model_class}})
     with naming_flags(data):
         cfg = load_eeg_config(config, data=data)
     counts = {"done": 0, "skipped": 0, "failed": 0}

@@ -15,7 +15,7 @@ from rich.text import Text
 
 from eegctl.cli.app import err_console
 from eegctl.errors import ConfigError
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, MODEL_CLASSES, NOISE_MODES, NORMALIZATIONS
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -26,10 +26,12 @@ def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
 
 if TYPE_CHECKING:  # members are built at run time; a type checker sees a plain StrEnum
     Estimator: TypeAlias = StrEnum
+    ModelClass: TypeAlias = StrEnum
     Normalize: TypeAlias = StrEnum
     NoiseMode: TypeAlias = StrEnum
 else:
     Estimator = choices("Estimator", ESTIMATORS)
+    ModelClass = choices("ModelClass", MODEL_CLASSES)
     Normalize = choices("Normalize", NORMALIZATIONS)
     NoiseMode = choices("NoiseMode", NOISE_MODES)
 
@@ -43,6 +45,10 @@ OutOption = Annotated[Path, typer.Option("--out", help=(
     "Output folder: OUT/<stem>/<kind>/ for the default configuration, else "
     "OUT/<stem>/<kind>-<what differs>-<hash>/."))]
 NoReportOption = Annotated[bool, typer.Option("--no-report", help="Write result.json only.")]
+ModelClassOption = Annotated[ModelClass | None, typer.Option(
+    "--model-class", help=("Model per channel: 1d (the paper's dX = f dt + g dW), oscillator "
+                           "(dx = v dt, dv = F(x, v) dt + G dW: can carry a rhythm) or auto (both; keep the "
+                           "better held-out one-step prediction) [default: 1d, from the pipeline file]."))]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
 
@@ -54,6 +60,7 @@ FLAGS = {
     "preprocess.onset": "--onset", "preprocess.start": "--start", "preprocess.duration": "--duration",
     "preprocess.downsample": "--downsample", "preprocess.normalize": "--normalize",
     "identify.estimator": "--estimator", "identify.degree": "--degree", "identify.regimes": "--regimes",
+    "identify.model_class": "--model-class",
     "control.noise_mode": "--noise-mode", "control.gain": "--gain", "control.u_max": "--u-max",
     "control.trigger": "--trigger", "control.perturbation_amplitude": "--perturbation-amplitude",
     "control.control_steps": "--control-steps",

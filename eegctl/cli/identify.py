@@ -10,6 +10,7 @@ from eegctl.cli.app import console
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
+    ModelClassOption,
     NoReportOption,
     Normalize,
     OnsetOption,
@@ -41,6 +42,7 @@ def identify(
     degree: int | None = typer.Option(None, "--degree", min=1, max=5, help="Polynomial degree of f and g^2 [default: 3]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the diagnostic simulations [default: 0]."),
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
+    model_class: ModelClassOption = None,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -56,7 +58,8 @@ def identify(
     data = drop_none({
         "seed": seed,
         "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize},
-        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None},
+        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None,
+                     "model_class": model_class},
     })
     with naming_flags(data):
         cfg = load_eeg_config(config, data=data)
@@ -81,6 +84,11 @@ def identify(
             table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
             f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
         )
+        if ch.oscillator is not None:
+            kept = " (kept)" if ch.model_class == "oscillator" else ""
+            add_text_row(table, f"  oscillator{kept}", ch.oscillator.equations[0].removeprefix("F(x, v) = "),
+                         ch.oscillator.equations[1].removeprefix("G^2(x, v) = "), "-",
+                         f"auto kept: {ch.model_class}" if ch.selection else "")
     for label, reason in res.skipped.items():
         add_text_row(table, label, "-", "-", "-", f"skipped: {reason}")
     print_outputs(console, table, run.result_path, run.report_path)

@@ -14,6 +14,7 @@ from eegctl.options import ESTIMATOR_LABELS
 from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
 from .html import Report
+from .oscillator import oscillator_blocks
 from .style import PALETTE, figure, kde_plot
 
 __all__ = ["render_identify", "PAPER_COEFFICIENTS"]
@@ -217,6 +218,7 @@ def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: fl
                caption=f"KDE bandwidths (Scott's rule): {bws}.")
     sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
     sec.table(_diagnostic_rows(d), caption=f"Diagnostics of {ch}")
+    oscillator_blocks(sec, ch, d)
     rrows = _regime_rows(d)
     if rrows:
         sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")

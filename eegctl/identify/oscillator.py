@@ -8,13 +8,14 @@ quantity.
 Estimator, in three steps:
 
 1. **Selection** (:func:`eegctl.identify.oscillator_aux.select_terms`): the finite-difference
-   acceleration is regressed on the 10 cubic monomials of (x, v) by cross-validated Lasso on
-   contiguous folds, small terms are dropped with the 1-D class's relative threshold.
+   acceleration is regressed on the 10 cubic monomials of (x, v) (v the backward difference)
+   by the 1-D class's exact cross-validated Lasso on contiguous folds, small terms dropped with
+   its relative threshold.
 2. **Auxiliary fit**: least squares of the finite-difference acceleration on the kept terms,
    and of the scaled squared residual on G^2's basis (Lehle & Peinke 2018). At finite dt this
-   is biased (for a harmonic oscillator sampled every dt the centred second difference sees
+   is biased (for a harmonic oscillator sampled every dt the second difference sees
    ``2 (1 - cos w dt) / dt^2`` instead of ``w^2``: 10 % low at ``w dt = 1.1``, the 4.4 Hz
-   rhythm at 25 Hz) and block averaging biases it further.
+   rhythm at 25 Hz; the backward velocity lags by dt/2) and block averaging biases it further.
 3. **Indirect inference** (Gourieroux, Monfort & Renault 1993; Smith 1993): the model's
    coefficients are moved until the *same* auxiliary fit on the model's own simulated paths,
    sampled exactly as the data were (every dt, or as means of ``block_size`` fine samples),

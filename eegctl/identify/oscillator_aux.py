@@ -1,18 +1,20 @@
 """The auxiliary (finite-difference) regression of the oscillator class, and its term selection.
 
 From the observed ``x`` at step ``dt`` the velocity and acceleration are reconstructed by
-centred differences, ``v_i = (x_{i+1} - x_{i-1}) / (2 dt)``, ``a_i = (x_{i+1} - 2 x_i +
-x_{i-1}) / dt^2``, and ``a`` is regressed on monomials of ``(x_i, v_i)``: the second-order
-Kramers-Moyal estimate of Lehle & Peinke (2018, Phys. Rev. E 97:012113) and Gottschall et
-al. (2008). The squared residual gives ``G^2`` with the Brownian-limit factor ``3/2 dt``
-(the second difference of a once-integrated white noise has variance ``2/3 G^2 / dt``).
+finite differences, ``v_i = (x_i - x_{i-1}) / dt`` (backward) and ``a_i = (x_{i+1} - 2 x_i +
+x_{i-1}) / dt^2``, and ``a`` is regressed on monomials of ``(x_i, v_i)``: a second-order
+Kramers-Moyal estimate in the spirit of Lehle & Peinke (2018, Phys. Rev. E 97:012113). The
+backward velocity makes it a one-step *predictive* regression (x_{i+1} on functions of x_i,
+x_{i-1}): its noise is independent of the regressors. With the centred velocity
+``(x_{i+1} - x_{i-1}) / (2 dt)`` the noise of ``a_i`` is correlated with ``v_i`` by about as
+much as the damping term contributes, so the damping is nearly unidentified (measured: the
+damped oscillator's estimate had no information on c at 16 Hz). The squared residual gives
+``G^2`` with the Brownian-limit factor ``3/2 dt``.
 
-These estimates are biased at finite ``dt`` (centred differences see ``2 (1 - cos w dt) /
-dt^2`` instead of ``w^2``; the noise in ``a_i`` is correlated with ``v_i``; block averaging
-smooths both). They are not the model: they are the auxiliary statistics that
-:mod:`eegctl.identify.oscillator` matches by indirect inference. The selection of F's terms
-is the 1-D class's sparse regression (cross-validated Lasso on RMS-scaled columns, relative
-threshold, refit of the kept terms).
+These estimates are biased at finite ``dt`` (the backward velocity lags by dt/2; the second
+difference of a harmonic oscillator sees ``2 (1 - cos w dt) / dt^2`` instead of ``w^2``; block
+averaging smooths both). They are not the model: they are the auxiliary statistics that
+:mod:`eegctl.identify.oscillator` matches by indirect inference.
 """
 
 from __future__ import annotations
@@ -31,8 +33,8 @@ G2_FACTOR = 1.5
 
 
 def reconstruct(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(x_i, v_i, a_i)`` at the interior samples, by centred differences; the last axis is
-    time (paths, if any, first)."""
+    """``(x_i, v_i, a_i)`` at the interior samples (backward velocity, centred second
+    difference); the last axis is time (paths, if any, first)."""
     x = np.asarray(x, dtype=float)
     xm, x0, xp = x[..., :-2], x[..., 1:-1], x[..., 2:]
     return x0, (x0 - xm) / dt, (xp - 2.0 * x0 + xm) / (dt * dt)

@@ -22,7 +22,7 @@ import numpy as np
 
 from eegctl.identify.oscillator import fit_oscillators, simulate_observed
 from eegctl.simulate.oscillator import OscillatorSDE
-from eegctl.simulate.oscillator_truths import TRUTHS, Truth, TruthSample, sample_truth
+from eegctl.simulate.oscillator_truths import TRUTHS, Truth, TruthSample, heun_step, sample_truth
 
 __all__ = ["AccuracyRun", "TARGETS", "cycle", "psd_peak", "run_accuracy", "truth_invariants"]
 
@@ -49,7 +49,7 @@ def psd_peak(paths: np.ndarray, dt: float, nperseg: int = NPERSEG) -> float:
 
 def cycle(drift: Callable[[np.ndarray], np.ndarray], s0: np.ndarray, *, h: float = 1 / 1024,
           duration: float = 60.0, tail: float = 20.0) -> tuple[np.ndarray, np.ndarray]:
-    """Noise-free run of ``drift`` (state (2, n)) from ``s0`` (2, n): frequency (Hz) and
+    """Noise-free run (Heun) of ``drift`` (state (2, n)) from ``s0`` (2, n): frequency (Hz) and
     amplitude of coordinate 0 over the last ``tail`` s, each shape (n,). NaN where the run
     diverged; frequency NaN and amplitude ~0 where it decayed to a point."""
     s = np.array(s0, dtype=float)
@@ -57,7 +57,7 @@ def cycle(drift: Callable[[np.ndarray], np.ndarray], s0: np.ndarray, *, h: float
     rec = np.empty((n_tail, s.shape[1]))
     with np.errstate(over="ignore", invalid="ignore"):
         for i in range(n_steps):
-            s = s + drift(s) * h
+            s = heun_step(drift, s, h, 0.0)
             if i >= n_steps - n_tail:
                 rec[i - (n_steps - n_tail)] = s[0]
     amp = (rec.max(axis=0) - rec.min(axis=0)) / 2

@@ -1,7 +1,9 @@
 """Hidden-truth oscillators for the accuracy of the oscillator model class (issue 13, item 6).
 
-Four systems with a rhythm near 1 Hz, each integrated by plain Euler-Maruyama on its own
-2-D state at a fine step (independent of :class:`eegctl.simulate.oscillator.OscillatorSDE`'s
+Four systems with a rhythm near 1 Hz, each integrated by the stochastic Heun scheme (exact to
+second order in the deterministic part for additive noise; plain Euler-Maruyama adds a spurious
+negative damping ``k h`` to an oscillator, 8 % of the damped system's damping at 512 Hz) on its
+own 2-D state at a fine step (independent of :class:`eegctl.simulate.oscillator.OscillatorSDE`'s
 integrator), observed in its first coordinate and sampled at 16 Hz both directly (every 16th
 sample of 256 Hz) and as means of 16 samples at 256 Hz (the EEG preprocessing):
 
@@ -21,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TRUTHS", "Truth", "TruthSample", "sample_truth"]
+__all__ = ["TRUTHS", "Truth", "TruthSample", "heun_step", "sample_truth"]
 
 FINE_HZ = 256
 OUT_HZ = 16
@@ -90,6 +92,14 @@ def _damped(f0: float = 1.0, c: float = 1.0, sigma: float = 1.0) -> Truth:
 TRUTHS: dict[str, Truth] = {t.name: t for t in (_vdp_lienard(), _vdp_paper(), _stuart_landau(), _damped())}
 
 
+def heun_step(drift: Callable[[np.ndarray], np.ndarray], s: np.ndarray, h: float,
+              dw: np.ndarray | float) -> np.ndarray:
+    """One stochastic Heun step for additive noise ``dw`` (already scaled)."""
+    f0 = drift(s)
+    pred = s + f0 * h + dw
+    return s + 0.5 * (f0 + drift(pred)) * h + dw
+
+
 @dataclass(frozen=True)
 class TruthSample:
     """Observed series of ``n_paths`` paths at 16 Hz: ``direct`` (every 16th 256 Hz sample),
@@ -104,14 +114,14 @@ class TruthSample:
 
 def sample_truth(truth: Truth, n: int, n_paths: int, rng: np.random.Generator, *,
                  substeps: int = 2, burn_in: float = 20.0) -> TruthSample:
-    """Simulate ``truth`` (Euler-Maruyama at 1 / (256 substeps) s, after ``burn_in`` s) and
+    """Simulate ``truth`` (stochastic Heun at 1 / (256 substeps) s, after ``burn_in`` s) and
     sample it at 16 Hz both ways."""
     h = 1.0 / (FINE_HZ * substeps)
     s = np.repeat(np.asarray(truth.x0, dtype=float)[:, None], n_paths, axis=1)
     s = s + 0.1 * rng.standard_normal(s.shape)
     amp = truth.noise[:, None] * math.sqrt(h)
     for _ in range(int(burn_in * FINE_HZ * substeps)):
-        s = s + truth.drift(s) * h + amp * rng.standard_normal(s.shape)
+        s = heun_step(truth.drift, s, h, amp * rng.standard_normal(s.shape))
     ratio = FINE_HZ // OUT_HZ
     direct = np.empty((n, n_paths))
     block = np.empty((n, n_paths))
@@ -125,7 +135,7 @@ def sample_truth(truth: Truth, n: int, n_paths: int, rng: np.random.Generator, *
                     vel[i] = truth.velocity(s)
             acc += s[0]
             for _ in range(substeps):
-                s = s + truth.drift(s) * h + amp * rng.standard_normal(s.shape)
+                s = heun_step(truth.drift, s, h, amp * rng.standard_normal(s.shape))
         block[i] = acc / ratio
     return TruthSample(direct=direct.T.copy(), block=block.T.copy(),
                        v_direct=None if vel is None else vel.T.copy(), dt=1.0 / OUT_HZ)

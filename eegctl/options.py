@@ -7,7 +7,7 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "MIN_INTERVAL_RESAMPLES", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "MIN_INTERVAL_RESAMPLES", "MODEL_CLASSES", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
            "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
@@ -21,6 +21,10 @@ not the paper's published coefficients (those are labelled "paper, reported").""
 MIN_INTERVAL_RESAMPLES = 20
 """Fewest block-bootstrap resamples of ``--intervals N`` (``identify.intervals``; 0 = no
 intervals, the default): the 5 folds of a jackknife are too few for a 95 % interval."""
+MODEL_CLASSES = ("1d", "oscillator", "auto")
+"""Model classes per channel: ``1d`` (the paper's dX = f dt + g dW, the default), ``oscillator``
+(dx = v dt, dv = F(x, v) dt + G dW: can carry a rhythm) and ``auto`` (both; keep the one with
+the better held-out one-step prediction)."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

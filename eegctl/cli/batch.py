@@ -14,6 +14,7 @@ from eegctl.cli.common import (
     BidsDerivativesOption,
     Estimator,
     IntervalsOption,
+    ModelClassOption,
     command_line,
     drop_none,
     naming_flags,
@@ -40,6 +41,7 @@ def batch(
     estimator: Estimator | None = typer.Option(None, "--estimator", help="corrected or paper [default: corrected, from the pipeline file]."),
     intervals: IntervalsOption = None,
     antialias: AntialiasOption = False,
+    model_class: ModelClassOption = None,
     config: Path | None = typer.Option(None, "--config", help="Pipeline TOML (default: pipelines/eeg.toml)."),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder (results go to OUT/batch/)."),
     force: bool = typer.Option(False, "--force", help="Recompute recordings already done with the same file and config."),
@@ -66,7 +68,8 @@ def batch(
     from eegctl.pipeline.identify import load_eeg_config
 
     data = drop_none({"preprocess": {"antialias": True if antialias else None},
-                      "identify": {"estimator": estimator, "regimes": True if regimes else None, "intervals": intervals}})
+                      "identify": {"estimator": estimator, "regimes": True if regimes else None, "intervals": intervals,
+                                   "model_class": model_class}})
     with naming_flags(data):
         cfg = load_eeg_config(config, data=data)
     counts = {"done": 0, "skipped": 0, "failed": 0}

@@ -15,7 +15,13 @@ from rich.text import Text
 
 from eegctl.cli.app import err_console
 from eegctl.errors import ConfigError
-from eegctl.options import ESTIMATORS, MIN_INTERVAL_RESAMPLES, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import (
+    ESTIMATORS,
+    MIN_INTERVAL_RESAMPLES,
+    MODEL_CLASSES,
+    NOISE_MODES,
+    NORMALIZATIONS,
+)
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -26,10 +32,12 @@ def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
 
 if TYPE_CHECKING:  # members are built at run time; a type checker sees a plain StrEnum
     Estimator: TypeAlias = StrEnum
+    ModelClass: TypeAlias = StrEnum
     Normalize: TypeAlias = StrEnum
     NoiseMode: TypeAlias = StrEnum
 else:
     Estimator = choices("Estimator", ESTIMATORS)
+    ModelClass = choices("ModelClass", MODEL_CLASSES)
     Normalize = choices("Normalize", NORMALIZATIONS)
     NoiseMode = choices("NoiseMode", NOISE_MODES)
 
@@ -47,6 +55,10 @@ BidsDerivativesOption = Annotated[bool, typer.Option("--bids-derivatives", help=
     "Lay --out out as a BIDS derivatives dataset (dataset_description.json; files under "
     "sub-<label>/[ses-<label>/]eeg/ named with the recording's BIDS entities and desc-<run>). "
     "Needs BIDS recordings; --out must lie outside the input dataset."))]
+ModelClassOption = Annotated[ModelClass | None, typer.Option(
+    "--model-class", help=("Model per channel: 1d (the paper's dX = f dt + g dW), oscillator "
+                           "(dx = v dt, dv = F(x, v) dt + G dW: can carry a rhythm) or auto (both; keep the "
+                           "better held-out one-step prediction) [default: 1d, from the pipeline file]."))]
 ShowIdentifiersOption = Annotated[bool, typer.Option(
     "--show-identifiers", help="Show EDF header identifiers in the report.")]
 AntialiasOption = Annotated[bool, typer.Option("--antialias", help=(
@@ -68,6 +80,7 @@ FLAGS = {
     "preprocess.downsample": "--downsample", "preprocess.normalize": "--normalize",
     "identify.estimator": "--estimator", "identify.degree": "--degree", "identify.regimes": "--regimes",
     "identify.intervals": "--intervals", "preprocess.antialias": "--antialias",
+    "identify.model_class": "--model-class",
     "control.noise_mode": "--noise-mode", "control.gain": "--gain", "control.u_max": "--u-max",
     "control.trigger": "--trigger", "control.perturbation_amplitude": "--perturbation-amplitude",
     "control.control_steps": "--control-steps",

@@ -14,6 +14,7 @@ from eegctl.cli.common import (
     DetailOption,
     Estimator,
     IntervalsOption,
+    ModelClassOption,
     NoReportOption,
     Normalize,
     OnsetOption,
@@ -47,6 +48,7 @@ def identify(
     regimes: bool = typer.Option(False, "--regimes", help="Also fit the pre-ictal and ictal parts separately."),
     intervals: IntervalsOption = None,
     antialias: AntialiasOption = False,
+    model_class: ModelClassOption = None,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -65,7 +67,8 @@ def identify(
         "seed": seed,
         "preprocess": {"onset": onset, "start": start, "duration": duration, "downsample": downsample, "normalize": normalize,
                        "antialias": True if antialias else None},
-        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None, "intervals": intervals},
+        "identify": {"estimator": estimator, "degree": degree, "regimes": True if regimes else None, "intervals": intervals,
+                     "model_class": model_class},
     })
     with naming_flags(data):
         cfg = load_eeg_config(config, data=data)
@@ -92,6 +95,11 @@ def identify(
             table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
             f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
         )
+        if ch.oscillator is not None:
+            kept = " (kept)" if ch.model_class == "oscillator" else ""
+            add_text_row(table, f"  oscillator{kept}", ch.oscillator.equations[0].removeprefix("F(x, v) = "),
+                         ch.oscillator.equations[1].removeprefix("G^2(x, v) = "), "-",
+                         f"auto kept: {ch.model_class}" if ch.selection else "")
     for label, reason in res.skipped.items():
         add_text_row(table, label, "-", "-", "-", f"skipped: {reason}")
     print_outputs(console, table, run.result_path, run.report_path)

@@ -10,7 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from eegctl.errors import ConfigError, check_option
-from eegctl.options import ESTIMATORS, MIN_INTERVAL_RESAMPLES, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import (
+    ESTIMATORS,
+    MIN_INTERVAL_RESAMPLES,
+    MODEL_CLASSES,
+    NOISE_MODES,
+    NORMALIZATIONS,
+)
 
 __all__ = ["PreprocessConfig", "IdentifyConfig", "ControlConfig", "EEGConfig"]
 
@@ -51,7 +57,9 @@ class IdentifyConfig:
     regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
     paths of the identified SDE used by the diagnostics; intervals: block-bootstrap resamples
     for the 95 % coefficient intervals and selection frequencies (0 = none, the default; else
-    at least 20; :mod:`eegctl.identify.bootstrap`).
+    at least 20; :mod:`eegctl.identify.bootstrap`); model_class: 1d (default, the paper's) |
+    oscillator (second-order Langevin, can carry a rhythm) | auto (both, keep per channel the
+    better held-out one-step prediction).
     """
 
     estimator: str = "corrected"
@@ -63,9 +71,11 @@ class IdentifyConfig:
     regimes: bool = False
     diagnostic_paths: int = 20
     intervals: int = 0
+    model_class: str = "1d"
 
     def __post_init__(self) -> None:
         check_option("identify.estimator", self.estimator, ESTIMATORS)
+        check_option("identify.model_class", self.model_class, MODEL_CLASSES)
         n = self.intervals
         if isinstance(n, bool) or not isinstance(n, int) or (n != 0 and n < MIN_INTERVAL_RESAMPLES):
             raise ConfigError(

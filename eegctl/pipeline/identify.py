@@ -39,6 +39,7 @@ from eegctl.seeds import CHANNEL_SEED_SCHEME, channel_seed
 from .config import config_to_dict, load_config
 from .eeg_config import EEGConfig
 from .files import pipeline_path
+from .identify_classes import class_fields
 from .provenance import file_sha256, provenance
 
 __all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_recording", "identify_channel", "channel_seed"]
@@ -203,6 +204,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
         intervals=ic.intervals,
     ) if todo else {}
+    fine = [n for n in todo if not isinstance(found.get(n), EegctlError)]
+    classes = class_fields({n: todo[n] for n in fine}, prep.dt, prep.downsample, cfg)
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):
         fit = found.get(name)
@@ -214,7 +217,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
             continue
         regimes = (_regimes(prep.data[:, i], prep, cfg, np.random.default_rng(channel_seed(cfg.seed, name)))
                    if ic.regimes else None)
-        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes)
+        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes,
+                                   **classes.get(name, {}))
         arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
     if progress:
         progress(len(prep.ch_names), len(prep.ch_names))

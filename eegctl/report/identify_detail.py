@@ -31,6 +31,7 @@ from eegctl.results.identify import ChannelFit, IdentifyResult, OtherFit, Series
 from .figures import minmax_decimate
 from .html import Section
 from .intervals import interval_table
+from .oscillator import oscillator_blocks
 from .style import PALETTE, bandwidth_rule, figure, kde_curve
 
 __all__ = ["DETAIL_BLOCKS", "ChannelContext", "ChannelFigure", "DetailBlock", "Sparkline",
@@ -308,6 +309,7 @@ def channel_section(ctx: ChannelContext, dt: float) -> None:
                caption=f"KDE bandwidths (Scott's rule): {bws}.")
     sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
     sec.table(diagnostic_rows(d), caption=f"Diagnostics of {ch}")
+    oscillator_blocks(sec, ch, d)
     rrows = regime_rows(d)
     if rrows:
         sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")

@@ -7,7 +7,7 @@ cannot move ``x_{i+1}``. The paper's law (:mod:`eegctl.control.inverse`), which 
 ``e_{i+1} = K e_i`` by inverting a square W_u, does not apply: with one input and the state
 ``X = (x, v)`` the learned ``W_u`` is a column (2 x 1), and inverting its x-row would divide by 0.
 
-**Sampled plant** (:func:`plant_step`). Each step of length dt is the deterministic flow of
+**Sampled plant** (:class:`SampledPlant`). Each step of length dt is the deterministic flow of
 ``dx = v dt, dv = F dt`` over dt (the OscillatorSDE's own stable substeps, no noise), followed by
 the step's input and noise increment added to v::
 
@@ -61,7 +61,7 @@ the law cancels each step's velocity noise with u, so |u| is of order ``G / (b s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -73,8 +73,8 @@ from eegctl.options import NOISE_MODES
 
 from .inverse import check_gain
 
-__all__ = ["OSCILLATOR_LAW", "OscillatorPlant", "PlantRun", "TwoStepInverse", "TwoStepRun", "flow",
-           "floor_increments", "noise_increment", "plant_step", "run_two_step", "simulate_plant"]
+__all__ = ["OSCILLATOR_LAW", "OscillatorPlant", "PlantRun", "SampledPlant", "TwoStepInverse", "TwoStepRun",
+           "floor_increments", "run_two_step", "simulate_plant"]
 
 OSCILLATOR_LAW = ("two-step inverse on x: u_i solves xhat_(i+2)(u_i) - xd_(i+2) = k (xhat_(i+1)(u_i) - xd_(i+1)) "
                   "with the S-NGRC on (x, v) composed twice (u_(i+1) and eta_(i+1) at 0)")
@@ -87,34 +87,56 @@ class OscillatorPlant(Protocol):
     @property
     def input_gain(self) -> float: ...
 
+    @property
+    def diff2_coef(self) -> np.ndarray: ...
+
     def diff2(self, x: np.ndarray, v: np.ndarray) -> np.ndarray: ...
 
     def simulate(self, x0, v0, n_steps, dt, rng, *, n_paths=1, substeps=None, u=None, noise=None
                  ) -> tuple[np.ndarray, np.ndarray]: ...
 
 
-def flow(system: OscillatorPlant, x: np.ndarray, v: np.ndarray, dt: float, substeps: int | None
-         ) -> tuple[np.ndarray, np.ndarray]:
-    """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` over one step, for arrays of states (n,)."""
-    x, v = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
-    n = x.size
-    xs, vs = system.simulate(x, v, 1, dt, np.random.default_rng(0), n_paths=n, substeps=substeps,
-                             noise=np.zeros((1, n)))
-    return np.asarray(xs)[1].reshape(n), np.asarray(vs)[1].reshape(n)
+@dataclass(frozen=True)
+class SampledPlant:
+    """The sampled plant of the module docstring: ``system`` stepped at ``dt`` (flow, then kick).
 
+    Attributes
+    ----------
+    system : OscillatorPlant
+        The oscillator model (its F, G^2 and input gain b).
+    dt : float
+        Step, s.
+    substeps : int or None
+        Substeps of the deterministic flow (None: the model's stable default).
+    """
 
-def noise_increment(system: OscillatorPlant, x, v, xi, dt: float) -> np.ndarray:
-    """``eta = G(x, v) sqrt(dt) xi`` (G^2 clipped at 0): the velocity noise of one step."""
-    g2 = np.asarray(system.diff2(np.asarray(x, dtype=float), np.asarray(v, dtype=float)), dtype=float)
-    return np.sqrt(np.clip(g2, 0.0, None)) * np.sqrt(dt) * np.asarray(xi, dtype=float)
+    system: OscillatorPlant
+    dt: float
+    substeps: int | None = None
+    _drift_only: OscillatorPlant = field(init=False, repr=False, compare=False)
 
+    def __post_init__(self) -> None:
+        # the flow runs the model with G = 0, so that its substeps draw no noise inside a step
+        object.__setattr__(self, "_drift_only", replace(self.system, diff2_coef=np.zeros_like(self.system.diff2_coef)))
 
-def plant_step(system: OscillatorPlant, x, v, u, xi, dt: float, substeps: int | None
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One step of the sampled plant (module docstring): returns ``(x_next, v_next, eta)``."""
-    eta = noise_increment(system, x, v, xi, dt)
-    x1, v1 = flow(system, x, v, dt, substeps)
-    return x1, v1 + float(system.input_gain) * dt * np.asarray(u, dtype=float) + eta, eta
+    def flow(self, x, v) -> tuple[np.ndarray, np.ndarray]:
+        """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` over one step, for arrays of states (n,)."""
+        x, v = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
+        n = x.size
+        xs, vs = self._drift_only.simulate(x, v, 1, self.dt, None, n_paths=n, substeps=self.substeps,
+                                           noise=np.zeros((1, n)))
+        return np.asarray(xs)[1].reshape(n), np.asarray(vs)[1].reshape(n)
+
+    def noise(self, x, v, xi) -> np.ndarray:
+        """``eta = G(x, v) sqrt(dt) xi`` (G^2 clipped at 0): the velocity noise of one step."""
+        g2 = np.asarray(self.system.diff2(np.asarray(x, dtype=float), np.asarray(v, dtype=float)), dtype=float)
+        return np.sqrt(np.clip(g2, 0.0, None)) * np.sqrt(self.dt) * np.asarray(xi, dtype=float)
+
+    def step(self, x, v, u, xi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One step (module docstring): returns ``(x_next, v_next, eta)``."""
+        eta = self.noise(x, v, xi)
+        x1, v1 = self.flow(x, v)
+        return x1, v1 + float(self.system.input_gain) * self.dt * np.asarray(u, dtype=float) + eta, eta
 
 
 @dataclass(frozen=True)
@@ -134,14 +156,13 @@ def _out_of_bounds(x: float, v: float, bound: float) -> bool:
     return not (np.isfinite(x) and np.isfinite(v) and abs(x) <= bound and abs(v) <= bound)
 
 
-def simulate_plant(system: OscillatorPlant, x0: float, v0: float, dt: float, u: np.ndarray, xi: np.ndarray, *,
-                   substeps: int | None, bound: float) -> PlantRun:
+def simulate_plant(plant: SampledPlant, x0: float, v0: float, u: np.ndarray, xi: np.ndarray, *, bound: float) -> PlantRun:
     """The sampled plant from (x0, v0) under the input ``u`` (n,) with the standard normal draws ``xi`` (n,)."""
     n = len(xi)
     x, v, eta = np.full(n + 1, np.nan), np.full(n + 1, np.nan), np.zeros(n)
     x[0], v[0] = x0, v0
     for i in range(n):
-        xn, vn, e = plant_step(system, x[i : i + 1], v[i : i + 1], u[i], xi[i], dt, substeps)
+        xn, vn, e = plant.step(x[i : i + 1], v[i : i + 1], u[i], xi[i])
         eta[i] = e[0]
         if _out_of_bounds(xn[0], vn[0], bound):
             return PlantRun(x, v, eta, i + 1)
@@ -276,8 +297,7 @@ class TwoStepRun:
     noise_mode: str
 
 
-def floor_increments(system: OscillatorPlant, x: np.ndarray, v: np.ndarray, eta: np.ndarray, dt: float,
-                     substeps: int | None) -> np.ndarray:
+def floor_increments(plant: SampledPlant, x: np.ndarray, v: np.ndarray, eta: np.ndarray) -> np.ndarray:
     """``c_i = Phi_x(x_{i+1}, v_{i+1}) - Phi_x(x_{i+1}, v_{i+1} - eta_i)`` for i = 0 .. n - 2 (finite states only).
 
     ``x, v`` (n + 1,) states, ``eta`` (n,) the applied velocity noise; the effect of eta_i on
@@ -287,13 +307,13 @@ def floor_increments(system: OscillatorPlant, x: np.ndarray, v: np.ndarray, eta:
     if m <= 0:
         return np.zeros(0)
     x1, v1 = x[1 : m + 1], v[1 : m + 1]
-    with_noise, _ = flow(system, x1, v1, dt, substeps)
-    without, _ = flow(system, x1, v1 - eta[:m], dt, substeps)
+    with_noise, _ = plant.flow(x1, v1)
+    without, _ = plant.flow(x1, v1 - eta[:m])
     return with_noise - without
 
 
-def run_two_step(law: TwoStepInverse, system: OscillatorPlant, X0: np.ndarray, Xm1: np.ndarray, x_des: np.ndarray,
-                 dt: float, xi: np.ndarray, *, substeps: int | None, bound: float) -> TwoStepRun:
+def run_two_step(law: TwoStepInverse, plant: SampledPlant, X0: np.ndarray, Xm1: np.ndarray, x_des: np.ndarray,
+                 xi: np.ndarray, *, bound: float) -> TwoStepRun:
     """Control the sampled plant from ``X0 = (x, v)`` at the control start (``Xm1`` the state before it).
 
     ``x_des`` (n_steps + 2,) the x targets from the start on (the last input aims two steps
@@ -307,22 +327,22 @@ def run_two_step(law: TwoStepInverse, system: OscillatorPlant, X0: np.ndarray, X
     u, eta = np.full(n, np.nan), np.zeros(n)
     x[0], v[0] = X0
     Xp, held, n_upd, n_sat, div = np.asarray(Xm1, dtype=float), 0.0, 0, 0, -1
-    oracle, b = law.noise_mode == "oracle", float(system.input_gain)
+    oracle, b, dt = law.noise_mode == "oracle", float(plant.system.input_gain), plant.dt
     for i in range(n):
         X = np.array([x[i], v[i]])
-        eta[i] = noise_increment(system, X[0], X[1], xi[i], dt)
+        eta[i] = plant.noise(X[0], X[1], xi[i])
         if law.trigger == 0.0 or abs(X[0] - x_des[i]) >= law.trigger:
             held = law.solve(X, Xp, x_des[i + 1], x_des[i + 2], eta[i] if oracle else 0.0, fm=fm)
             n_upd += 1
         if abs(held) > law.u_max:
             held, n_sat = float(np.clip(held, -law.u_max, law.u_max)), n_sat + 1
         u[i] = held
-        xf, vf = flow(system, X[:1], X[1:], dt, substeps)
+        xf, vf = plant.flow(X[:1], X[1:])
         xn, vn = xf[0], vf[0] + b * dt * held + eta[i]
         if _out_of_bounds(xn, vn, bound):
             div = i + 1
             break
         x[i + 1], v[i + 1], Xp = xn, vn, X
-    c = floor_increments(system, x, v, eta, dt, substeps)
+    c = floor_increments(plant, x, v, eta)
     return TwoStepRun(x=x, v=v, u=u, eta=eta, floor_c=c, n_updates=n_upd, n_saturated=n_sat, diverged_at=div,
                       noise_mode=law.noise_mode)

@@ -26,7 +26,7 @@ from eegctl.model import NGRC
 from eegctl.simulate import SDEPaths
 
 from .closed_loop import ClosedLoopRun
-from .oscillator import OscillatorPlant, TwoStepInverse, TwoStepRun, run_two_step, simulate_plant
+from .oscillator import SampledPlant, TwoStepInverse, TwoStepRun, run_two_step, simulate_plant
 from .phases import PhasePlan
 from .training import NGRCTraining, perturbation
 
@@ -83,8 +83,8 @@ class TrainedOscillator:
 
 
 def train_oscillator_ngrc(
-    system: OscillatorPlant, x0: float, v0: float, dt: float, *, train_steps: int, validate_steps: int, law: str,
-    amplitude: float, rng_u: np.random.Generator, rng_w: np.random.Generator, bound: float, substeps: int | None,
+    plant: SampledPlant, x0: float, v0: float, *, train_steps: int, validate_steps: int, law: str,
+    amplitude: float, rng_u: np.random.Generator, rng_w: np.random.Generator, bound: float,
 ) -> TrainedOscillator:
     """Phases A and B on the sampled oscillator plant (module docstring; arguments as :func:`train_ngrc`).
 
@@ -95,7 +95,7 @@ def train_oscillator_ngrc(
     """
     T, V = train_steps, validate_steps
     u = perturbation(law, amplitude, T + V, rng_u)[:, 0]
-    run = simulate_plant(system, x0, v0, dt, u, rng_w.standard_normal(T + V), substeps=substeps, bound=bound)
+    run = simulate_plant(plant, x0, v0, u, rng_w.standard_normal(T + V), bound=bound)
     if run.diverged_at >= 0:
         raise ModelError(
             f"the oscillator model diverged at step {run.diverged_at} of the perturbed training trajectory "
@@ -113,7 +113,7 @@ def train_oscillator_ngrc(
 
     W_n = model.W_n_
     assert W_n is not None  # noise_feature=True
-    b = float(system.input_gain)
+    b, dt = float(plant.system.input_gain), plant.dt
     summary = NGRCTraining(
         ridge_alpha=model.alpha_, one_step_rmse=rms(pred, 0), one_step_rmse_causal=rms(pred_c, 0),
         validation_rmse=model.val_rmse_, train_rmse=model.train_rmse_,
@@ -145,19 +145,19 @@ class OscillatorPhaseC:
 
 
 def run_oscillator_phase_c(
-    model: NGRC, system: OscillatorPlant, window: np.ndarray, plan: PhasePlan, dt: float, *, gain: float,
-    noise_mode: str, trigger: float, u_max: float, rng: np.random.Generator, bound: float, substeps: int | None,
+    model: NGRC, plant: SampledPlant, window: np.ndarray, plan: PhasePlan, *, gain: float,
+    noise_mode: str, trigger: float, u_max: float, rng: np.random.Generator, bound: float,
 ) -> OscillatorPhaseC:
     """Control the sampled oscillator plant from the seizure state toward the resting block (module docstring)."""
-    L, t0, n = plan.target_samples, plan.control_start, plan.control_steps
+    L, t0, n, dt = plan.target_samples, plan.control_start, plan.control_steps, plant.dt
     rest, data = window[:L], window[L:]
     law = TwoStepInverse.from_model(model, gain=gain, noise_mode=noise_mode, trigger=trigger, u_max=u_max)
     x_des = rest[(t0 + np.arange(n + 3)) % L]
     xi = rng.standard_normal(n + 1)
     X0 = np.array([data[t0], data_velocity(data, t0, dt)])
     Xm1 = np.array([data[t0 - 1], data_velocity(data, t0 - 1, dt)])
-    ctrl = run_two_step(law, system, X0, Xm1, x_des, dt, xi, substeps=substeps, bound=bound)
-    unc = simulate_plant(system, X0[0], X0[1], dt, np.zeros(n + 1), xi, substeps=substeps, bound=bound)
+    ctrl = run_two_step(law, plant, X0, Xm1, x_des, xi, bound=bound)
+    unc = simulate_plant(plant, X0[0], X0[1], np.zeros(n + 1), xi, bound=bound)
     return OscillatorPhaseC(controlled=ctrl, uncontrolled_x=unc.x, uncontrolled_v=unc.v,
                             uncontrolled_diverged_at=unc.diverged_at, x_des=x_des)
 

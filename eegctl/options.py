@@ -7,7 +7,7 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "MODEL_CLASSES", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
            "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
@@ -17,6 +17,10 @@ ESTIMATORS = ("corrected", "paper")
 ESTIMATOR_LABELS = {"corrected": "corrected estimator", "paper": "naive estimator (the paper's method)"}
 """How reports and the CLI name each estimator: ``paper`` is the paper's *method* run by eegctl,
 not the paper's published coefficients (those are labelled "paper, reported")."""
+
+MODEL_CLASSES = ("1d", "oscillator", "auto")
+"""Model classes of a channel: ``1d`` (dX = f dt + g dW, the paper's, the default), ``oscillator``
+(dx = v dt, dv = F dt + G dW) and ``auto`` (both fitted, the better held-out predictive check kept)."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

@@ -13,6 +13,11 @@ The same three phases as the one-dimensional run (:mod:`eegctl.control.training`
 
 The data carry x only. The velocity of a start state is the central difference
 ``(x_{j+1} - x_{j-1}) / (2 dt)`` of the data (a start value for a simulation, nothing more).
+Phase C starts from the data's state at ``control_start - 1`` and one uncontrolled step of the
+plant: the S-NGRC's features hold two successive states, and in the sampled plant x_{i+1} is a
+function of X_i alone, so the training features are exactly collinear there and the model is
+exact only on state pairs the plant can produce (a data pair (X_{t0-1}, X_{t0}) with
+finite-difference velocities is not one).
 """
 
 from __future__ import annotations
@@ -153,9 +158,10 @@ def run_oscillator_phase_c(
     rest, data = window[:L], window[L:]
     law = TwoStepInverse.from_model(model, gain=gain, noise_mode=noise_mode, trigger=trigger, u_max=u_max)
     x_des = rest[(t0 + np.arange(n + 3)) % L]
-    xi = rng.standard_normal(n + 1)
-    X0 = np.array([data[t0], data_velocity(data, t0, dt)])
+    xi = rng.standard_normal(n + 2)
     Xm1 = np.array([data[t0 - 1], data_velocity(data, t0 - 1, dt)])
+    x0, v0, _ = plant.step(Xm1[:1], Xm1[1:], 0.0, xi[:1])
+    X0, xi = np.array([x0[0], v0[0]]), xi[1:]
     ctrl = run_two_step(law, plant, X0, Xm1, x_des, xi, bound=bound)
     unc = simulate_plant(plant, X0[0], X0[1], np.zeros(n + 1), xi, bound=bound)
     return OscillatorPhaseC(controlled=ctrl, uncontrolled_x=unc.x, uncontrolled_v=unc.v,

@@ -14,6 +14,7 @@ __all__ = [
     "rmse",
     "FLOOR_DEFINITION",
     "OLD_FLOOR_DEFINITION",
+    "OSCILLATOR_FLOOR_DEFINITION",
     "causal_floor",
     "causal_floor_additive",
     "wasserstein_1",
@@ -73,6 +74,16 @@ FLOOR_DEFINITION = (
     "sigma sqrt(dt) / sqrt(1 - k^2) per component"
 )
 """How :func:`causal_floor` is defined, recorded in every result that reports a floor."""
+
+
+OSCILLATOR_FLOOR_DEFINITION = (
+    "causal floor of the two-step law (oscillator class) = RMSE over x_t0+2..x_end of the ideal causal recursion "
+    "e*_(i+2) = k e*_(i+1) + c_i, started from the realized first error e*_1 = x_t0+1 - xd_t0+1 (no input reaches it), "
+    "driven by the realized effect c_i = Phi_x(x_i+1, v_i+1) - Phi_x(x_i+1, v_i+1 - eta_i) of each step's velocity "
+    "noise eta_i = G(x_i, v_i) sqrt(dt) xi_i on x two steps ahead (Phi: the model's deterministic flow over dt; "
+    "c_i = dt eta_i for one Euler substep); expected floor = dt sqrt(mean eta^2) / sqrt(1 - k^2)"
+)
+"""How the oscillator class's causal floor is defined (:mod:`eegctl.control.oscillator`)."""
 
 
 OLD_FLOOR_DEFINITION = (

@@ -322,6 +322,10 @@ def choose_channel(info: RecordingInfo, cfg: EEGConfig, summary: str | os.PathLi
 
 def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, command_line,
              choice: str | None = None) -> ControlRun:
+    if cfg.identify.model_class == "oscillator":
+        from .control_oscillator import oscillator_control
+
+        return oscillator_control(prep, cfg, sha, model, force, progress, command_line, choice)
     cc, name = cfg.control, prep.ch_names[0]
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from eegctl.errors import ConfigError, check_option
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, MODEL_CLASSES, NOISE_MODES, NORMALIZATIONS
 
 __all__ = ["PreprocessConfig", "IdentifyConfig", "ControlConfig", "EEGConfig"]
 
@@ -46,7 +46,8 @@ class IdentifyConfig:
     threshold: relative sparsity threshold (None: the estimator's default, 0.1 for corrected
     with its least-squares refit, 1e-3 for paper); test_size: the held-out tail (paper 300/1500);
     regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
-    paths of the identified SDE used by the diagnostics.
+    paths of the identified SDE used by the diagnostics; model_class: 1d | oscillator | auto
+    (:data:`eegctl.options.MODEL_CLASSES`; the plant class of ``eegctl control``).
     """
 
     estimator: str = "corrected"
@@ -57,9 +58,11 @@ class IdentifyConfig:
     test_size: float = 0.2
     regimes: bool = False
     diagnostic_paths: int = 20
+    model_class: str = "1d"
 
     def __post_init__(self) -> None:
         check_option("identify.estimator", self.estimator, ESTIMATORS)
+        check_option("identify.model_class", self.model_class, MODEL_CLASSES)
 
 
 @dataclass(frozen=True)

@@ -14,15 +14,19 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from eegctl.control import NGRCTraining
+from eegctl.control.oscillator import OSCILLATOR_LAW
+from eegctl.control.oscillator_phases import OscillatorTraining
 from eegctl.control.phases import PhasePlan
 from eegctl.evaluate import ControlMetrics
 from eegctl.io import Seizure
 from eegctl.preprocess import Window
 from eegctl.simulate import PolynomialSDE
+from eegctl.simulate.oscillator import OscillatorSDE
 
 from .base import SCHEMA_VERSION, Result, register
 
-__all__ = ["ControlResult", "ModelUsed", "PaperFigures", "Phases", "PAPER_FIGURES", "upgrade_v1"]
+__all__ = ["ControlResult", "ModelUsed", "OscillatorControl", "OscillatorPlantUsed", "PaperFigures", "Phases",
+           "PAPER_FIGURES", "upgrade_v1"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,96 @@ class ModelUsed:
     def sde(self) -> PolynomialSDE:
         """The plant as a simulatable system (g^2 clipped at 0)."""
         return PolynomialSDE(self.drift_coef, self.diffusion_coef)
+
+
+@dataclass(frozen=True)
+class OscillatorPlantUsed:
+    """The plant of an oscillator-class control run: ``dx = v dt, dv = (F + b u) dt + G dW``.
+
+    Attributes
+    ----------
+    source : str
+        Where it came from (identified in this run, ...).
+    force_terms, diff2_terms : tuple of str
+        Monomial names of F and G^2 (``"x^2 v"``); ``force_exponents``, ``diff2_exponents`` the
+        exponents (px, pv) of each; ``force_coef``, ``diff2_coef`` the coefficients
+        (F in x units / s^2, G^2 in x units^2 / s^3). v is an embedding coordinate (the
+        derivative of the normalized x), not a physiological quantity.
+    input_gain : float
+        b, how the stimulator input enters dv.
+    equations : tuple of str
+        F and G^2 written out.
+    substeps : int
+        Substeps of the deterministic flow inside each step.
+    converged : bool or None
+        Whether the identification converged; ``mismatch`` its final relative mismatch.
+    clipped_fraction : float
+        Fraction of the simulated states at which G^2 < 0 was clipped to 0.
+    """
+
+    source: str
+    force_terms: tuple[str, ...]
+    force_exponents: tuple[tuple[int, int], ...]
+    force_coef: tuple[float, ...]
+    diff2_terms: tuple[str, ...]
+    diff2_exponents: tuple[tuple[int, int], ...]
+    diff2_coef: tuple[float, ...]
+    input_gain: float
+    equations: tuple[str, ...]
+    substeps: int
+    converged: bool | None
+    mismatch: float | None
+    clipped_fraction: float
+
+    def sde(self) -> OscillatorSDE:
+        """The plant as a simulatable model."""
+        import numpy as np
+
+        return OscillatorSDE(np.array(self.force_coef), self.force_exponents, np.array(self.diff2_coef),
+                             self.diff2_exponents, input_gain=self.input_gain)
+
+
+@dataclass(frozen=True)
+class OscillatorControl:
+    """What a control run on the oscillator class adds to :class:`ControlResult` (issue 13, item 8).
+
+    The run's ``control`` metrics are those of x from the first controllable state x_{t0+2} on
+    (``control.causal_floor`` is the floor of the two-step law), ``ngrc`` is the S-NGRC's v-row.
+
+    Attributes
+    ----------
+    plant : OscillatorPlantUsed
+    law : str
+        The control law (:data:`eegctl.control.oscillator.OSCILLATOR_LAW`).
+    training : OscillatorTraining
+        The S-NGRC's x-row input/noise weights and Phase B RMSEs of v.
+    start_x, start_v : float
+        Phase C start state (v: central difference of the data).
+    first_error : float
+        x_{t0+1} - xd_{t0+1}, fixed by the start state (no input reaches it).
+    expected_floor : float
+        ``dt sqrt(mean eta^2) / sqrt(1 - k^2)``, the stationary value of the floor.
+    v_rms_controlled, v_rms_uncontrolled, v_max_controlled, v_max_uncontrolled : float
+        The velocity (not tracked by the law) under control and without it, over Phase C.
+    u_units : str
+        Units of u, u_max and the perturbation amplitude for this class.
+    messages : tuple of str
+        What the reader must know about the science of this run.
+    """
+
+    plant: OscillatorPlantUsed
+    training: OscillatorTraining
+    start_x: float
+    start_v: float
+    first_error: float
+    expected_floor: float
+    v_rms_controlled: float
+    v_rms_uncontrolled: float
+    v_max_controlled: float
+    v_max_uncontrolled: float
+    law: str = OSCILLATOR_LAW
+    u_units: str = "normalized units / s^2 (u enters dv)"
+    messages: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -131,6 +225,11 @@ class ControlResult(Result):
     channel_choice : str or None
         Why this channel was controlled when none was given (the most involved channel, by
         :data:`eegctl.preprocess.involvement.INVOLVEMENT_MEASURE`); None when it was given.
+    model_class : str
+        "1d" (the plant is ``model``) or "oscillator" (the plant is ``oscillator.plant``;
+        ``model`` then holds the channel's 1-D fit, for comparison).
+    oscillator : OscillatorControl or None
+        The oscillator-class run's plant, law and extra figures (None for "1d").
     """
 
     KIND: ClassVar[str] = "control"
@@ -142,6 +241,8 @@ class ControlResult(Result):
     warnings: tuple[str, ...] = ()
     paper: PaperFigures = PAPER_FIGURES
     channel_choice: str | None = None
+    model_class: str = "1d"
+    oscillator: OscillatorControl | None = None
 
     @property
     def noise_mode(self) -> str:

@@ -1,0 +1,203 @@
+"""``eegctl control --model-class oscillator``: the control pipeline on the oscillator class.
+
+The same three phases as the one-dimensional pipeline (:mod:`eegctl.pipeline.control`) on the
+channel's oscillator model ``dx = v dt, dv = (F(x, v) + b u) dt + G(x, v) dW`` (issue 13, item
+8), with the two-step inverse law of :mod:`eegctl.control.oscillator` (its module docstring
+derives the law, the oracle's exactness and the causal floor). The model is identified here
+(:func:`identify_oscillator`, the one seam to the oscillator identification); the channel's
+1-D fit is computed beside it (it is cheap) and kept in ``result.model`` for comparison.
+
+Choices (beyond those of the one-dimensional pipeline, whose ``[control]`` settings apply):
+
+- **Units.** u enters dv, so u, ``u_max`` and the perturbation amplitude are in normalized
+  units / s^2 here (normalized units / s for the 1-D class).
+- **Input gain.** The identified model has b = 1: the stimulator's gain is not identifiable
+  from a recording without stimulation, so u is the acceleration it imposes.
+- **Start states.** The data carry x only; v at the Phase A and Phase C starts is the central
+  difference of the data.
+- **Metrics.** ``control`` holds the x metrics from the first state an input reaches
+  (x_{t0+2}) over ``control_steps`` states, with the causal floor of the two-step law;
+  ``oscillator`` adds the plant, the velocity under control and the science messages.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+
+import numpy as np
+
+from eegctl._version import __version__
+from eegctl.control import plan_phases
+from eegctl.control.oscillator import SampledPlant
+from eegctl.control.oscillator_phases import (
+    OscillatorPhaseC,
+    data_velocity,
+    metrics_view,
+    run_oscillator_phase_c,
+    train_oscillator_ngrc,
+)
+from eegctl.errors import EegctlError, InputError, ModelError
+from eegctl.evaluate import control_metrics
+from eegctl.evaluate.metrics import OSCILLATOR_FLOOR_DEFINITION
+from eegctl.preprocess import Prepared
+from eegctl.results import SCHEMA_VERSION, InputInfo
+from eegctl.results.control import ControlResult, ModelUsed, OscillatorControl, OscillatorPlantUsed, Phases
+from eegctl.results.identify import SeriesFit
+from eegctl.seeds import channel_seed, spawn
+from eegctl.simulate.oscillator import OscillatorSDE
+
+from .config import config_to_dict
+from .eeg_config import EEGConfig
+from .identify import identify_channel
+from .provenance import provenance
+
+__all__ = ["identify_oscillator", "oscillator_control"]
+
+BOUND = 1e3
+"""|x| or |v| beyond this (normalized units, units / s) counts as divergence."""
+
+SEED_SCHEME = ("identification: channel_seed(seed, channel) as eegctl identify; SeedSequence(seed).spawn(4)[1:]: "
+               "perturbation u, Phase A/B noise draws, Phase C noise draws")
+
+
+def identify_oscillator(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, name: str
+                        ) -> tuple[OscillatorSDE, bool | None, float | None]:
+    """The channel's oscillator model, its convergence flag and mismatch (the seam to the identification).
+
+    Raises
+    ------
+    ModelError
+        The series cannot be modelled by the oscillator class.
+    """
+    from eegctl.identify.oscillator import fit_oscillators
+
+    ic = cfg.identify
+    fit = fit_oscillators({name: x}, dt, block_size=block_size, random_state={name: channel_seed(cfg.seed, name)},
+                          degree=ic.degree, cv=ic.cv, n_alphas=ic.n_alphas)[name]
+    if isinstance(fit, EegctlError):
+        raise ModelError(f"the oscillator class cannot model {name}: {fit}")
+    return fit.model, bool(fit.converged), float(fit.mismatch) if np.isfinite(fit.mismatch) else None
+
+
+def _plant_used(sde: OscillatorSDE, substeps: int, converged: bool | None, mismatch: float | None,
+                clipped: float) -> OscillatorPlantUsed:
+    fn, gn = sde.term_names()
+    return OscillatorPlantUsed(
+        source="identified in this run (oscillator class, identify settings of the configuration)",
+        force_terms=tuple(fn), force_exponents=tuple(sde.force_terms), force_coef=tuple(map(float, sde.force_coef)),
+        diff2_terms=tuple(gn), diff2_exponents=tuple(sde.diff2_terms), diff2_coef=tuple(map(float, sde.diff2_coef)),
+        input_gain=float(sde.input_gain), equations=tuple(sde.equations()), substeps=substeps, converged=converged,
+        mismatch=mismatch, clipped_fraction=clipped,
+    )
+
+
+def _series(pc: OscillatorPhaseC, n: int) -> dict[str, np.ndarray]:
+    """Phase C series from the control start x_{t0} (the one-dimensional report's layout), cut at divergence."""
+    r = pc.controlled
+    m = int(np.sum(np.isfinite(r.x[: n + 2])))
+    mu = int(np.sum(np.isfinite(pc.uncontrolled_x[: n + 2])))
+    xd = pc.x_des[: n + 2]
+    return {"ctrl_x": r.x[:m], "ctrl_v": r.v[:m], "ctrl_u": r.u[: min(m, n + 1) - 1] if m > 1 else r.u[:0],
+            "ctrl_e": r.x[:m] - xd[:m], "ctrl_noise": r.eta[: max(m - 1, 0)], "ctrl_floor_c": r.floor_c,
+            "unc_x": pc.uncontrolled_x[:mu], "unc_v": pc.uncontrolled_v[:mu], "x_des": xd}
+
+
+def _messages(osc: dict[str, float], plant: OscillatorPlantUsed, ev_u_max: float, rms_u: float,
+              one_step: float, floor: float) -> list[str]:
+    out = []
+    if plant.converged is False:
+        out.append("The oscillator identification did not converge (relative mismatch "
+                   f"{plant.mismatch if plant.mismatch is not None else 'not finite'}): the plant may not represent "
+                   "the channel well.")
+    ratio = osc["v_rms_controlled"] / osc["v_rms_uncontrolled"] if osc["v_rms_uncontrolled"] > 0 else np.inf
+    if ratio > 2:
+        out.append(f"The law holds x near the target by driving the unobserved velocity v: its RMS under control was "
+                   f"{ratio:.1f} times the uncontrolled one. A small x error here does not mean a calm state.")
+    if one_step > 0.1 * floor:
+        out.append(f"The S-NGRC's one-step x error with the true noise feature ({one_step:.3g}) is not small against the "
+                   f"causal floor ({floor:.3g}): the model is not exact for this plant (its flow is not a cubic "
+                   "polynomial of two states), so oracle control is not exact and causal control sits above the floor.")
+    out.append(f"u acts on the velocity (units of x / s^2), so its scale differs from the 1-D class's (x / s): "
+               f"max |u| {ev_u_max:.3g}, RMS {rms_u:.3g}.")
+    return out
+
+
+def oscillator_control(prep: Prepared, cfg: EEGConfig, sha: str, model: str | os.PathLike | None, force: bool,
+                       progress, command_line, choice: str | None = None):
+    """The control result of one channel on the oscillator class (module docstring), not saved."""
+    from .control import ControlRun, _run_warnings, _seizure_stop
+
+    if model is not None:
+        raise InputError("--model with --model-class oscillator is not supported yet: the channel is identified "
+                         "with the oscillator class in the run. Leave out --model.")
+    cc, name = cfg.control, prep.ch_names[0]
+    x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
+    assert onset is not None  # checked by _prepare
+    rngs = spawn(cfg.seed, 4)
+    one_d = SeriesFit.from_identification(identify_channel(
+        x, dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(channel_seed(cfg.seed, name))))
+    sde, converged, mismatch = identify_oscillator(x, dt, cfg, block_size=prep.downsample, name=name)
+    if progress:
+        progress(1, 4)
+    warnings: list[str] = []  # (``force`` has nothing to override: this class has no degenerate-model verdict yet)
+    seizure_stop = _seizure_stop(prep)
+    plan, w = plan_phases(cc, x.size, onset, seizure_stop)
+    warnings += w
+    L, n = plan.target_samples, plan.control_steps
+    substeps = sde.default_substeps(dt)
+    plant = SampledPlant(sde, dt, substeps)
+    trained = train_oscillator_ngrc(plant, x[L], data_velocity(x, L, dt), train_steps=plan.train_steps,
+                                    validate_steps=plan.validate_steps, law=cc.perturbation_law,
+                                    amplitude=cc.perturbation_amplitude, rng_u=rngs[1], rng_w=rngs[2], bound=BOUND)
+    if progress:
+        progress(2, 4)
+    pc = run_oscillator_phase_c(trained.model, plant, x, plan, gain=cc.gain, noise_mode=cc.noise_mode,
+                                trigger=cc.trigger, u_max=cc.u_max, rng=rngs[3], bound=BOUND)
+    view, unc, xd = metrics_view(pc, cc.gain, dt)
+    ev = control_metrics(view, unc, xd, gain=cc.gain, trigger=cc.trigger, u_max=cc.u_max, bound=BOUND)
+    metrics = replace(ev.metrics, floor_definition=OSCILLATOR_FLOOR_DEFINITION)
+    if progress:
+        progress(3, 4)
+    series = _series(pc, n)
+    arrays = {"train_x": trained.x, "train_v": trained.v, "train_u": trained.u, "train_noise": trained.noise,
+              "pred_b": trained.pred[:, 0], "pred_b_causal": trained.pred_causal[:, 0], "pred_b_v": trained.pred[:, 1],
+              **series, "data": x[L:], "rest": x[:L], "window": x, "time": prep.times}
+    states = [np.column_stack((arrays[a], arrays[b])) for a, b in
+              (("train_x", "train_v"), ("ctrl_x", "ctrl_v"), ("unc_x", "unc_v"))]
+    allst = np.concatenate(states)
+    clipped = float(np.mean(sde.diff2(allst[:, 0], allst[:, 1]) < 0)) if allst.size else 0.0
+    plant_used = _plant_used(sde, substeps, converged, mismatch, clipped)
+    eta = series["ctrl_noise"]
+    k_ = float(cc.gain)
+    vc, vu = series["ctrl_v"][1:], series["unc_v"][1:]
+    osc_fig = {"v_rms_controlled": float(np.sqrt(np.mean(vc**2))) if vc.size else float("nan"),
+               "v_rms_uncontrolled": float(np.sqrt(np.mean(vu**2))) if vu.size else float("nan"),
+               "v_max_controlled": float(np.max(np.abs(vc))) if vc.size else float("nan"),
+               "v_max_uncontrolled": float(np.max(np.abs(vu))) if vu.size else float("nan")}
+    first_error = float(series["ctrl_e"][1]) if series["ctrl_e"].size > 1 else float("nan")
+    oscillator = OscillatorControl(
+        plant=plant_used, training=trained.extra, start_x=float(pc.controlled.x[0]), start_v=float(pc.controlled.v[0]),
+        first_error=first_error,
+        expected_floor=float(dt * np.sqrt(np.mean(eta**2)) / np.sqrt(1 - k_**2)) if eta.size else float("nan"),
+        **osc_fig,
+        messages=tuple(_messages(osc_fig, plant_used, metrics.max_abs_u, metrics.rms_u, trained.summary.one_step_rmse,
+                                 metrics.causal_floor_reference)),
+    )
+    result = ControlResult(
+        schema_version=SCHEMA_VERSION, eegctl_version=__version__, config=config_to_dict(cfg),
+        input=InputInfo.from_recording(prep.info, sha),
+        provenance=provenance(command_line, {"seed": cfg.seed, "scheme": SEED_SCHEME}),
+        channel=name,
+        model=ModelUsed(source="the channel's 1-D fit, for comparison only: the plant of this run is the oscillator "
+                               "model (oscillator.plant)",
+                        drift_coef=one_d.drift.coef, diffusion_coef=one_d.diffusion.coef, basis=one_d.basis,
+                        equations=one_d.equations, estimator=one_d.estimator, verdict=one_d.diagnostics.verdict,
+                        diagnostics_messages=tuple(one_d.diagnostics.messages), clipped_fraction=0.0),
+        ngrc=trained.summary, control=metrics,
+        phases=Phases(**vars(plan), dt=dt, window_samples=int(x.size), onset_index=onset, seizure_stop_index=seizure_stop,
+                      data_offset=L, window_start_s=prep.window.start_s, window=prep.window, seizures=prep.seizures),
+        warnings=(*warnings, *_run_warnings(metrics, clipped)),
+        channel_choice=choice, model_class="oscillator", oscillator=oscillator,
+    )
+    return ControlRun(result=result, arrays=arrays)

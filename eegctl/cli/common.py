@@ -15,7 +15,7 @@ from rich.text import Text
 
 from eegctl.cli.app import err_console
 from eegctl.errors import ConfigError
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, MODEL_CLASSES, NOISE_MODES, NORMALIZATIONS
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -28,10 +28,12 @@ if TYPE_CHECKING:  # members are built at run time; a type checker sees a plain 
     Estimator: TypeAlias = StrEnum
     Normalize: TypeAlias = StrEnum
     NoiseMode: TypeAlias = StrEnum
+    ModelClass: TypeAlias = StrEnum
 else:
     Estimator = choices("Estimator", ESTIMATORS)
     Normalize = choices("Normalize", NORMALIZATIONS)
     NoiseMode = choices("NoiseMode", NOISE_MODES)
+    ModelClass = choices("ModelClass", MODEL_CLASSES)
 
 
 # Options shared by the recording commands (identify, control): ``name: ConfigOption = None``.

@@ -11,6 +11,7 @@ from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
+    ModelClass,
     NoiseMode,
     NoReportOption,
     OnsetOption,
@@ -46,6 +47,7 @@ def control(
     control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default: 100]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
+    model_class: ModelClass | None = typer.Option(None, "--model-class", help="Plant class: 1d (dX = f dt + g dW, the paper's), oscillator (dx = v dt, dv = (F + u) dt + G dW; two-step inverse law; u in normalized units / s^2) or auto [default: 1d]."),
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -58,6 +60,7 @@ def control(
     resting-state target (Phase C), beside an uncontrolled baseline with the same noise.
 
     Example: eegctl control data/chb00_01.edf --channel P8-O2 --noise-mode causal
+    (or --model-class oscillator: the second-order model of the channel, README "Control on the oscillator class")
     """
     check_out_folder(out)
     from eegctl.pipeline.control import run_control
@@ -66,7 +69,7 @@ def control(
     data = common.drop_none({
         "seed": seed,
         "preprocess": {"onset": onset},
-        "identify": {"estimator": estimator},
+        "identify": {"estimator": estimator, "model_class": model_class},
         "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
     })
@@ -87,7 +90,8 @@ def control(
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
-        ("model", "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
+        ("model", "; ".join(res.oscillator.plant.equations) + " [oscillator class, two-step law]" if res.oscillator
+         else "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
         ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(p.ridge_alpha)),
         ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(p.one_step_rmse)),
         ("control RMSE", _fmt(c.rmse), _fmt(p.control_rmse)),

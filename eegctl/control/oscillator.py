@@ -278,8 +278,8 @@ class TwoStepRun:
         Velocity noise increments the plant applied.
     floor_c : ndarray, shape (n_steps - 1,)
         Realized noise contributions c_i of :func:`floor_increments` (c_i reaches x_{i+2}).
-    n_updates, n_saturated : int
-        Recomputations of u (event trigger) and steps at the bound.
+    updated, saturated : ndarray of bool, shape (n_steps,)
+        Steps on which u was recomputed (event trigger) and steps on which it was clipped at the bound.
     diverged_at : int
         First state index beyond the bound (-1: never).
     noise_mode : str
@@ -291,8 +291,8 @@ class TwoStepRun:
     u: np.ndarray
     eta: np.ndarray
     floor_c: np.ndarray
-    n_updates: int
-    n_saturated: int
+    updated: np.ndarray
+    saturated: np.ndarray
     diverged_at: int
     noise_mode: str
 
@@ -326,16 +326,17 @@ def run_two_step(law: TwoStepInverse, plant: SampledPlant, X0: np.ndarray, Xm1: 
     x, v = np.full(n + 1, np.nan), np.full(n + 1, np.nan)
     u, eta = np.full(n, np.nan), np.zeros(n)
     x[0], v[0] = X0
-    Xp, held, n_upd, n_sat, div = np.asarray(Xm1, dtype=float), 0.0, 0, 0, -1
+    upd, sat = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    Xp, held, div = np.asarray(Xm1, dtype=float), 0.0, -1
     oracle, b, dt = law.noise_mode == "oracle", float(plant.system.input_gain), plant.dt
     for i in range(n):
         X = np.array([x[i], v[i]])
         eta[i] = plant.noise(X[0], X[1], xi[i])
         if law.trigger == 0.0 or abs(X[0] - x_des[i]) >= law.trigger:
             held = law.solve(X, Xp, x_des[i + 1], x_des[i + 2], eta[i] if oracle else 0.0, fm=fm)
-            n_upd += 1
+            upd[i] = True
         if abs(held) > law.u_max:
-            held, n_sat = float(np.clip(held, -law.u_max, law.u_max)), n_sat + 1
+            held, sat[i] = float(np.clip(held, -law.u_max, law.u_max)), True
         u[i] = held
         xf, vf = plant.flow(X[:1], X[1:])
         xn, vn = xf[0], vf[0] + b * dt * held + eta[i]
@@ -344,5 +345,5 @@ def run_two_step(law: TwoStepInverse, plant: SampledPlant, X0: np.ndarray, Xm1: 
             break
         x[i + 1], v[i + 1], Xp = xn, vn, X
     c = floor_increments(plant, x, v, eta)
-    return TwoStepRun(x=x, v=v, u=u, eta=eta, floor_c=c, n_updates=n_upd, n_saturated=n_sat, diverged_at=div,
+    return TwoStepRun(x=x, v=v, u=u, eta=eta, floor_c=c, updated=upd, saturated=sat, diverged_at=div,
                       noise_mode=law.noise_mode)

@@ -184,7 +184,8 @@ def metrics_view(pc: OscillatorPhaseC, gain: float, dt: float) -> tuple[ClosedLo
     noise[: len(r.floor_c)] = r.floor_c[:n]
     view = ClosedLoopRun(
         x=x[:, None, None], u=r.u[:n, None, None], e=(x - xd)[:, None, None], x_des=xd[:, None, None],
-        noise=noise[:, None, None], n_updates=np.array([r.n_updates]), n_saturated=np.array([r.n_saturated]),
+        noise=noise[:, None, None], n_updates=np.array([int(r.updated[:n].sum())]),
+        n_saturated=np.array([int(r.saturated[:n].sum())]),
         diverged_at=np.array([_shift(r.diverged_at)]), noise_mode=r.noise_mode, gain=np.array([[gain]]), dt=dt,
     )
     xu = pc.uncontrolled_x[1 : n + 2]

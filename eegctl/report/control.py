@@ -20,6 +20,7 @@ import pandas as pd
 
 from eegctl.results.control import ControlResult
 
+from .control_oscillator import oscillator_plant_sentence, oscillator_section, u_label
 from .html import Report
 from .style import PALETTE, figure, kde_plot
 
@@ -73,7 +74,7 @@ def _summary(rep: Report, res: ControlResult) -> None:
             f"Note: causal control sits on its floor, yet the controlled amplitude grew by {100 * (ratio - 1):.0f} % "
             "against the uncontrolled model: tracking the target as closely as the unpredictable noise allows did "
             "not make the seizure amplitude smaller here.")
-    paras.append(
+    paras.append(oscillator_plant_sentence(res) if res.oscillator is not None else
         f"The plant is the stochastic model identified from this channel ({'; '.join(res.model.equations)}; "
         f"verdict: {res.model.verdict}), not the patient: these numbers say what the method does on that model.")
     if c.diverged:
@@ -138,7 +139,7 @@ def _phase_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     if c.u_max is not None:
         for s in (-1, 1):
             ax.hlines(s * c.u_max, tj(t0), tj(ax_.end), color="k", lw=0.7, ls="--")
-    ax.set(ylabel="u (normalized / s)")
+    ax.set(ylabel=u_label(res))
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[2]
     ax.plot(tj(np.arange(T + 1, T + V + 1)), arrays["pred_b"] - arrays["train_x"][T + 1:], color=PALETTE[1], lw=0.8,
@@ -170,7 +171,7 @@ def _phase_c_figure(res: ControlResult, arrays: Arrays, ax_: _Axis) -> Any:
     if c.u_max is not None:
         for s in (-1, 1):
             ax.axhline(s * c.u_max, color="k", lw=0.7, ls="--")
-    ax.set(ylabel="u (normalized / s)")
+    ax.set(ylabel=u_label(res))
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[2]
     ax.plot(tj(t0 + np.arange(n_u)), arrays["unc_x"] - arrays["x_des"][:n_u], color=PALETTE[3], lw=0.8, alpha=0.8,
@@ -245,7 +246,7 @@ def _phases_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis)
                alt=(f"Three stacked panels over the analysis window of {res.channel}: the state (original data, perturbed "
                     "training trajectory, one-step predictions, desired target, controlled and uncontrolled trajectories), "
                     "the perturbation and control signal, and the prediction and tracking errors with the causal floor."),
-               caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); u in normalized units / s.")
+               caption=f"Noise mode {mode}. Amplitude in normalized units (channel scaled to [-0.5, 0.5]); {u_label(res)}.")
     sec.figure(_phase_c_figure(res, arrays, ax_),
                alt=(f"Phase C of {res.channel} alone: desired, uncontrolled and controlled state, the control signal, and "
                     "the tracking error beside the uncontrolled error and the causal floor."),
@@ -278,7 +279,7 @@ def _distributions_section(rep: Report, res: ControlResult, arrays: Arrays, ax_:
 def _model_section(rep: Report, res: ControlResult, arrays: Arrays, ax_: _Axis) -> None:
     m, ng, ph, tj, t0 = res.model, res.ngrc, res.phases, ax_.tj, ax_.t0
     data = arrays["data"]
-    mod = rep.section("Model and S-NGRC")
+    mod = rep.section("Model and S-NGRC" if res.oscillator is None else "The channel's 1-D model (comparison) and S-NGRC")
     mod.equation("\n".join(m.equations))
     mod.bullets([f"Source: {m.source}.", f"Estimator: {m.estimator}; verdict: {m.verdict}.", *m.diagnostics_messages,
                  f"g^2 clipped at 0 on {100 * m.clipped_fraction:.2f} % of the simulated states."])
@@ -320,4 +321,6 @@ def render_control(result: ControlResult, arrays: Arrays, out: str | os.PathLike
     _phases_section(rep, result, arrays, ax_)
     _distributions_section(rep, result, arrays, ax_)
     _model_section(rep, result, arrays, ax_)
+    if result.oscillator is not None:
+        oscillator_section(rep, result, arrays, ax_.tj, ax_.t0)
     return rep.write(out)

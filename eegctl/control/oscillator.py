@@ -50,8 +50,9 @@ eta_i)`` and ``xhat_{i+1} = x_{i+1}``, so the error obeys exactly::
 
     e_{i+2} = k e_{i+1} + c_i,   c_i = Phi_x(x_{i+1}, v_{i+1}) - Phi_x(x_{i+1}, v_{i+1} - eta_i),
 
-the realized effect of the step's velocity noise on the x two steps ahead (``c_i = dt eta_i``
-with one Euler substep; ``~ dt eta_i (1 + dt dF/dv / 2)`` for the exact flow). No causal law of
+the realized effect of the step's velocity noise on the x two steps ahead (``c_i = dt eta_i
+(1 + dt dF/dv)`` for one semi-implicit Euler substep, the OscillatorSDE's scheme, when F is linear
+in v; about ``dt eta_i (1 + dt dF/dv / 2)`` for the exact flow). No causal law of
 this form does better. :func:`floor_increments` computes c_i from the realized states and noise;
 the floor is :func:`eegctl.evaluate.metrics.causal_floor` of that recursion from the realized
 first error e_{t0+1}. The stationary value is ``~ dt sqrt(mean eta^2) / sqrt(1 - k^2)``: a factor

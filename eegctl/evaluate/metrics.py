@@ -81,7 +81,7 @@ OSCILLATOR_FLOOR_DEFINITION = (
     "e*_(i+2) = k e*_(i+1) + c_i, started from the realized first error e*_1 = x_t0+1 - xd_t0+1 (no input reaches it), "
     "driven by the realized effect c_i = Phi_x(x_i+1, v_i+1) - Phi_x(x_i+1, v_i+1 - eta_i) of each step's velocity "
     "noise eta_i = G(x_i, v_i) sqrt(dt) xi_i on x two steps ahead (Phi: the model's deterministic flow over dt; "
-    "c_i = dt eta_i for one Euler substep); expected floor = dt sqrt(mean eta^2) / sqrt(1 - k^2)"
+    "c_i = dt eta_i (1 + dt dF/dv) for one semi-implicit Euler substep); expected floor = dt sqrt(mean eta^2) / sqrt(1 - k^2)"
 )
 """How the oscillator class's causal floor is defined (:mod:`eegctl.control.oscillator`)."""
 

@@ -86,7 +86,8 @@ def control(
         console.print(res.channel_choice, markup=False, highlight=False)
     for w in res.warnings:
         warn(w, recording=recording.name)
-    table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
+    klass = ", model class: oscillator (two-step law)" if res.oscillator else ""
+    table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}{klass}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [

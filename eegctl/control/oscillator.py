@@ -63,7 +63,7 @@ the law cancels each step's velocity noise with u, so |u| is of order ``G / (b s
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 
@@ -118,7 +118,8 @@ class SampledPlant:
 
     def __post_init__(self) -> None:
         # the flow runs the model with G = 0, so that its substeps draw no noise inside a step
-        object.__setattr__(self, "_drift_only", replace(self.system, diff2_coef=np.zeros_like(self.system.diff2_coef)))
+        drift_only = replace(cast(Any, self.system), diff2_coef=np.zeros_like(self.system.diff2_coef))
+        object.__setattr__(self, "_drift_only", drift_only)
 
     def flow(self, x, v) -> tuple[np.ndarray, np.ndarray]:
         """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` over one step, for arrays of states (n,)."""

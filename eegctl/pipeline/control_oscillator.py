@@ -42,7 +42,13 @@ from eegctl.evaluate import control_metrics
 from eegctl.evaluate.metrics import OSCILLATOR_FLOOR_DEFINITION
 from eegctl.preprocess import Prepared
 from eegctl.results import SCHEMA_VERSION, InputInfo
-from eegctl.results.control import ControlResult, ModelUsed, OscillatorControl, OscillatorPlantUsed, Phases
+from eegctl.results.control import (
+    ControlResult,
+    ModelUsed,
+    OscillatorControl,
+    OscillatorPlantUsed,
+    Phases,
+)
 from eegctl.results.identify import SeriesFit
 from eegctl.seeds import channel_seed, spawn
 from eegctl.simulate.oscillator import OscillatorSDE
@@ -180,7 +186,8 @@ def oscillator_control(prep: Prepared, cfg: EEGConfig, sha: str, model: str | os
         plant=plant_used, training=trained.extra, start_x=float(pc.controlled.x[0]), start_v=float(pc.controlled.v[0]),
         first_error=first_error,
         expected_floor=float(dt * np.sqrt(np.mean(eta**2)) / np.sqrt(1 - k_**2)) if eta.size else float("nan"),
-        **osc_fig,
+        v_rms_controlled=osc_fig["v_rms_controlled"], v_rms_uncontrolled=osc_fig["v_rms_uncontrolled"],
+        v_max_controlled=osc_fig["v_max_controlled"], v_max_uncontrolled=osc_fig["v_max_uncontrolled"],
         messages=tuple(_messages(osc_fig, plant_used, metrics.max_abs_u, metrics.rms_u, trained.summary.one_step_rmse,
                                  metrics.causal_floor_reference)),
     )

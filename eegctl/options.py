@@ -19,8 +19,9 @@ ESTIMATOR_LABELS = {"corrected": "corrected estimator", "paper": "naive estimato
 not the paper's published coefficients (those are labelled "paper, reported")."""
 
 MODEL_CLASSES = ("1d", "oscillator", "auto")
-"""Model classes of a channel: ``1d`` (dX = f dt + g dW, the paper's, the default), ``oscillator``
-(dx = v dt, dv = F dt + G dW) and ``auto`` (both fitted, the better held-out predictive check kept)."""
+"""Model classes per channel: ``1d`` (the paper's dX = f dt + g dW, the default), ``oscillator``
+(dx = v dt, dv = F(x, v) dt + G dW: can carry a rhythm) and ``auto`` (both; keep the one with
+the better held-out one-step prediction)."""
 
 NOISE_MODES = ("causal", "oracle")
 """Controller noise modes: ``causal`` (what a device could run, the default) and ``oracle``

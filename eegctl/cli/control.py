@@ -11,7 +11,7 @@ from eegctl.cli.app import console, warn
 from eegctl.cli.common import (
     ConfigOption,
     Estimator,
-    ModelClass,
+    ModelClassOption,
     NoiseMode,
     NoReportOption,
     OnsetOption,
@@ -47,7 +47,7 @@ def control(
     control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default: 100]."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
-    model_class: ModelClass | None = typer.Option(None, "--model-class", help="Plant class: 1d (dX = f dt + g dW, the paper's), oscillator (dx = v dt, dv = (F + u) dt + G dW; two-step inverse law; u in normalized units / s^2) or auto [default: 1d]."),
+    model_class: ModelClassOption = None,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,

@@ -46,8 +46,9 @@ class IdentifyConfig:
     threshold: relative sparsity threshold (None: the estimator's default, 0.1 for corrected
     with its least-squares refit, 1e-3 for paper); test_size: the held-out tail (paper 300/1500);
     regimes: also fit the pre-ictal and ictal parts separately; diagnostic_paths: simulated
-    paths of the identified SDE used by the diagnostics; model_class: 1d | oscillator | auto
-    (:data:`eegctl.options.MODEL_CLASSES`; the plant class of ``eegctl control``).
+    paths of the identified SDE used by the diagnostics; model_class: 1d (default, the paper's) |
+    oscillator (second-order Langevin, can carry a rhythm) | auto (both, keep per channel the
+    better held-out one-step prediction).
     """
 
     estimator: str = "corrected"

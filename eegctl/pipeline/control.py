@@ -322,17 +322,22 @@ def choose_channel(info: RecordingInfo, cfg: EEGConfig, summary: str | os.PathLi
 
 def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, command_line,
              choice: str | None = None) -> ControlRun:
-    if cfg.identify.model_class == "oscillator":
-        from .control_oscillator import oscillator_control
+    notes: tuple[str, ...] = ()
+    if cfg.identify.model_class != "1d":  # oscillator, or auto: identify's choice of class
+        from .control_oscillator import choose_plant, oscillator_control
 
-        return oscillator_control(prep, cfg, sha, model, force, progress, command_line, choice)
+        plant = choose_plant(prep, cfg, sha, model)
+        if plant.kept == "oscillator":
+            return oscillator_control(prep, cfg, sha, plant, progress, command_line, choice)
+        notes = plant.notes
     cc, name = cfg.control, prep.ch_names[0]
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare
     rngs = spawn(cfg.seed, 4)
-    warnings: list[str] = []
+    warnings: list[str] = list(notes)
     if model is not None:
-        fit, warnings = _load_model(model, name, dt, sha)
+        fit, model_warnings = _load_model(model, name, dt, sha)
+        warnings += model_warnings
         source = os.fspath(Path(model).resolve())
     else:
         ident = identify_channel(x, dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(channel_seed(cfg.seed, name)))

@@ -4,8 +4,10 @@ The same three phases as the one-dimensional pipeline (:mod:`eegctl.pipeline.con
 channel's oscillator model ``dx = v dt, dv = (F(x, v) + b u) dt + G(x, v) dW`` (issue 13, item
 8), with the two-step inverse law of :mod:`eegctl.control.oscillator` (its module docstring
 derives the law, the oracle's exactness and the causal floor). The model is identified here
-(:func:`identify_oscillator`, the one seam to the oscillator identification); the channel's
-1-D fit is computed beside it (it is cheap) and kept in ``result.model`` for comparison.
+(:func:`identify_oscillator`, the one seam to the oscillator identification) or read from an
+identify result (``--model``, its channel's ``oscillator`` fit); with ``auto`` the class that
+identify's ``auto`` keeps is controlled (:func:`choose_plant`). The channel's 1-D fit is
+computed beside it (it is cheap) and kept in ``result.model`` for comparison.
 
 Choices (beyond those of the one-dimensional pipeline, whose ``[control]`` settings apply):
 
@@ -23,7 +25,8 @@ Choices (beyond those of the one-dimensional pipeline, whose ``[control]`` setti
 from __future__ import annotations
 
 import os
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -37,7 +40,7 @@ from eegctl.control.oscillator_phases import (
     run_oscillator_phase_c,
     train_oscillator_ngrc,
 )
-from eegctl.errors import EegctlError, InputError, ModelError
+from eegctl.errors import InputError, ModelError
 from eegctl.evaluate import control_metrics
 from eegctl.evaluate.metrics import OSCILLATOR_FLOOR_DEFINITION
 from eegctl.preprocess import Prepared
@@ -50,15 +53,15 @@ from eegctl.results.control import (
     Phases,
 )
 from eegctl.results.identify import SeriesFit
+from eegctl.results.oscillator import OscillatorFit
 from eegctl.seeds import channel_seed, spawn
-from eegctl.simulate.oscillator import OscillatorSDE
 
 from .config import config_to_dict
 from .eeg_config import EEGConfig
 from .identify import identify_channel
 from .provenance import provenance
 
-__all__ = ["identify_oscillator", "oscillator_control"]
+__all__ = ["PlantChoice", "choose_plant", "identify_oscillator", "oscillator_control"]
 
 BOUND = 1e3
 """|x| or |v| beyond this (normalized units, units / s) counts as divergence."""
@@ -67,34 +70,73 @@ SEED_SCHEME = ("identification: channel_seed(seed, channel) as eegctl identify; 
                "perturbation u, Phase A/B noise draws, Phase C noise draws")
 
 
-def identify_oscillator(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, name: str
-                        ) -> tuple[OscillatorSDE, bool | None, float | None]:
-    """The channel's oscillator model, its convergence flag and mismatch (the seam to the identification).
+@dataclass(frozen=True)
+class PlantChoice:
+    """The class a control run uses and, for the oscillator, its fit (:func:`choose_plant`).
+
+    ``kept`` is "1d" or "oscillator"; ``fit`` the oscillator fit (None for "1d"); ``source`` where
+    it came from; ``notes`` what the run's warnings must say about the choice.
+    """
+
+    kept: str
+    fit: OscillatorFit | None
+    source: str
+    notes: tuple[str, ...] = ()
+
+
+def identify_oscillator(x: np.ndarray, dt: float, cfg: EEGConfig, *, block_size: int, name: str) -> PlantChoice:
+    """The channel's class and oscillator fit as ``eegctl identify --model-class`` makes them (the one seam to
+    the oscillator identification, :func:`eegctl.pipeline.identify_classes.class_fields`)."""
+    from .identify_classes import class_fields
+
+    fields = class_fields({name: x}, dt, block_size, cfg).get(name, {})
+    fit, sel = fields.get("oscillator"), fields.get("selection")
+    source = "identified in this run (oscillator class, identify settings of the configuration)"
+    if fit is None:
+        raise ModelError(f"the oscillator class could not be fitted to {name} (see eegctl identify --model-class "
+                         "oscillator); use --model-class 1d.")
+    kept = str(fields.get("model_class", "oscillator"))
+    notes = (f"--model-class auto kept the {kept} class for {name}: {sel.reason}",) if sel is not None else ()
+    return PlantChoice(kept=kept, fit=fit, source=source, notes=notes)
+
+
+def choose_plant(prep: Prepared, cfg: EEGConfig, sha: str, model: str | os.PathLike | None) -> PlantChoice:
+    """The plant class of a run with ``identify.model_class`` "oscillator" or "auto": from the ``--model`` identify
+    result (its channel's ``model_class`` and ``oscillator`` fit), else identified here.
 
     Raises
     ------
-    ModelError
-        The series cannot be modelled by the oscillator class.
+    InputError
+        The ``--model`` file has no oscillator fit for the channel.
     """
-    from eegctl.identify.oscillator import fit_oscillators
+    name, dt = prep.ch_names[0], prep.dt
+    if model is None:
+        return identify_oscillator(prep.data[:, 0], dt, cfg, block_size=prep.downsample, name=name)
+    from .control import _load_model
 
-    ic = cfg.identify
-    fit = fit_oscillators({name: x}, dt, block_size=block_size, random_state={name: channel_seed(cfg.seed, name)},
-                          degree=ic.degree, cv=ic.cv, n_alphas=ic.n_alphas)[name]
-    if isinstance(fit, EegctlError):
-        raise ModelError(f"the oscillator class cannot model {name}: {fit}")
-    return fit.model, bool(fit.converged), float(fit.mismatch) if np.isfinite(fit.mismatch) else None
+    fit, warnings = _load_model(model, name, dt, sha)
+    osc = getattr(fit, "oscillator", None)
+    kept = "oscillator" if cfg.identify.model_class == "oscillator" else str(getattr(fit, "model_class", "1d"))
+    if kept == "oscillator" and osc is None:
+        raise InputError(f"the model file {os.fspath(model)!r} has no oscillator fit for {name}: identify it with "
+                         f"eegctl identify RECORDING -c {name} --model-class oscillator (or auto), or leave out --model.")
+    # (the 1-D path reads the file again and carries its warnings itself)
+    return PlantChoice(kept=kept, fit=osc, source=os.fspath(Path(model).resolve()),
+                       notes=tuple(warnings) if kept == "oscillator" else ())
 
 
-def _plant_used(sde: OscillatorSDE, substeps: int, converged: bool | None, mismatch: float | None,
-                clipped: float) -> OscillatorPlantUsed:
+def _plant_used(choice: PlantChoice, substeps: int, clipped: float) -> OscillatorPlantUsed:
+    fit = choice.fit
+    assert fit is not None
+    sde = fit.sde()
     fn, gn = sde.term_names()
     return OscillatorPlantUsed(
-        source="identified in this run (oscillator class, identify settings of the configuration)",
-        force_terms=tuple(fn), force_exponents=tuple(sde.force_terms), force_coef=tuple(map(float, sde.force_coef)),
-        diff2_terms=tuple(gn), diff2_exponents=tuple(sde.diff2_terms), diff2_coef=tuple(map(float, sde.diff2_coef)),
-        input_gain=float(sde.input_gain), equations=tuple(sde.equations()), substeps=substeps, converged=converged,
-        mismatch=mismatch, clipped_fraction=clipped,
+        source=choice.source, force_terms=tuple(fn), force_exponents=tuple(sde.force_terms),
+        force_coef=tuple(map(float, sde.force_coef)), diff2_terms=tuple(gn), diff2_exponents=tuple(sde.diff2_terms),
+        diff2_coef=tuple(map(float, sde.diff2_coef)), input_gain=float(sde.input_gain), equations=tuple(sde.equations()),
+        substeps=substeps, converged=fit.correction.converged,
+        mismatch=float(fit.correction.mismatch) if np.isfinite(fit.correction.mismatch) else None,
+        clipped_fraction=clipped,
     )
 
 
@@ -129,24 +171,25 @@ def _messages(osc: dict[str, float], plant: OscillatorPlantUsed, ev_u_max: float
     return out
 
 
-def oscillator_control(prep: Prepared, cfg: EEGConfig, sha: str, model: str | os.PathLike | None, force: bool,
-                       progress, command_line, choice: str | None = None):
-    """The control result of one channel on the oscillator class (module docstring), not saved."""
+def oscillator_control(prep: Prepared, cfg: EEGConfig, sha: str, plant_choice: PlantChoice, progress, command_line,
+                       choice: str | None = None):
+    """The control result of one channel on the oscillator class (module docstring), not saved.
+
+    ``plant_choice`` is :func:`choose_plant`'s (with ``kept == "oscillator"``).
+    """
     from .control import ControlRun, _run_warnings, _seizure_stop
 
-    if model is not None:
-        raise InputError("--model with --model-class oscillator is not supported yet: the channel is identified "
-                         "with the oscillator class in the run. Leave out --model.")
     cc, name = cfg.control, prep.ch_names[0]
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare
     rngs = spawn(cfg.seed, 4)
     one_d = SeriesFit.from_identification(identify_channel(
         x, dt, cfg, block_size=prep.downsample, rng=np.random.default_rng(channel_seed(cfg.seed, name))))
-    sde, converged, mismatch = identify_oscillator(x, dt, cfg, block_size=prep.downsample, name=name)
+    assert plant_choice.fit is not None
+    sde = plant_choice.fit.sde()
     if progress:
         progress(1, 4)
-    warnings: list[str] = []  # (``force`` has nothing to override: this class has no degenerate-model verdict yet)
+    warnings: list[str] = list(plant_choice.notes)
     seizure_stop = _seizure_stop(prep)
     plan, w = plan_phases(cc, x.size, onset, seizure_stop)
     warnings += w
@@ -173,7 +216,7 @@ def oscillator_control(prep: Prepared, cfg: EEGConfig, sha: str, model: str | os
               (("train_x", "train_v"), ("ctrl_x", "ctrl_v"), ("unc_x", "unc_v"))]
     allst = np.concatenate(states)
     clipped = float(np.mean(sde.diff2(allst[:, 0], allst[:, 1]) < 0)) if allst.size else 0.0
-    plant_used = _plant_used(sde, substeps, converged, mismatch, clipped)
+    plant_used = _plant_used(plant_choice, substeps, clipped)
     eta = series["ctrl_noise"]
     k_ = float(cc.gain)
     vc, vu = series["ctrl_v"][1:], series["unc_v"][1:]

@@ -16,12 +16,17 @@ from eegctl.pipeline.control import run_control
 from eegctl.pipeline.identify import load_eeg_config
 from eegctl.results import load
 from eegctl.results.control import ControlResult
+from eegctl.results.oscillator import OscillatorCorrection, OscillatorFit
 from eegctl.simulate.oscillator import OscillatorSDE
 from tests.helpers import ROOT
 
 SAMPLE = ROOT / "data" / "chb00_01.edf"
 # a 1.5 Hz rhythm damped at 2 / s with G^2 = 4 (normalized units^2 / s^3), b = 1
 PLANT = OscillatorSDE(np.array([-(2 * np.pi * 1.5) ** 2, -2.0]), ((1, 0), (0, 1)), np.array([4.0]), ((0, 0),))
+FIT = OscillatorFit(dt=0.0625, block_size=16, force_terms=("x", "v"), diff2_terms=("1",),
+                    force_coef=tuple(PLANT.force_coef), diff2_coef=(4.0,), selected=(True, True), lasso_alpha=0.0,
+                    equations=PLANT.equations(), correction=OscillatorCorrection("test", 0, True, 0.001, (), ()),
+                    natural_hz=1.5, damping_rate=1.0)
 
 
 @pytest.fixture()
@@ -30,7 +35,7 @@ def known_plant(monkeypatch):
 
     def fake(x, dt, cfg, *, block_size, name):
         calls.append((name, block_size))
-        return PLANT, True, 0.001
+        return control_oscillator.PlantChoice(kept="oscillator", fit=FIT, source="a known plant (test)")
 
     monkeypatch.setattr(control_oscillator, "identify_oscillator", fake)
     return calls

@@ -3,7 +3,7 @@
 Every README example that runs on one machine is parsed from the README's code blocks and run
 in order, as a new user would, in a temporary copy of the working directory (``data/`` and
 ``pipelines/``, so every output lands in the copy): the demo of the set-up block, ``info``,
-both ``identify`` lines, both ``control`` lines, ``validate ngrc-vs-sngrc``, ``run``,
+both ``identify`` lines, the two ``control`` lines and the two of the oscillator class, ``validate ngrc-vs-sngrc``, ``run``,
 ``report``, ``batch`` on local files and ``sample-data``. At the end every result.json and
 report.html any example printed must still be on disk, and no traceback was printed. Not run:
 the dask scheduler/worker lines, ``--scheduler``, s3 or ``/shared`` lines, the other datasets'
@@ -49,8 +49,8 @@ def readme_examples() -> list[list[str]]:
 
 def test_the_examples_are_the_ones_the_issue_lists():
     kinds = [a[1] for a in readme_examples()]
-    assert kinds == ["demo", "info", "info", "identify", "identify", "control", "control", "validate", "run",
-                     "report", "batch", "sample-data"], kinds
+    assert kinds == ["demo", "info", "info", "identify", "identify", "control", "control", "control", "control",
+                     "validate", "run", "report", "batch", "sample-data"], kinds
 
 
 def _configuration(path: Path) -> object:

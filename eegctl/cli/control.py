@@ -86,16 +86,17 @@ def control(
         console.print(res.channel_choice, markup=False, highlight=False)
     for w in res.warnings:
         warn(w, recording=recording.name)
-    klass = ", model class: oscillator (two-step law)" if res.oscillator else ""
+    osc = res.oscillator is not None  # the paper reports no oscillator control of EEG: nothing to compare
+    klass = ", model class: oscillator (two-step law)" if osc else ""
     table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}{klass}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
         ("model", "; ".join(res.oscillator.plant.equations) + " [oscillator class, two-step law]" if res.oscillator
          else "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
-        ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(p.ridge_alpha)),
-        ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(p.one_step_rmse)),
-        ("control RMSE", _fmt(c.rmse), _fmt(p.control_rmse)),
+        ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(None if osc else p.ridge_alpha)),
+        ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(None if osc else p.one_step_rmse)),
+        ("control RMSE", _fmt(c.rmse), _fmt(None if osc else p.control_rmse)),
         (floor_label, _fmt(c.causal_floor_reference), ""),
         ("uncontrolled RMSE", _fmt(c.uncontrolled_rmse), ""),
         ("amplitude ratio (controlled / uncontrolled)", _fmt(c.amplitude_ratio), ""),

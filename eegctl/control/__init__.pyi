@@ -2,8 +2,20 @@
 # (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
 from .closed_loop import ClosedLoopRun, run_closed_loop
 from .inverse import NOISE_MODES, InverseController, check_gain
-from .oscillator import OSCILLATOR_LAW, SampledPlant, TwoStepInverse, TwoStepRun, run_two_step, simulate_plant
-from .oscillator_phases import OscillatorTraining, TrainedOscillator, run_oscillator_phase_c, train_oscillator_ngrc
+from .oscillator import (
+    OSCILLATOR_LAW,
+    SampledPlant,
+    TwoStepInverse,
+    TwoStepRun,
+    run_two_step,
+    simulate_plant,
+)
+from .oscillator_phases import (
+    OscillatorTraining,
+    TrainedOscillator,
+    run_oscillator_phase_c,
+    train_oscillator_ngrc,
+)
 from .phases import MIN_STEPS, PhaseC, PhasePlan, plan_phases, run_phase_c
 from .training import PERTURBATION_LAWS, NGRCTraining, TrainedNGRC, perturbation, train_ngrc
 

@@ -194,7 +194,8 @@ def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
     col = f"this run ({mode})"
 
     def row(name: str, ours: Any, paper: float | None = None, note: str = "") -> dict[str, Any]:
-        return {"metric": name, col: ours, "paper (reported)": paper, "note": note}
+        # the paper reports no oscillator-class control of EEG: its 1-D figures are no comparison there
+        return {"metric": name, col: ours, "paper (reported)": None if res.oscillator else paper, "note": note}
 
     return [
         row("ridge alpha (validation)", ng.ridge_alpha, p.ridge_alpha,

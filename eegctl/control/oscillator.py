@@ -16,9 +16,11 @@ the step's input and noise increment added to v::
 
 This Lie-Trotter splitting has weak order 1, as Euler-Maruyama has; with one substep Phi_dt is the
 Euler step and the whole step is Euler-Maruyama. It keeps the sampled plant's relative degree 2
-exactly: ``x_{i+1}`` depends neither on ``u_i`` nor on ``xi_i``. (Integrating the input inside
-the flow instead gives x_{i+1} a small dependence on u_i with a sampling zero outside the unit
-circle, so any law that inverts x one step ahead would be unstable.)
+exactly: ``x_{i+1}`` depends neither on ``u_i`` nor on ``xi_i``. (Integrating a held input inside
+the flow instead gives x_{i+1} a weak dependence on u_i, of order b dt^2 / 2, and the sampled plant
+a zero near -1: exactly -1 for the exact flow, -(m - 1)/(m + 1) for m semi-implicit Euler
+substeps, -(m + 1)/(m - 1) for explicit ones. A law that inverts x one step ahead cancels that
+zero, so its input rings at the Nyquist frequency, undamped or growing.)
 
 **Model.** S-NGRC on the two-dimensional state X = (x, v) (:mod:`eegctl.model.ngrc`):
 ``X_{i+1} = W_X O_X(X_i, X_{i-1}) + w_u u_i + w_n eta_i + c``, with u and the noise feature

@@ -12,6 +12,7 @@ from eegctl.cli.common import (
     AntialiasOption,
     ConfigOption,
     Estimator,
+    ModelClassOption,
     NoiseMode,
     NoReportOption,
     OnsetOption,
@@ -48,6 +49,7 @@ def control(
     seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
     antialias: AntialiasOption = False,
+    model_class: ModelClassOption = None,
     config: ConfigOption = None,
     out: OutOption = Path("reports"),
     no_report: NoReportOption = False,
@@ -60,6 +62,7 @@ def control(
     resting-state target (Phase C), beside an uncontrolled baseline with the same noise.
 
     Example: eegctl control data/chb00_01.edf --channel P8-O2 --noise-mode causal
+    (or --model-class oscillator: the second-order model of the channel, README "Control on the oscillator class")
     """
     check_out_folder(out)
     from eegctl.pipeline.control import run_control
@@ -68,7 +71,7 @@ def control(
     data = common.drop_none({
         "seed": seed,
         "preprocess": {"onset": onset, "antialias": True if antialias else None},
-        "identify": {"estimator": estimator},
+        "identify": {"estimator": estimator, "model_class": model_class},
         "control": {"noise_mode": noise_mode, "gain": gain, "u_max": u_max, "trigger": trigger,
                     "perturbation_amplitude": perturbation_amplitude, "control_steps": control_steps},
     })
@@ -85,14 +88,17 @@ def control(
         console.print(res.channel_choice, markup=False, highlight=False)
     for w in res.warnings:
         warn(w, recording=recording.name)
-    table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}",
+    osc = res.oscillator is not None  # the paper reports no oscillator control of EEG: nothing to compare
+    klass = ", model class: oscillator (two-step law)" if osc else ""
+    table = common.text_table(f"Control of {res.channel} ({recording.name}), noise mode: {mode}{klass}",
                        ("metric", f"this run ({mode})", "paper (reported)"))
     floor_label = "causal floor" if mode == "causal" else "causal floor (reference only)"
     rows = [
-        ("model", "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
-        ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(p.ridge_alpha)),
-        ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(p.one_step_rmse)),
-        ("control RMSE", _fmt(c.rmse), _fmt(p.control_rmse)),
+        ("model", "; ".join(res.oscillator.plant.equations) + " [oscillator class, two-step law]" if res.oscillator
+         else "; ".join(res.model.equations) + f" [{res.model.verdict}]", ""),
+        ("ridge alpha", _fmt(ng.ridge_alpha), _fmt(None if osc else p.ridge_alpha)),
+        ("one-step RMSE (Phase B)", _fmt(ng.one_step_rmse), _fmt(None if osc else p.one_step_rmse)),
+        ("control RMSE", _fmt(c.rmse), _fmt(None if osc else p.control_rmse)),
         (floor_label, _fmt(c.causal_floor_reference), ""),
         ("uncontrolled RMSE", _fmt(c.uncontrolled_rmse), ""),
         ("amplitude ratio (controlled / uncontrolled)", _fmt(c.amplitude_ratio), ""),

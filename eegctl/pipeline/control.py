@@ -329,11 +329,19 @@ def choose_channel(info: RecordingInfo, cfg: EEGConfig, summary: str | os.PathLi
 
 def _compute(prep: Prepared, cfg: EEGConfig, sha: str, model, force, progress, command_line,
              choice: str | None = None) -> ControlRun:
+    notes: tuple[str, ...] = ()
+    if cfg.identify.model_class != "1d":  # oscillator, or auto: identify's choice of class
+        from .control_oscillator import choose_plant, oscillator_control
+
+        plant = choose_plant(prep, cfg, sha, model)
+        if plant.kept == "oscillator":
+            return oscillator_control(prep, cfg, sha, plant, progress, command_line, choice)
+        notes = plant.notes
     cc, name = cfg.control, prep.ch_names[0]
     x, dt, onset = prep.data[:, 0], prep.dt, prep.onset_index
     assert onset is not None  # checked by _prepare
     rngs = spawn(cfg.seed, 4)
-    warnings: list[str] = list(prep.sampling.warnings) if prep.sampling is not None else []
+    warnings: list[str] = (list(prep.sampling.warnings) if prep.sampling is not None else []) + list(notes)
     if model is not None:
         fit, loaded = _load_model(model, name, dt, sha)
         warnings += loaded

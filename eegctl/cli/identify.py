@@ -79,7 +79,7 @@ def identify(
         f, g2 = ch.equations
         add_text_row(
             table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
-            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
+            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.overall_verdict,
         )
     for label, reason in res.skipped.items():
         add_text_row(table, label, "-", "-", "-", f"skipped: {reason}")

@@ -1,4 +1,5 @@
-"""Metrics of control quality: RMSE, causal floor, distribution distances (generic n_dim)."""
+"""Metrics of control quality (RMSE, causal floor, distribution distances) and the model checks
+on the recording (spectrum, predictive, Markov, Pawula)."""
 
 import lazy_loader as _lazy
 

@@ -1,5 +1,6 @@
 # The public names of eegctl.evaluate and where each lives. __init__.py loads them lazily
 # (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
+from .check_types import ModelChecks
 from .control_metrics import ControlEvaluation, ControlMetrics, clipped_fraction, control_metrics
 from .metrics import (
     amplitude_ratio,
@@ -9,6 +10,7 @@ from .metrics import (
     rmse,
     wasserstein_1,
 )
+from .model_checks import CheckableModel, OneDModel, run_checks, run_checks_many
 
 __all__ = [
     "ControlEvaluation",
@@ -21,4 +23,9 @@ __all__ = [
     "kde_overlap",
     "rmse",
     "wasserstein_1",
+    "CheckableModel",
+    "ModelChecks",
+    "OneDModel",
+    "run_checks",
+    "run_checks_many",
 ]

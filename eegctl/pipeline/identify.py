@@ -16,14 +16,17 @@ from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
+from eegctl.evaluate.model_checks import OneDModel, run_checks_many
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.paths import config_folder, output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
+from eegctl.results.checks import ModelChecks
 from eegctl.results.identify import (
     NO_ONSET,
     REGIMES,
@@ -174,6 +177,22 @@ def identify_recording(
     return result, arrays
 
 
+def _checks(found: dict[str, ChannelIdentification], series: dict[str, np.ndarray], prep: Prepared,
+            cfg: EEGConfig) -> dict[str, ModelChecks]:
+    """The model checks of every identified channel's 1-D model, simulations batched (stream of
+    channel ``name``: ``channel_seed(seed, name).spawn(1)[0]``, apart from the diagnostics')."""
+    if not found:
+        return {}
+    names = list(found)
+    models = [OneDModel(tuple(found[n].model.drift_coef_), tuple(found[n].model.diffusion_coef_),
+                        block_size=int(prep.downsample)) for n in names]
+    with threadpool_limits(limits=1, user_api="blas"):
+        out = run_checks_many(models, [series[n] for n in names], prep.dt,
+                              [channel_seed(cfg.seed, n).spawn(1)[0] for n in names],
+                              block_size=int(prep.downsample), seed=cfg.seed)
+    return dict(zip(names, out, strict=True))
+
+
 def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] | None, summary,
                        progress) -> tuple[dict[str, ChannelFit], dict[str, str], Prepared, dict[str, np.ndarray]]:
     names = resolve_channels(info, channels)
@@ -200,6 +219,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         random_state={n: channel_seed(cfg.seed, n) for n in todo}, n_paths=ic.diagnostic_paths,
         threshold=ic.threshold, n_alphas=ic.n_alphas, cv=ic.cv, test_size=ic.test_size,
     ) if todo else {}
+    checks = _checks({n: f for n, f in found.items() if not isinstance(f, EegctlError)}, todo, prep, cfg)
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):
         fit = found.get(name)
@@ -211,7 +231,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
             continue
         regimes = (_regimes(prep.data[:, i], prep, cfg, np.random.default_rng(channel_seed(cfg.seed, name)))
                    if ic.regimes else None)
-        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes)
+        fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes,
+                                   checks=checks.get(name))
         arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
     if progress:
         progress(len(prep.ch_names), len(prep.ch_names))

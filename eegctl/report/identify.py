@@ -13,6 +13,7 @@ import numpy as np
 from eegctl.options import ESTIMATOR_LABELS
 from eegctl.results.identify import ChannelFit, IdentifyResult, SeriesFit
 
+from .checks import add_checks, rhythm_warnings
 from .html import Report
 from .style import PALETTE, figure, kde_plot
 
@@ -79,6 +80,7 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
             f"{len(naive)} channel(s) ({', '.join(naive[:6])}{' ...' if len(naive) > 6 else ''}): the finite-dt correction of the "
             "drift was ill-posed for these data, so the naive estimate is shown (biased at this dt); see each channel's fallbacks."
         )
+    warnings += rhythm_warnings(chans)
     if result.skipped:
         warnings.append(f"{len(result.skipped)} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result.skipped.items()))
     rep.summary(paras, warnings)
@@ -215,8 +217,9 @@ def _channel_section(rep: Report, ch: str, d: ChannelFit, arrays: Arrays, dt: fl
     sec.figure(fig, alt=f"Four panels for channel {ch}: drift and squared diffusion over time, true versus predicted with the "
                "train/test split (the grey targets are the data's increments, not a true f); their kernel density estimates; the data beside simulated paths of the model.",
                caption=f"KDE bandwidths (Scott's rule): {bws}.")
-    sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
+    sec.bullets([f"Verdict: {d.overall_verdict}."] + list(d.diagnostics.messages))
     sec.table(_diagnostic_rows(d), caption=f"Diagnostics of {ch}")
+    add_checks(sec, ch, d)
     rrows = _regime_rows(d)
     if rrows:
         sec.table(rrows, caption=f"{ch}: pre-ictal and ictal parts fitted separately")
@@ -251,7 +254,7 @@ def render_identify(
     )
     rows: list[dict[str, Any]] = [
         {"channel": ch, "f(x)": d.equations[0], "g^2(x)": d.equations[1], "drift test RMSE": d.drift.rmse_test,
-         "diffusion test RMSE": d.diffusion.rmse_test, "verdict": d.diagnostics.verdict}
+         "diffusion test RMSE": d.diffusion.rmse_test, "verdict": d.overall_verdict}
         for ch, d in result.channels.items()
     ]
     rows += [{"channel": ch, "f(x)": "-", "g^2(x)": "-", "drift test RMSE": None, "diffusion test RMSE": None,

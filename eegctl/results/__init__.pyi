@@ -19,6 +19,7 @@ from .base import (
     to_json,
 )
 from .batch import BatchResult, BatchRow
+from .checks import ModelChecks
 from .control import ControlResult
 from .identify import ChannelFit, IdentifyResult, RegimeFits
 from .validate import ValidateResult
@@ -27,5 +28,5 @@ __all__ = [
     "SCHEMA_VERSION", "KINDS", "RESULT_NAME", "ARRAYS_NAME", "InputInfo", "Provenance", "Result",
     "to_json", "from_json", "register", "result_class", "result_file", "read_json", "save", "load",
     "load_arrays", "IdentifyResult", "ChannelFit", "RegimeFits", "ControlResult", "ValidateResult",
-    "BatchRow", "BatchResult",
+    "BatchRow", "BatchResult", "ModelChecks",
 ]

@@ -21,6 +21,7 @@ from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
 
 from .base import SCHEMA_VERSION, Result, from_json, register, to_json
+from .checks import ModelChecks
 
 __all__ = [
     "IdentifyResult",
@@ -228,17 +229,30 @@ class ChannelFit(SeriesFit):
         The analysis window the channel was fitted on.
     regimes : RegimeFits or None
         With ``--regimes``: the pre-ictal and ictal parts fitted separately.
+    checks : ModelChecks or None
+        The model checks on the recording (spectrum, predictive, Markov, Pawula; issue 13).
     """
 
     index: int
     window: Window
     regimes: RegimeFits | None = None
+    checks: ModelChecks | None = None
 
     @classmethod
-    def of(cls, fit: SeriesFit, *, index: int, window: Window, regimes: RegimeFits | None = None) -> ChannelFit:
+    def of(cls, fit: SeriesFit, *, index: int, window: Window, regimes: RegimeFits | None = None,
+           checks: ModelChecks | None = None) -> ChannelFit:
         """A :class:`SeriesFit` placed in a run."""
         parts = {name: getattr(fit, name) for name in SeriesFit.__dataclass_fields__}
-        return cls(**parts, index=index, window=window, regimes=regimes)
+        return cls(**parts, index=index, window=window, regimes=regimes, checks=checks)
+
+    @property
+    def overall_verdict(self) -> str:
+        """The diagnostics' verdict, with ``", misses the rhythm"`` when the spectrum check
+        finds a clear rhythm in the data that the model does not reproduce."""
+        verdict = self.diagnostics.verdict
+        if self.checks is not None and self.checks.misses_rhythm:
+            verdict += ", " + self.checks.spectrum.verdict
+        return verdict
 
 
 @dataclass(frozen=True)

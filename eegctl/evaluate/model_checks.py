@@ -1,0 +1,234 @@
+"""Model checks on the recording, for every model class (issue 13, item 1).
+
+Every class is checked through one protocol, :class:`CheckableModel` (the 1-D Kramers-Moyal
+SDE through :class:`OneDModel`; the oscillator class through its own adapter), by
+:func:`run_checks`: the spectrum (:mod:`.spectrum_check`), the one-step predictive
+log-likelihood against white-noise / AR(1) / AR(2) baselines (:mod:`.predictive_check`), the
+Markov test and the Pawula check (:mod:`.langevin_checks`), and, for the 1-D class, the
+binned conditional moments of the Langevin approach's standard figure.
+
+Cost: one simulation of ``n_paths`` paths per model, one step per observed sample
+(:func:`eegctl.evaluate.block_simulation.simulate_blocks` for the 1-D class);
+:func:`run_checks_many` simulates all models of a class that offers ``simulate_many`` in one
+vectorized run, which is what keeps the checks of 23 channels cheap.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from eegctl.identify.simulation import path_bound
+from eegctl.seeds import RandomState, spawn
+
+from .block_simulation import simulate_blocks
+from .check_types import ModelChecks
+from .langevin_checks import N_BOOT, block_weights, conditional_moments, markov_check, pawula_check
+from .predictive_check import predictive_check
+from .spectrum_check import spectrum_check
+
+__all__ = ["CheckableModel", "OneDModel", "run_checks", "run_checks_many", "N_PATHS"]
+
+N_PATHS = 12
+_VAR_FLOOR = 1e-8  # x the data's increment variance
+
+
+@runtime_checkable
+class CheckableModel(Protocol):
+    """What the checks need of a fitted model of one observed series."""
+
+    model_class: str  # "1d" or "oscillator"
+
+    def simulate_observed(self, x_data: np.ndarray, dt: float, n_paths: int, rng: np.random.Generator, *,
+                          block_size: int = 1) -> np.ndarray:
+        """Paths of the observed x, shape (n_paths, len(x_data)), at step dt, started from the
+        data's initial state, with stable substeps. block_size > 1: observed as block averages
+        of block_size native samples, as the data were made."""
+        ...
+
+    def one_step_loglik(self, x: np.ndarray, dt: float) -> np.ndarray:
+        """log p(x[t+1] | past) for each transition t (shape (len(x) - 1,); NaN where the past
+        is too short), the model's Gaussian one-step transition."""
+        ...
+
+
+@dataclass(frozen=True)
+class OneDModel:
+    """The 1-D SDE ``dX = f(X) dt + g(X) dW`` (polynomials in x) as a :class:`CheckableModel`.
+
+    Attributes
+    ----------
+    drift_coef, diffusion_coef : tuple of float
+        Coefficients of f and g^2 in ``1, x, x^2, ...`` (g^2 clipped at 0 where negative).
+    block_size : int
+        Native samples averaged per observed sample of the series it models (the one-step
+        transition of :meth:`one_step_loglik` is that of the block averages).
+    """
+
+    drift_coef: tuple[float, ...]
+    diffusion_coef: tuple[float, ...]
+    block_size: int = 1
+    model_class: str = "1d"
+
+    @property
+    def n_params(self) -> int:
+        return len(self.drift_coef) + len(self.diffusion_coef)
+
+    def simulate_observed(self, x_data: np.ndarray, dt: float, n_paths: int, rng: np.random.Generator, *,
+                          block_size: int = 1) -> np.ndarray:
+        """Paths by the local-linearization scheme per observed sample, with the block average
+        drawn jointly with the end state when ``block_size > 1``
+        (:func:`~eegctl.evaluate.block_simulation.simulate_blocks`)."""
+        (paths,) = OneDModel.simulate_many([self], [x_data], dt, n_paths, [rng], block_size=block_size)
+        return paths
+
+    @staticmethod
+    def simulate_many(models: Sequence[OneDModel], xs: Sequence[np.ndarray], dt: float, n_paths: int,
+                      rngs: Sequence[np.random.Generator], *, block_size: int = 1) -> list[np.ndarray]:
+        """:meth:`simulate_observed` of several models in one vectorized run (series of one
+        length); model m gets exactly its own ``simulate_observed(..., rngs[m])``."""
+        n = len(xs[0])
+        if any(len(x) != n for x in xs):
+            return [m.simulate_observed(x, dt, n_paths, g, block_size=block_size)
+                    for m, x, g in zip(models, xs, rngs, strict=True)]
+        width = max(max(len(m.drift_coef), len(m.diffusion_coef)) for m in models)
+
+        def rows(cs: list[tuple[float, ...]]) -> np.ndarray:
+            return np.repeat(np.array([np.pad(np.asarray(c, float), (0, width - len(c))) for c in cs]), n_paths, axis=0)
+
+        xi = np.concatenate([g.standard_normal((n, 2, n_paths)) for g in rngs], axis=2)
+        x0 = np.repeat([float(x[0]) for x in xs], n_paths)
+        bound = np.repeat([path_bound(np.asarray(x, float)) for x in xs], n_paths)
+        paths = simulate_blocks(rows([m.drift_coef for m in models]), rows([m.diffusion_coef for m in models]),
+                                x0, dt, xi, averaged=block_size > 1, bound=bound)
+        return [paths[k * n_paths:(k + 1) * n_paths] for k in range(len(models))]
+
+    def one_step_loglik(self, x: np.ndarray, dt: float) -> np.ndarray:
+        """Gaussian one-step transition ``x[t] -> x[t+1]`` of the model linearized at ``x[t]``
+        (``J = f'(x[t])``, ``z = -J dt``, floored at 1e-3: no local restoring force is treated
+        as a vanishing one).
+
+        Point samples (``block_size == 1``): the local-linearization transition, mean
+        ``x + f dt phi1(-z)``, variance ``g^2 dt phi1(-2z)``. Block averages: the stationary
+        Gaussian law of successive time averages of the linearized (Ornstein-Uhlenbeck) process
+        given the current one, ``rho = (1 - e^-z)^2 / (2 (z - 1 + e^-z))``, mean
+        ``x + (1 - rho) f dt / z``, variance ``g^2 dt (z - 1 + e^-z) / z^3 (1 - rho^2)`` (for
+        Brownian motion: mean ``x + 2/3 f dt``, variance ``2/3 g^2 dt``).
+        """
+        x = np.asarray(x, dtype=float)
+        x0, x1 = x[:-1], x[1:]
+        fc = np.asarray(self.drift_coef, dtype=float)
+        f = np.polyval(fc[::-1], x0)
+        df = np.polyval((fc[1:] * np.arange(1, fc.size))[::-1], x0) if fc.size > 1 else np.zeros_like(x0)
+        g2dt = np.maximum(np.polyval(np.asarray(self.diffusion_coef, float)[::-1], x0), 0.0) * dt
+        z = np.maximum(-df * dt, 1e-3)
+        if self.block_size > 1:
+            q = -np.expm1(-z)
+            d = z - q
+            rho = q * q / (2.0 * d)
+            mean = x0 + (1.0 - rho) * f * dt / z
+            var = g2dt * d / z**3 * (1.0 - rho * rho)
+        else:
+            mean = x0 + f * dt * (-np.expm1(-z) / z)
+            var = g2dt * (-np.expm1(-2.0 * z) / (2.0 * z))
+        # where g^2 <= 0 the model allows no move: floor far below the data's increment variance
+        var = np.maximum(var, _VAR_FLOOR * max(float(np.var(np.diff(x))), np.finfo(float).tiny))
+        return -0.5 * (np.log(2 * np.pi * var) + (x1 - mean) ** 2 / var)
+
+
+def _order(model: CheckableModel) -> int:
+    return 1 if model.model_class == "1d" else 2
+
+
+def _finish(model: CheckableModel, x: np.ndarray, dt: float, paths: np.ndarray, rng: np.random.Generator,
+            other: CheckableModel | None, seed: int | None) -> ModelChecks:
+    order = _order(model)
+    weights = block_weights(x.size - 1, rng, N_BOOT)  # one bootstrap for Pawula and the moments
+    other_ll = other.one_step_loglik(x, dt) if other is not None else None
+    moments = None
+    if isinstance(model, OneDModel):
+        moments = conditional_moments(x, dt, model.drift_coef, model.diffusion_coef, rng, weights=weights)
+    return ModelChecks(
+        model_class=model.model_class,
+        spectrum=spectrum_check(x, paths, dt),
+        predictive=predictive_check(x, model.one_step_loglik(x, dt), other_ll=other_ll,
+                                    other_class=None if other is None else other.model_class,
+                                    n_params=int(getattr(model, "n_params", 8))),
+        markov=markov_check(x, paths, order=order),
+        pawula=pawula_check(x, rng, order=order, weights=weights),
+        moments=moments,
+        seed=seed,
+    )
+
+
+def run_checks(model: CheckableModel, x: np.ndarray, dt: float, rng: RandomState, *, block_size: int,
+               other: CheckableModel | None = None, n_paths: int = N_PATHS, seed: int | None = None) -> ModelChecks:
+    """Check one fitted model against the series it was fitted to.
+
+    Parameters
+    ----------
+    model : CheckableModel
+    x : ndarray, shape (n,)
+        The observed series (the channel's window), spacing ``dt`` s.
+    dt : float
+        Sampling interval, s.
+    rng : int, SeedSequence, Generator or None
+        Source of the simulations and bootstraps.
+    block_size : int
+        Native samples averaged per observed sample (the downsampling factor).
+    other : CheckableModel, optional
+        The other model class fitted to the same series (scored in the predictive check).
+    n_paths : int
+        Simulated paths for the spectrum band and the Markov calibration.
+    seed : int, optional
+        Recorded in the result (the run's seed the stream came from).
+
+    Returns
+    -------
+    ModelChecks
+    """
+    return run_checks_many([model], [x], dt, [rng], block_size=block_size,
+                           others=None if other is None else [other], n_paths=n_paths, seed=seed)[0]
+
+
+def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], dt: float,
+                    rngs: Sequence[RandomState], *, block_size: int,
+                    others: Sequence[CheckableModel | None] | None = None, n_paths: int = N_PATHS,
+                    seed: int | None = None) -> list[ModelChecks]:
+    """:func:`run_checks` for several models (e.g. all channels), with the simulations of the
+    models of one class batched when the class offers ``simulate_many`` (as
+    :class:`OneDModel` does). Model m gets exactly ``run_checks(models[m], xs[m], dt, rngs[m])``."""
+    t0 = time.perf_counter()
+    gens = [spawn(r, 2) for r in spawn(list(rngs), len(rngs))]  # (simulation, the rest) per model
+    xs = [np.asarray(x, dtype=float) for x in xs]
+    paths: list[np.ndarray | None] = [None] * len(models)
+    by_type: dict[type, list[int]] = {}
+    for m, model in enumerate(models):
+        by_type.setdefault(type(model), []).append(m)
+    for cls, idx in by_type.items():
+        many = getattr(cls, "simulate_many", None)
+        if many is not None and len(idx) > 1:
+            sims = many([models[m] for m in idx], [xs[m] for m in idx], dt, n_paths, [gens[m][0] for m in idx],
+                        block_size=block_size)
+            for m, p in zip(idx, sims, strict=True):
+                paths[m] = p
+        else:
+            for m in idx:
+                paths[m] = models[m].simulate_observed(xs[m], dt, n_paths, gens[m][0], block_size=block_size)
+    out = []
+    for m, model in enumerate(models):
+        p = paths[m]
+        assert p is not None
+        out.append(_finish(model, xs[m], dt, p, gens[m][1], None if others is None else others[m], seed))
+    cost = (time.perf_counter() - t0) / max(1, len(models))
+    return [_with_cost(c, cost) for c in out]
+
+
+def _with_cost(c: ModelChecks, cost: float) -> ModelChecks:
+    from dataclasses import replace
+
+    return replace(c, cost_s=float(cost))

@@ -83,8 +83,8 @@ def simulate_blocks(fc, gc, x0, dt: float, xi: np.ndarray, *, averaged: bool = T
     ndarray, shape (n_paths, n_samples)
     """
     fc, gc = (np.atleast_2d(np.asarray(c, dtype=float)) for c in (fc, gc))
-    if fc.shape[1] < 2:
-        fc, gc = (np.pad(c, ((0, 0), (0, 2 - c.shape[1]))) for c in (fc, gc))
+    width = max(2, fc.shape[1], gc.shape[1])  # zero top coefficients leave Horner's values unchanged
+    fc, gc = (np.pad(c, ((0, 0), (0, width - c.shape[1]))) for c in (fc, gc))
     n_paths = fc.shape[0]
     y = np.asarray(x0, dtype=float).copy()
     bound = np.broadcast_to(np.asarray(bound, dtype=float), (n_paths,))

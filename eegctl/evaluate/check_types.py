@@ -160,7 +160,7 @@ class PawulaCheck:
     ----------
     ratio : float
     ci_low, ci_high : float
-        95 % moving-block bootstrap interval of ``ratio``.
+        99 % tolerance: ``ratio`` +- 2.576 moving-block bootstrap standard deviations.
     n_boot, n_bins : int
     verdict : str
         ``"Gaussian increments"`` (the interval reaches 1) or ``"non-Gaussian increments"``

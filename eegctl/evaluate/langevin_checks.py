@@ -11,8 +11,11 @@ the binned conditional moments of its standard figure (issue 13, items 1 and 3).
   of the model's own paths, simulated at the native rate and block averaged as the data were.
 - :func:`pawula_check`: ``M4(x) = 3 M2(x)^2`` for the conditional central moments of the
   increments (Gaussian increments; Pawula's theorem makes the Kramers-Moyal expansion stop
-  at the diffusion term), pooled over equal-count bins, with a moving-block bootstrap 95 %
-  interval as tolerance. Jumps and heavy-tailed increments push the ratio above 1.
+  at the diffusion term), pooled over equal-count bins (each bin's small-sample bias
+  ``3 (n - 1) / (n + 1)`` of the Gaussian removed), with +- 2.576 moving-block bootstrap
+  standard deviations (99 %) as tolerance. Jumps and heavy-tailed increments push the ratio above 1. The
+  increments are taken about a cubic least-squares fit of their conditional mean (else the
+  drift's variation across a bin would pass for light tails).
 - :func:`conditional_moments`: binned ``E[dX | x] / dt`` and ``Var[dX | x] / dt`` with
   standard errors, and the fitted polynomials with a bootstrap band.
 """
@@ -30,6 +33,7 @@ __all__ = ["markov_check", "markov_statistic", "pawula_check", "conditional_mome
 
 MARKOV_Z = 3.0
 N_BOOT = 100
+PAWULA_Z = 2.576  # tolerance: ratio +- this x its block-bootstrap standard deviation (99 %)
 PAWULA_BINS = 10  # equal-count bins of x (order 1); 5 x 5 of (x, v) for order 2
 
 
@@ -107,8 +111,22 @@ def _pawula_ratio(d: np.ndarray, bins: np.ndarray, n_bins: int, w: np.ndarray) -
         m4 = e4 - 4 * e1 * e3 + 6 * e1**2 * e2 - 3 * e1**4
         ok = wn >= 5
         num = np.where(ok, wn * m4, 0.0).sum(axis=1)
-        den = np.where(ok, 3 * wn * m2**2, 0.0).sum(axis=1)
+        # E[m4 / m2^2] = 3 (n - 1) / (n + 1) for n Gaussian samples: remove that bias per bin
+        den = np.where(ok, 3 * wn * m2**2 * (wn - 1) / (wn + 1), 0.0).sum(axis=1)
         return num / den
+
+
+def _cubic_fit(state: list[np.ndarray], y: np.ndarray) -> np.ndarray:
+    """Least-squares fit of ``y`` by all monomials of the (standardized) state up to cubic."""
+    from itertools import combinations_with_replacement
+
+    z = [(s - s.mean()) / (s.std() or 1.0) for s in state]
+    cols = [np.ones_like(y)]
+    for deg in (1, 2, 3):
+        cols += [np.prod([z[i] for i in combo], axis=0) for combo in combinations_with_replacement(range(len(z)), deg)]
+    design = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    return design @ coef
 
 
 def pawula_check(x: np.ndarray, rng: np.random.Generator, *, order: int = 1, n_boot: int = N_BOOT,
@@ -120,19 +138,23 @@ def pawula_check(x: np.ndarray, rng: np.random.Generator, *, order: int = 1, n_b
     x = np.asarray(x, dtype=float)
     if order == 1:
         d, bins, n_bins = np.diff(x), _equal_count_bins(x[:-1], PAWULA_BINS), PAWULA_BINS
+        state = [x[:-1]]
     else:
         v = np.diff(x)
         d = np.diff(v)
         nb = 5
         bins = _equal_count_bins(x[1:-1], nb) * nb + _equal_count_bins(v[:-1], nb)
         n_bins = nb * nb
+        state = [x[1:-1], v[:-1]]
+    d = d - _cubic_fit(state, d)  # the drift's variation inside a bin is not noise
     ratio = float(_pawula_ratio(d, bins, n_bins, np.ones((1, d.size)))[0])
     if weights is None:
         weights = block_weights(x.size - 1, rng, n_boot)
     w = weights[:, -d.size:] if order == 1 else weights[:, 1:]
     boot = _pawula_ratio(d, bins, n_bins, w)
     n_boot = w.shape[0]
-    lo, hi = (float(q) for q in np.nanpercentile(boot, [2.5, 97.5]))
+    half = PAWULA_Z * float(np.nanstd(boot, ddof=1))
+    lo, hi = ratio - half, ratio + half
     gaussian = lo <= 1.0 <= hi
     verdict = "Gaussian increments" if gaussian else "non-Gaussian increments"
     what = "dx given x" if order == 1 else "dv given (x, v)"
@@ -140,7 +162,7 @@ def pawula_check(x: np.ndarray, rng: np.random.Generator, *, order: int = 1, n_b
             if gaussian else
             "heavier-tailed than Gaussian: jumps or non-Gaussian noise, which a diffusion cannot produce."
             if lo > 1.0 else "lighter-tailed than Gaussian (e.g. a deterministic cycle or bounded increments).")
-    msg = (f"Pawula check ({what}, {n_bins} bins): M4 / (3 M2^2) = {ratio:.2f} (95 % block bootstrap "
+    msg = (f"Pawula check ({what}, {n_bins} bins): M4 / (3 M2^2) = {ratio:.2f} (99 % block-bootstrap tolerance "
            f"[{lo:.2f}, {hi:.2f}], 1 for Gaussian increments): {tail}")
     return PawulaCheck(ratio=ratio, ci_low=lo, ci_high=hi, n_boot=n_boot, n_bins=n_bins, verdict=verdict, message=msg)
 

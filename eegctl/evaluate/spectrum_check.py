@@ -16,7 +16,8 @@ length and dt. A *clear peak* of the data is an interior local maximum of the PS
   real seizures: 12-30x (CHB-MIT, 16 Hz) and 13-16x (Ombao ictal, 25 Hz).
 
 The model *reproduces* the rhythm when its median PSD over paths has an interior local
-maximum (prominence at least :data:`MODEL_PROMINENCE`) within :data:`PEAK_TOLERANCE_HZ` of
+maximum (prominence at least :data:`MODEL_PROMINENCE`, at least :data:`MODEL_RATIO` times
+the model's median PSD, so that no Welch bump of a flat tail counts) within :data:`PEAK_TOLERANCE_HZ` of
 the data's peak; else the verdict is "misses the rhythm". A stationary 1-D diffusion is
 reversible: its spectrum is a positive mixture of Lorentzians centred at 0 Hz, so its
 ``model_peak_hz`` is 0 and it misses every clear rhythm.
@@ -29,11 +30,12 @@ import numpy as np
 from .check_types import MISSES_RHYTHM, SpectrumCheck
 
 __all__ = ["spectrum_check", "welch_psd", "segment_length", "clear_peak",
-           "PEAK_RATIO", "PEAK_PROMINENCE", "MODEL_PROMINENCE", "PEAK_TOLERANCE_HZ", "BAND_HALF_WIDTH_HZ"]
+           "PEAK_RATIO", "PEAK_PROMINENCE", "MODEL_PROMINENCE", "MODEL_RATIO", "PEAK_TOLERANCE_HZ", "BAND_HALF_WIDTH_HZ"]
 
 PEAK_RATIO = 5.0
 PEAK_PROMINENCE = 6.0
-MODEL_PROMINENCE = 1.5
+MODEL_PROMINENCE = 2.0
+MODEL_RATIO = 2.0
 PEAK_TOLERANCE_HZ = 0.25
 BAND_HALF_WIDTH_HZ = 0.5
 MAX_NPERSEG = 256
@@ -104,6 +106,7 @@ def spectrum_check(x: np.ndarray, paths: np.ndarray, dt: float) -> SpectrumCheck
     _, pm = welch_psd(paths[ok], dt, nperseg)
     med, p10, p90 = np.percentile(pm, [50, 10, 90], axis=0)
     midx, _ = _peaks(med, MODEL_PROMINENCE)
+    midx = midx[med[midx] >= MODEL_RATIO * np.median(med[1:])]  # not a bump of the flat tail
     model_peak = float(freqs[midx[0]]) if midx.size else 0.0
     p_data, p_model = _band_power(freqs, pd_, band), _band_power(freqs, med, band)
     err = float(10 * np.log10(p_model / p_data)) if p_data > 0 and p_model > 0 else None

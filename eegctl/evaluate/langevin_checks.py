@@ -32,7 +32,7 @@ __all__ = ["markov_check", "markov_statistic", "pawula_check", "conditional_mome
            "MARKOV_Z", "N_BOOT"]
 
 MARKOV_Z = 3.0
-N_BOOT = 100
+N_BOOT = 50  # moving-block resamples (the issue asks >= 20 for intervals)
 PAWULA_Z = 2.576  # tolerance: ratio +- this x its block-bootstrap standard deviation (99 %)
 PAWULA_BINS = 10  # equal-count bins of x (order 1); 5 x 5 of (x, v) for order 2
 

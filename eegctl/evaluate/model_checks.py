@@ -29,7 +29,7 @@ from .block_simulation import simulate_blocks
 from .check_types import ModelChecks
 from .langevin_checks import N_BOOT, block_weights, conditional_moments, markov_check, pawula_check
 from .predictive_check import predictive_check
-from .spectrum_check import spectrum_check
+from .spectrum_check import segment_length, spectrum_check, welch_psd
 
 __all__ = ["CheckableModel", "OneDModel", "run_checks", "run_checks_many", "N_PATHS"]
 
@@ -41,7 +41,10 @@ _VAR_FLOOR = 1e-8  # x the data's increment variance
 class CheckableModel(Protocol):
     """What the checks need of a fitted model of one observed series."""
 
-    model_class: str  # "1d" or "oscillator"
+    @property
+    def model_class(self) -> str:
+        """``"1d"`` or ``"oscillator"`` (a plain attribute or dataclass field satisfies it)."""
+        ...
 
     def simulate_observed(self, x_data: np.ndarray, dt: float, n_paths: int, rng: np.random.Generator, *,
                           block_size: int = 1) -> np.ndarray:
@@ -145,7 +148,7 @@ def _order(model: CheckableModel) -> int:
 
 
 def _finish(model: CheckableModel, x: np.ndarray, dt: float, paths: np.ndarray, rng: np.random.Generator,
-            other: CheckableModel | None, seed: int | None) -> ModelChecks:
+            other: CheckableModel | None, seed: int | None, psd: tuple[np.ndarray, ...] | None) -> ModelChecks:
     order = _order(model)
     weights = block_weights(x.size - 1, rng, N_BOOT)  # one bootstrap for Pawula and the moments
     other_ll = other.one_step_loglik(x, dt) if other is not None else None
@@ -154,7 +157,7 @@ def _finish(model: CheckableModel, x: np.ndarray, dt: float, paths: np.ndarray, 
         moments = conditional_moments(x, dt, model.drift_coef, model.diffusion_coef, rng, weights=weights)
     return ModelChecks(
         model_class=model.model_class,
-        spectrum=spectrum_check(x, paths, dt),
+        spectrum=spectrum_check(x, paths, dt, psd=psd),  # type: ignore[arg-type]
         predictive=predictive_check(x, model.one_step_loglik(x, dt), other_ll=other_ll,
                                     other_class=None if other is None else other.model_class,
                                     n_params=int(getattr(model, "n_params", 8))),
@@ -219,13 +222,32 @@ def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], 
         else:
             for m in idx:
                 paths[m] = models[m].simulate_observed(xs[m], dt, n_paths, gens[m][0], block_size=block_size)
+    psds = _welch_all(xs, [p for p in paths if p is not None], dt)
     out = []
     for m, model in enumerate(models):
         p = paths[m]
         assert p is not None
-        out.append(_finish(model, xs[m], dt, p, gens[m][1], None if others is None else others[m], seed))
+        out.append(_finish(model, xs[m], dt, p, gens[m][1], None if others is None else others[m], seed, psds[m]))
     cost = (time.perf_counter() - t0) / max(1, len(models))
     return [_with_cost(c, cost) for c in out]
+
+
+def _welch_all(xs: list[np.ndarray], paths: list[np.ndarray], dt: float) -> list[tuple[np.ndarray, ...] | None]:
+    """Welch PSDs of all series and paths of one length in one call (per-call overhead paid
+    once); None for a model whose series has another length (computed by the check)."""
+    n = xs[0].size
+    same = [x.size == n for x in xs]
+    if not all(same):
+        return [None] * len(xs)
+    rows = [np.vstack([x[None, :], np.where(np.all(np.isfinite(p), axis=1)[:, None], p, 0.0)])
+            for x, p in zip(xs, paths, strict=True)]
+    freqs, psd = welch_psd(np.vstack(rows), dt, segment_length(n))
+    out: list[tuple[np.ndarray, ...] | None] = []
+    start = 0
+    for r in rows:
+        out.append((freqs, psd[start], psd[start + 1:start + r.shape[0]]))
+        start += r.shape[0]
+    return out
 
 
 def _with_cost(c: ModelChecks, cost: float) -> ModelChecks:

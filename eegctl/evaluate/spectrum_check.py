@@ -25,6 +25,8 @@ reversible: its spectrum is a positive mixture of Lorentzians centred at 0 Hz, s
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .check_types import MISSES_RHYTHM, SpectrumCheck
@@ -87,23 +89,31 @@ def _band_power(freqs: np.ndarray, psd: np.ndarray, band: tuple[float, float]) -
     return np.sum(psd[..., sel], axis=-1) * (freqs[1] - freqs[0])
 
 
-def spectrum_check(x: np.ndarray, paths: np.ndarray, dt: float) -> SpectrumCheck:
-    """Compare the Welch PSD of ``x`` (n,) with the model's ``paths`` (n_paths, n), spacing dt s."""
+def spectrum_check(x: np.ndarray, paths: np.ndarray, dt: float, *,
+                   psd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> SpectrumCheck:
+    """Compare the Welch PSD of ``x`` (n,) with the model's ``paths`` (n_paths, n), spacing dt s.
+
+    ``psd``: ``(freqs, data PSD, PSD of each path)`` if already computed (:func:`welch_psd`
+    with :func:`segment_length` of n; NaN rows for paths that diverged)."""
     n = x.size
     nperseg = segment_length(n)
-    freqs, pd_ = welch_psd(np.asarray(x, dtype=float), dt, nperseg)
     ok = np.all(np.isfinite(paths), axis=1)
+    if psd is None:
+        freqs, pd_ = welch_psd(np.asarray(x, dtype=float), dt, nperseg)
+        pm_all = welch_psd(np.where(ok[:, None], paths, 0.0), dt, nperseg)[1]
+    else:
+        freqs, pd_, pm_all = psd
     peak, ratio, top = clear_peak(freqs, pd_)
     centre = peak if peak is not None else (top if top > 0 else float(freqs[1]))
     band = (max(float(freqs[1]), centre - BAND_HALF_WIDTH_HZ), centre + BAND_HALF_WIDTH_HZ)
-    common = dict(data_peak_hz=peak, data_peak_ratio=ratio, data_max_hz=top, band_hz=band,
+    common: dict[str, Any] = dict(data_peak_hz=peak, data_peak_ratio=ratio, data_max_hz=top, band_hz=band,
                   freqs_hz=tuple(freqs.tolist()), data_psd=tuple(pd_.tolist()), nperseg=nperseg)
     if ok.sum() < 2:
         return SpectrumCheck(model_peak_hz=0.0, band_power_error_db=None, verdict="model paths diverge",
                              message=f"Spectrum: only {int(ok.sum())} of {paths.shape[0]} simulated paths stay "
                                      "finite; the model's spectrum cannot be compared.",
                              n_paths=int(ok.sum()), **common)
-    _, pm = welch_psd(paths[ok], dt, nperseg)
+    pm = pm_all[ok]
     med, p10, p90 = np.percentile(pm, [50, 10, 90], axis=0)
     midx, _ = _peaks(med, MODEL_PROMINENCE)
     midx = midx[med[midx] >= MODEL_RATIO * np.median(med[1:])]  # not a bump of the flat tail

@@ -2,8 +2,8 @@
 
 Welch PSD (:func:`scipy.signal.welch`, Hann window, segments of :func:`segment_length`,
 half overlap, constant detrend) of the data and of each simulated model path of the same
-length and dt. A *clear peak* of the data is an interior local maximum of the PSD (the
-0 Hz bin excluded) that
+length and dt. A *clear peak* of the data is an interior local maximum of the PSD (bins 0 and 1
+excluded: :data:`LOW_BINS`) that
 
 - rises at least :data:`PEAK_PROMINENCE` times above the higher of the dips on either side
   (scipy's ``find_peaks`` prominence, computed on log PSD), so that the low-frequency end of
@@ -41,6 +41,10 @@ MODEL_RATIO = 2.0
 PEAK_TOLERANCE_HZ = 0.25
 BAND_HALF_WIDTH_HZ = 0.5
 MAX_NPERSEG = 256
+LOW_BINS = 2
+"""Bins 0 and 1 are not searched: Welch's per-segment mean removal takes the power that the
+Hann window leaks from 0 Hz into bin 1, which would make a dip there and a "peak" just above
+it in every red spectrum."""
 
 
 def segment_length(n: int) -> int:
@@ -58,14 +62,14 @@ def welch_psd(x: np.ndarray, dt: float, nperseg: int) -> tuple[np.ndarray, np.nd
 
 
 def _peaks(psd: np.ndarray, prominence: float) -> tuple[np.ndarray, np.ndarray]:
-    """Interior local maxima (indices into psd, the 0 Hz bin excluded) and their prominence
-    factors (ratio over the deeper neighbouring dip), largest PSD first."""
+    """Interior local maxima (indices into psd) above the :data:`LOW_BINS` lowest bins, and
+    their prominence factors (ratio over the higher neighbouring dip), largest PSD first."""
     from scipy.signal import find_peaks
 
-    logp = np.log(np.maximum(psd[1:], np.finfo(float).tiny))
+    logp = np.log(np.maximum(psd[LOW_BINS:], np.finfo(float).tiny))
     idx, props = find_peaks(logp, prominence=np.log(prominence))
     order = np.argsort(-logp[idx]) if idx.size else idx
-    return idx[order] + 1, np.exp(props["prominences"][order]) if idx.size else np.array([])
+    return idx[order] + LOW_BINS, np.exp(props["prominences"][order]) if idx.size else np.array([])
 
 
 def clear_peak(freqs: np.ndarray, psd: np.ndarray) -> tuple[float | None, float, float]:

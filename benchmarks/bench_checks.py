@@ -13,10 +13,10 @@ Run by hand: ``/work/venv-X/bin/python benchmarks/bench_checks.py [--repeats N] 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
+from bench_identify_recording import median_time  # the script's folder is on sys.path
 from threadpoolctl import threadpool_limits
 
 from eegctl.evaluate.model_checks import OneDModel, run_checks_many
@@ -26,15 +26,6 @@ from eegctl.preprocess import prepare_recording
 from eegctl.seeds import channel_seed
 
 SAMPLE = Path(__file__).resolve().parents[1] / "data" / "chb00_01.edf"
-
-
-def median_time(fn, repeats):
-    ts, out = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts)), out
 
 
 def main() -> None:

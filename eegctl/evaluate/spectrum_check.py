@@ -18,7 +18,9 @@ excluded: :data:`LOW_BINS`) that
 The model *reproduces* the rhythm when its median PSD over paths has an interior local
 maximum (prominence at least :data:`MODEL_PROMINENCE`, at least :data:`MODEL_RATIO` times
 the model's median PSD, so that no Welch bump of a flat tail counts) within :data:`PEAK_TOLERANCE_HZ` of
-the data's peak; else the verdict is "misses the rhythm". A stationary 1-D diffusion is
+the data's peak, with its power in the data's dominant band within
+:data:`POWER_TOLERANCE_DB` of the data's (a collapsing model's transient can have a bump,
+50 dB too weak); else the verdict is "misses the rhythm". A stationary 1-D diffusion is
 reversible: its spectrum is a positive mixture of Lorentzians centred at 0 Hz, so its
 ``model_peak_hz`` is 0 and it misses every clear rhythm.
 """
@@ -32,13 +34,14 @@ import numpy as np
 from .check_types import MISSES_RHYTHM, SpectrumCheck
 
 __all__ = ["spectrum_check", "welch_psd", "segment_length", "clear_peak",
-           "PEAK_RATIO", "PEAK_PROMINENCE", "MODEL_PROMINENCE", "MODEL_RATIO", "PEAK_TOLERANCE_HZ", "BAND_HALF_WIDTH_HZ"]
+           "PEAK_RATIO", "PEAK_PROMINENCE", "MODEL_PROMINENCE", "MODEL_RATIO", "PEAK_TOLERANCE_HZ", "POWER_TOLERANCE_DB", "BAND_HALF_WIDTH_HZ"]
 
 PEAK_RATIO = 5.0
 PEAK_PROMINENCE = 6.0
 MODEL_PROMINENCE = 2.0
 MODEL_RATIO = 2.0
 PEAK_TOLERANCE_HZ = 0.25
+POWER_TOLERANCE_DB = 10.0
 BAND_HALF_WIDTH_HZ = 0.5
 MAX_NPERSEG = 256
 LOW_BINS = 2
@@ -133,7 +136,8 @@ def spectrum_check(x: np.ndarray, paths: np.ndarray, dt: float, *,
                 "over its dips).")
     else:
         near = [float(freqs[k]) for k in midx if abs(freqs[k] - peak) <= PEAK_TOLERANCE_HZ]
-        if near:
+        strong = err is not None and abs(err) <= POWER_TOLERANCE_DB
+        if near and strong:
             verdict = "reproduces the rhythm"
             model_peak = near[0]
             head = (f"Spectrum: the data peak at {peak:.2f} Hz ({ratio:.1f}x the median PSD) and the model "
@@ -142,8 +146,12 @@ def spectrum_check(x: np.ndarray, paths: np.ndarray, dt: float, *,
             verdict = MISSES_RHYTHM
             where = ("is largest at 0 Hz, as every stationary 1-D diffusion's" if model_peak == 0.0
                      else f"peaks at {model_peak:.2f} Hz")
+            if near:
+                model_peak = near[0]
+                where = (f"has a peak at {model_peak:.2f} Hz but its power in the band is off by more than "
+                         f"{POWER_TOLERANCE_DB:g} dB")
             head = (f"Spectrum: the model misses the rhythm: the data peak at {peak:.2f} Hz ({ratio:.1f}x the "
-                    f"median PSD), while the model's PSD {where} (more than {PEAK_TOLERANCE_HZ:g} Hz away).")
+                    f"median PSD), while the model's PSD {where}" + ("." if near else f" (more than {PEAK_TOLERANCE_HZ:g} Hz away)."))
     return SpectrumCheck(
         model_peak_hz=model_peak, band_power_error_db=err, verdict=verdict, message=head + err_txt,
         model_median=tuple(med.tolist()), model_p10=tuple(p10.tolist()), model_p90=tuple(p90.tolist()),

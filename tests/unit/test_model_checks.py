@@ -93,8 +93,11 @@ def test_a_model_with_the_rhythm_reproduces_it():
     class AR2Model:
         model_class = "oscillator"
 
+        def __init__(self, scale=0.02):
+            self.scale = scale
+
         def simulate_observed(self, x_data, dt, n_paths, rng, *, block_size=1):
-            return np.stack([ar2_rhythm(1.2, 0.95, x_data.size, rng) for _ in range(n_paths)])
+            return np.stack([ar2_rhythm(1.2, 0.95, x_data.size, rng, self.scale) for _ in range(n_paths)])
 
         def one_step_loglik(self, x, dt):
             return np.full(x.size - 1, np.nan)
@@ -105,6 +108,9 @@ def test_a_model_with_the_rhythm_reproduces_it():
     assert c.spectrum.verdict == "reproduces the rhythm"
     assert abs(c.spectrum.model_peak_hz - c.spectrum.data_peak_hz) <= 0.25
     assert c.markov.order == 2 and c.pawula.n_bins == 25
+    weak = run_checks(AR2Model(scale=0.002), x, DT, rng, block_size=1)  # the right peak, 20 dB too weak
+    assert weak.spectrum.verdict == MISSES_RHYTHM
+    assert weak.spectrum.band_power_error_db == pytest.approx(-20, abs=3)
 
 
 def test_pawula_flags_jumps_and_passes_a_multiplicative_diffusion():
@@ -218,3 +224,22 @@ def test_ombao_ictal_half_1d_model_misses_the_rhythm(tmp_path):
         assert 4.2 <= s.data_peak_hz <= 4.5
         assert "misses the rhythm" in fit.overall_verdict
         assert fit.checks.predictive.ar2 > fit.checks.predictive.ar1
+
+
+def test_pipeline_saves_checks_and_the_report_shows_them(tmp_path):
+    from eegctl.pipeline.identify import run_identify
+    from eegctl.results.base import load
+
+    sample = Path(__file__).resolve().parents[2] / "data" / "chb00_01.edf"
+    out = run_identify(sample, channels=["P8-O2", "FZ-CZ"], out=tmp_path)
+    back = load(out.result_path)
+    for name, fit in out.result.channels.items():
+        assert fit.checks is not None and back.channels[name].checks == fit.checks
+        assert fit.checks.moments is not None and fit.checks.cost_s > 0
+        assert fit.overall_verdict.startswith(fit.diagnostics.verdict)
+        assert ("misses the rhythm" in fit.overall_verdict) == fit.checks.misses_rhythm
+    html = out.report_path.read_text()
+    assert html.count("Model checks of ") >= 2
+    flagged = [n for n, f in out.result.channels.items() if f.checks.misses_rhythm]
+    for name in flagged:
+        assert "carry a clear rhythm that the fitted model does not reproduce" in html and name in html

@@ -136,7 +136,8 @@ class MarkovCheck:
     threshold : float
         ``|z|`` above which the verdict is "not Markov".
     verdict : str
-        ``"consistent with the model"`` or ``"not Markov at this order"``.
+        ``"consistent with the model"``, ``"not Markov at this order"`` or ``"not testable"``
+        (fewer than 3 finite, fluctuating model paths).
     message : str
     """
 

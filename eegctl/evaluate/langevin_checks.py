@@ -52,7 +52,10 @@ def markov_statistic(series: np.ndarray, order: int = 1) -> np.ndarray:
     y = s[:, t + 1]
     gram = np.matmul(design.transpose(0, 2, 1), design)
     rhs = np.matmul(design.transpose(0, 2, 1), y[..., None])
-    coef = np.linalg.solve(gram, rhs)[..., 0]
+    try:
+        coef = np.linalg.solve(gram, rhs)[..., 0]
+    except np.linalg.LinAlgError:  # a path that settled on a point: least-norm solution
+        coef = (np.linalg.pinv(gram) @ rhs)[..., 0]
     return coef[:, -1]
 
 
@@ -60,13 +63,14 @@ def markov_check(x: np.ndarray, paths: np.ndarray, *, order: int = 1) -> MarkovC
     """Markov test of ``x`` (n,) calibrated by the model's ``paths`` (n_paths, n), observed
     as the data were."""
     ok = paths[np.all(np.isfinite(paths), axis=1)]
+    ok = ok[np.std(ok, axis=1) > 1e-9 * (np.std(x) or 1.0)]  # a path settled on a point tells nothing
     b = markov_statistic(np.vstack([x[None, :], ok]), order)
     bd, bm = float(b[0]), b[1:]
     what = f"x[t+1] on x[t] (cubic){' and x[t-1]' if order > 1 else ''}"
     if bm.size < 3:
         return MarkovCheck(order=order, statistic=bd, model_mean=float("nan"), model_sd=float("nan"),
                            z=float("nan"), threshold=MARKOV_Z, verdict="not testable",
-                           message=f"Markov test: only {bm.size} finite model paths; not testable.")
+                           message=f"Markov test: only {bm.size} finite, fluctuating model paths; not testable.")
     mean, sd = float(np.mean(bm)), float(np.std(bm, ddof=1))
     z = (bd - mean) / sd if sd > 0 else float("inf") * np.sign(bd - mean)
     passed = bool(abs(z) <= MARKOV_Z)

@@ -27,6 +27,7 @@ from .check_types import PredictiveCheck
 __all__ = ["predictive_check", "ar_loglik", "N_FOLDS"]
 
 N_FOLDS = 5
+IMPOSSIBLE_LL = -50.0  # nats: a transition the model all but excludes
 _LOG2PI = float(np.log(2 * np.pi))
 
 
@@ -102,6 +103,10 @@ def predictive_check(x: np.ndarray, model_ll: np.ndarray, *, other_ll: np.ndarra
     msg = (f"Predictive (one-step log-likelihood per sample, {N_FOLDS} blocked folds, {int(scored.sum())} "
            f"transitions): model {m:.3f}, white noise {w:.3f}, AR(1) {a1:.3f}, AR(2) {a2:.3f} nats; the model "
            f"{verdict} (model - AR(2) = {m - a2:+.3f} +- {se:.3f} over folds).")
+    bad = int(np.sum(ll_model[scored] < IMPOSSIBLE_LL))
+    if bad:
+        msg += (f" The model gives {bad} transitions ({100 * bad / max(int(scored.sum()), 1):.1f} %) less than "
+                f"{IMPOSSIBLE_LL:g} nats: its noise vanishes (g^2 <= 0) where the data move.")
     if o is not None:
         msg += f" The {other_class} model scores {o:.3f}."
     msg += (f" The identified model was fitted on the whole window (in-sample advantage about "

@@ -90,7 +90,7 @@ def _moment_axes(ax: Any, c: ModelChecks, which: str) -> None:
     label = "drift f(x) (x / s)" if which == "drift" else "diffusion g^2(x) (x^2 / s)"
     ax.set(xlabel="x (normalized)", ylabel=label,
            title="Drift: E[dX | x] / dt" if which == "drift" else "Diffusion: Var[dX | x] / dt")
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper right" if which == "diffusion" else "lower left")
 
 
 def add_checks(sec: Section, ch: str, d: ChannelFit) -> None:

@@ -42,20 +42,25 @@ def _first_bad(out: np.ndarray, bound: np.ndarray) -> np.ndarray:
     return np.where(bad.any(axis=0), bad.argmax(axis=0), out.shape[0])
 
 
-def _horner3(fc: np.ndarray, gc: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """f, f' and g^2 at x (per-path coefficient rows ``fc``, ``gc`` of shape (n_paths, n_coef))."""
-    n = fc.shape[1]
-    f = np.broadcast_to(fc[:, -1], x.shape).copy()
-    df = np.zeros_like(x)
-    g2 = np.broadcast_to(gc[:, -1], x.shape).copy()
-    for k in range(n - 2, -1, -1):
-        df *= x
-        df += f
-        f *= x
-        f += fc[:, k]
-        g2 *= x
-        g2 += gc[:, k]
-    return f, df, g2
+def _stacked(fc: np.ndarray, gc: np.ndarray) -> list[np.ndarray]:
+    """Per-degree coefficient rows ``[f', f, g^2]`` (each (3, n_paths)), lowest degree first, so
+    that one Horner pass evaluates all three (f' padded with a top 0: ``0 * x + c = c``)."""
+    n_paths, n = fc.shape
+    coef = np.zeros((n, 3, n_paths))
+    coef[: n - 1, 0] = (fc[:, 1:] * np.arange(1, n)).T
+    coef[:, 1] = fc.T
+    coef[:, 2] = gc.T
+    return list(coef)
+
+
+def _horner(coef: list[np.ndarray], x: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``[f', f, g^2]`` at x into ``out`` (3, n_paths)."""
+    np.multiply(coef[-1], x, out=out)
+    out += coef[-2]
+    for c in coef[-3::-1]:
+        out *= x
+        out += c
+    return out
 
 
 def simulate_blocks(fc, gc, x0, dt: float, xi: np.ndarray, *, averaged: bool = True,
@@ -96,13 +101,15 @@ def simulate_blocks(fc, gc, x0, dt: float, xi: np.ndarray, *, averaged: bool = T
     h = float(dt)
     i0 = 0
     with np.errstate(over="ignore", invalid="ignore"):
+        coef = _stacked(fc, gc)
+        work = np.empty((3, n_paths))
         for i in range(n_samples):
-            f, df, g2 = _horner3(fc, gc, y)
+            df, f, g2 = _horner(coef, y, work)
             z = df * h
             z[np.abs(z) < _Z_MIN] = -_Z_MIN  # sign immaterial at this size
             e1 = np.expm1(z)
             p1 = e1 / z
-            p1_2 = np.expm1(2.0 * z)
+            p1_2 = e1 * (e1 + 2.0)  # expm1(2 z)
             p1_2 /= 2.0 * z
             np.maximum(g2, 0.0, out=g2)
             g2 *= h

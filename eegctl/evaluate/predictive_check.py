@@ -48,16 +48,21 @@ def ar_loglik(x: np.ndarray, order: int, folds: np.ndarray) -> np.ndarray:
     design = np.column_stack([np.ones(t.size)] + [x[t - k] for k in range(1, order + 1)])
     y = x[t]
     lags = np.column_stack([folds[t - k] for k in range(order + 1)])
-    # normal equations per fold: the full Gram minus the rows that touch fold k
+    # normal equations per fold: the full Gram minus the rows that touch fold k (contiguous:
+    # the fold's own rows and the `order` rows after it), from cumulative sums
     rows = np.column_stack([design, y])
-    outer = rows[:, :, None] * rows[:, None, :]
-    total = outer.sum(axis=0)
+    cum = np.concatenate([np.zeros((1, rows.shape[1] ** 2)),
+                          np.cumsum((rows[:, :, None] * rows[:, None, :]).reshape(t.size, -1), axis=0)])
+    total = cum[-1].reshape(rows.shape[1], rows.shape[1])
     k_dim = design.shape[1]
     for k in range(int(folds.max()) + 1):
         test = folds[t] == k
-        touch = np.any(lags == k, axis=1)
-        g = total - outer[touch].sum(axis=0)
-        n_train = t.size - int(touch.sum())
+        touch = np.flatnonzero(np.any(lags == k, axis=1))
+        if touch.size:
+            g = total - (cum[touch[-1] + 1] - cum[touch[0]]).reshape(total.shape)
+        else:
+            g = total
+        n_train = t.size - touch.size
         coef = np.linalg.solve(g[:k_dim, :k_dim] + 1e-12 * np.trace(g) * np.eye(k_dim), g[:k_dim, k_dim])
         sse = g[k_dim, k_dim] - coef @ g[:k_dim, k_dim]  # residual sum of squares of the training rows
         var = max(float(sse) / max(n_train, 1), np.finfo(float).tiny)

@@ -243,3 +243,22 @@ def test_pipeline_saves_checks_and_the_report_shows_them(tmp_path):
     flagged = [n for n, f in out.result.channels.items() if f.checks.misses_rhythm]
     for name in flagged:
         assert "carry a clear rhythm that the fitted model does not reproduce" in html and name in html
+
+
+def test_blocked_ar_baselines_equal_least_squares_refits_per_fold():
+    from eegctl.evaluate.predictive_check import N_FOLDS, _fold_labels, ar_loglik
+
+    rng = np.random.default_rng(31)
+    x = ar2_rhythm(1.0, 0.9, 700, rng)
+    folds = _fold_labels(x.size, N_FOLDS)
+    for order in (0, 1, 2):
+        t = np.arange(order, x.size)
+        design = np.column_stack([np.ones(t.size)] + [x[t - k] for k in range(1, order + 1)])
+        lags = np.column_stack([folds[t - k] for k in range(order + 1)])
+        ref = np.full(x.size, np.nan)
+        for k in range(N_FOLDS):
+            train, test = ~np.any(lags == k, axis=1), folds[t] == k
+            coef, *_ = np.linalg.lstsq(design[train], x[t][train], rcond=None)
+            var = np.mean((x[t][train] - design[train] @ coef) ** 2)
+            ref[t[test]] = -0.5 * (np.log(2 * np.pi * var) + (x[t][test] - design[test] @ coef) ** 2 / var)
+        np.testing.assert_allclose(ar_loglik(x, order, folds), ref, rtol=1e-6, atol=1e-8)

@@ -232,9 +232,9 @@ class ModelChecks:
     moments : ConditionalMoments or None
         The conditional-moment figure data (1-D class).
     seed : int or None
-        Entropy of the generator the checks drew from (their simulations and bootstraps).
-    cost_s : float
-        Wall time of the checks of this model (s; in a batch: the batch time / models).
+        The run's seed the checks' stream came from (their simulations and bootstraps). Their
+        cost is measured by ``benchmarks/bench_checks.py``, not stored: a result depends on
+        its inputs and seed only.
     """
 
     model_class: str
@@ -244,7 +244,6 @@ class ModelChecks:
     pawula: PawulaCheck
     moments: ConditionalMoments | None = None
     seed: int | None = None
-    cost_s: float = 0.0
 
     @property
     def misses_rhythm(self) -> bool:

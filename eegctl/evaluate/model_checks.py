@@ -15,7 +15,6 @@ vectorized run, which is what keeps the checks of 23 channels cheap.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -205,7 +204,6 @@ def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], 
     """:func:`run_checks` for several models (e.g. all channels), with the simulations of the
     models of one class batched when the class offers ``simulate_many`` (as
     :class:`OneDModel` does). Model m gets exactly ``run_checks(models[m], xs[m], dt, rngs[m])``."""
-    t0 = time.perf_counter()
     gens = [spawn(r, 2) for r in spawn(list(rngs), len(rngs))]  # (simulation, the rest) per model
     xs = [np.asarray(x, dtype=float) for x in xs]
     paths: list[np.ndarray | None] = [None] * len(models)
@@ -228,8 +226,7 @@ def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], 
         p = paths[m]
         assert p is not None
         out.append(_finish(model, xs[m], dt, p, gens[m][1], None if others is None else others[m], seed, psds[m]))
-    cost = (time.perf_counter() - t0) / max(1, len(models))
-    return [_with_cost(c, cost) for c in out]
+    return out
 
 
 def _welch_all(xs: list[np.ndarray], paths: list[np.ndarray], dt: float) -> list[tuple[np.ndarray, ...] | None]:
@@ -248,9 +245,3 @@ def _welch_all(xs: list[np.ndarray], paths: list[np.ndarray], dt: float) -> list
         out.append((freqs, psd[start], psd[start + 1:start + r.shape[0]]))
         start += r.shape[0]
     return out
-
-
-def _with_cost(c: ModelChecks, cost: float) -> ModelChecks:
-    from dataclasses import replace
-
-    return replace(c, cost_s=float(cost))

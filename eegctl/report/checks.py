@@ -102,7 +102,7 @@ def add_checks(sec: Section, ch: str, d: ChannelFit) -> None:
     if c.misses_rhythm:
         sub.note(c.spectrum.message, warning=True)
     sub.bullets(c.messages())
-    sub.table(check_rows(c), caption=f"Model checks of {ch} ({c.model_class} model; {c.cost_s * 1e3:.0f} ms)")
+    sub.table(check_rows(c), caption=f"Model checks of {ch} ({c.model_class} model)")
     panels = 3 if c.moments is not None else 1
     fig, axes = figure(1, panels, figsize=(9.0 if panels == 3 else 4.5, 3.1), margins=_MARGINS, squeeze=False)
     _spectrum_axes(axes[0, 0], c)

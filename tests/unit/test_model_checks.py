@@ -191,7 +191,7 @@ def test_batched_checks_equal_single_ones_and_round_trip():
     many = run_checks_many(models, xs, DT, [1, 2], block_size=16)
     for m, x, seed, c in zip(models, xs, [1, 2], many, strict=True):
         single = run_checks(m, x, DT, seed, block_size=16)
-        assert replace(single, cost_s=0.0) == replace(c, cost_s=0.0)
+        assert single == c
     back = from_json(ModelChecks, to_json(many[1]), where="checks")
     assert back.spectrum.verdict == many[1].spectrum.verdict
     assert back.moments is not None and len(back.moments.grid) == 60
@@ -235,7 +235,7 @@ def test_pipeline_saves_checks_and_the_report_shows_them(tmp_path):
     back = load(out.result_path)
     for name, fit in out.result.channels.items():
         assert fit.checks is not None and back.channels[name].checks == fit.checks
-        assert fit.checks.moments is not None and fit.checks.cost_s > 0
+        assert fit.checks.moments is not None
         assert fit.overall_verdict.startswith(fit.diagnostics.verdict)
         assert ("misses the rhythm" in fit.overall_verdict) == fit.checks.misses_rhythm
     html = out.report_path.read_text()

@@ -93,7 +93,7 @@ def identify(
         f, g2 = ch.equations
         add_text_row(
             table, label, f.removeprefix("f(x) = "), g2.removeprefix("g^2(x) = "),
-            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.diagnostics.verdict,
+            f"{ch.drift.rmse_test:.3g} / {ch.diffusion.rmse_test:.3g}", ch.overall_verdict,
         )
         if ch.oscillator is not None:
             kept = " (kept)" if ch.model_class == "oscillator" else ""

@@ -16,15 +16,18 @@ from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
+from eegctl.evaluate.model_checks import OneDModel, run_checks_many
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.describe import left_out_channels
 from eegctl.io.paths import config_folder, output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result, save
+from eegctl.results.checks import ModelChecks
 from eegctl.results.identify import (
     NO_ONSET,
     REGIMES,
@@ -177,6 +180,43 @@ def identify_recording(
     return result, arrays
 
 
+def _checks(found: dict[str, ChannelIdentification], series: dict[str, np.ndarray], prep: Prepared,
+            cfg: EEGConfig, classes: dict[str, dict[str, Any]]) -> dict[str, ModelChecks]:
+    """The model checks of every identified channel's 1-D model, simulations batched (stream of
+    channel ``name``: ``channel_seed(seed, name).spawn(1)[0]``, apart from the diagnostics').
+
+    Where the oscillator class was fitted too (``classes``), its model is checked as well (its
+    checks replace ``classes[name]["oscillator"]`` by a copy holding them; stream
+    ``channel_seed(seed, name).spawn(2)[1]``), and each class's predictive check is compared
+    with the other's."""
+    if not found:
+        return {}
+    from dataclasses import replace
+
+    from eegctl.identify.oscillator_model import OscillatorCheckable
+
+    names = list(found)
+    block = int(prep.downsample)
+    models = [OneDModel(tuple(found[n].model.drift_coef_), tuple(found[n].model.diffusion_coef_), block_size=block)
+              for n in names]
+    osc_fits = {n: classes[n]["oscillator"] for n in names if classes.get(n, {}).get("oscillator") is not None}
+    osc = {n: OscillatorCheckable(f.sde(), block_size=block, seed=cfg.seed) for n, f in osc_fits.items()}
+    with threadpool_limits(limits=1, user_api="blas"):
+        out = run_checks_many(models, [series[n] for n in names], prep.dt,
+                              [channel_seed(cfg.seed, n).spawn(1)[0] for n in names],
+                              block_size=block, seed=cfg.seed,
+                              others=[osc.get(n) for n in names] if osc else None)
+        if osc:
+            one_d = dict(zip(names, models, strict=True))
+            on = list(osc)
+            osc_checks = run_checks_many([osc[n] for n in on], [series[n] for n in on], prep.dt,
+                                         [channel_seed(cfg.seed, n).spawn(2)[1] for n in on], block_size=block,
+                                         seed=cfg.seed, others=[one_d[n] for n in on])
+            for n, c in zip(on, osc_checks, strict=True):
+                classes[n]["oscillator"] = replace(osc_fits[n], checks=c)
+    return dict(zip(names, out, strict=True))
+
+
 def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] | None, summary,
                        progress) -> tuple[dict[str, ChannelFit], dict[str, str], Prepared, dict[str, np.ndarray]]:
     names = resolve_channels(info, channels)
@@ -206,6 +246,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
     ) if todo else {}
     fine = [n for n in todo if not isinstance(found.get(n), EegctlError)]
     classes = class_fields({n: todo[n] for n in fine}, prep.dt, prep.downsample, cfg)
+    checks = _checks({n: f for n, f in found.items() if not isinstance(f, EegctlError)}, todo, prep, cfg, classes)
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):
         fit = found.get(name)
@@ -218,7 +259,7 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
         regimes = (_regimes(prep.data[:, i], prep, cfg, np.random.default_rng(channel_seed(cfg.seed, name)))
                    if ic.regimes else None)
         fits[name] = ChannelFit.of(SeriesFit.from_identification(fit), index=i, window=prep.window, regimes=regimes,
-                                   **classes.get(name, {}))
+                                   checks=checks.get(name), **classes.get(name, {}))
         arrays.update({f"ch{i}/{key}": arr for key, arr in _channel_arrays(fit).items()})
     if progress:
         progress(len(prep.ch_names), len(prep.ch_names))

@@ -14,6 +14,7 @@ from eegctl.errors import InputError, suggest
 from eegctl.results.identify import IdentifyResult
 
 from .blocks import Cell
+from .checks import rhythm_warnings
 from .figures import minmax_decimate
 from .html import Report, Section
 from .identify_detail import (
@@ -81,6 +82,7 @@ def _summary(rep: Report, result: IdentifyResult) -> None:
             "drift was ill-posed for these data, so the naive estimate is shown (biased at this dt); see each channel's fallbacks."
         )
     warnings += summary_warnings(result)
+    warnings += rhythm_warnings(chans)
     if result.skipped:
         warnings.append(f"{len(result.skipped)} channel(s) were skipped: " + "; ".join(f"{k}: {v}" for k, v in result.skipped.items()))
     rep.summary(paras, warnings)
@@ -205,7 +207,7 @@ def _models(rep: Report, sec: Section, result: IdentifyResult, arrays: Arrays, a
         img = rep.embed(spark.draw(d, arrays, rec.dt), dpi=Sparkline.DPI,
                         alt=f"{ch}: the data above, one path simulated from the model below")
         rows.append({"channel": Cell(ch, href=f"#{anchors[ch]}" if ch in anchors else None),
-                     "data | simulated": Cell("", img=img), "verdict": d.diagnostics.verdict,
+                     "data | simulated": Cell("", img=img), "verdict": d.overall_verdict,
                      "f(x)": d.equations[0].removeprefix("f(x) = "),
                      "g^2(x)": d.equations[1].removeprefix("g^2(x) = "),
                      "test RMSE f": d.drift.rmse_test, "test RMSE g^2": d.diffusion.rmse_test})

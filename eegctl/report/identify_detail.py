@@ -28,6 +28,7 @@ import numpy as np
 from eegctl.options import ESTIMATOR_LABELS
 from eegctl.results.identify import ChannelFit, IdentifyResult, OtherFit, SeriesFit
 
+from .checks import add_checks
 from .figures import minmax_decimate
 from .html import Section
 from .intervals import interval_table
@@ -89,8 +90,10 @@ DETAIL_BLOCKS: list[DetailBlock] = []
 
 
 def detail_figures() -> int:
-    """Figures one detail section embeds: its own four-panel figure and those of the blocks."""
-    return 1 + sum(b.figures for b in DETAIL_BLOCKS)
+    """Figures one detail section embeds: its own four-panel figure, the model-checks figure
+    (:func:`eegctl.report.checks.add_checks`; a second one when the oscillator is fitted is not
+    counted) and those of the blocks."""
+    return 2 + sum(b.figures for b in DETAIL_BLOCKS)
 
 
 def channel_arrays(d: ChannelFit, arrays: Arrays) -> dict[str, np.ndarray]:
@@ -307,8 +310,9 @@ def channel_section(ctx: ChannelContext, dt: float) -> None:
                "train/test split (the grey targets are the data's increments, not a true f); their kernel density estimates; "
                "the data beside simulated paths of the model.",
                caption=f"KDE bandwidths (Scott's rule): {bws}.")
-    sec.bullets([f"Verdict: {d.diagnostics.verdict}."] + list(d.diagnostics.messages))
+    sec.bullets([f"Verdict: {d.overall_verdict}."] + list(d.diagnostics.messages))
     sec.table(diagnostic_rows(d), caption=f"Diagnostics of {ch}")
+    add_checks(sec, ch, d)
     oscillator_blocks(sec, ch, d)
     rrows = regime_rows(d)
     if rrows:

@@ -22,6 +22,7 @@ from eegctl.preprocess.window import Window
 from eegctl.simulate import PolynomialSDE
 
 from .base import SCHEMA_VERSION, Result, from_json, register, to_json
+from .checks import ModelChecks
 from .oscillator import Alternative, ClassSelection, OscillatorFit
 
 __all__ = [
@@ -302,6 +303,8 @@ class ChannelFit(SeriesFit):
         Under ``auto``: which class was kept and why.
     alternatives : dict of str to Alternative
         Under ``auto``: the class not kept.
+    checks : ModelChecks or None
+        The model checks on the recording (spectrum, predictive, Markov, Pawula; issue 13).
     """
 
     index: int
@@ -311,14 +314,32 @@ class ChannelFit(SeriesFit):
     oscillator: OscillatorFit | None = None
     selection: ClassSelection | None = None
     alternatives: dict[str, Alternative] = field(default_factory=dict)
+    checks: ModelChecks | None = None
 
     @classmethod
     def of(cls, fit: SeriesFit, *, index: int, window: Window, regimes: RegimeFits | None = None,
-           **oscillator_fields: Any) -> ChannelFit:
+           checks: ModelChecks | None = None, **oscillator_fields: Any) -> ChannelFit:
         """A :class:`SeriesFit` placed in a run (``oscillator_fields``: ``model_class``,
         ``oscillator``, ``selection``, ``alternatives``)."""
         parts = {name: getattr(fit, name) for name in SeriesFit.__dataclass_fields__}
-        return cls(**parts, index=index, window=window, regimes=regimes, **oscillator_fields)
+        return cls(**parts, index=index, window=window, regimes=regimes, checks=checks, **oscillator_fields)
+
+    @property
+    def overall_verdict(self) -> str:
+        """The verdict of the channel's model: for the 1-D class the diagnostics' verdict; for the
+        oscillator class ``"oscillator"`` (it has no simulated verdict of its own), with
+        ``(correction not converged)`` when its indirect-inference correction did not converge.
+        Either gets ``", misses the rhythm"`` when the spectrum check of that model finds a clear
+        rhythm in the data that the model does not reproduce."""
+        checks = self.checks
+        if self.model_class == "oscillator" and self.oscillator is not None:
+            verdict = "oscillator" + ("" if self.oscillator.correction.converged else " (correction not converged)")
+            checks = self.oscillator.checks
+        else:
+            verdict = self.diagnostics.verdict
+        if checks is not None and checks.misses_rhythm:
+            verdict += ", " + checks.spectrum.verdict
+        return verdict
 
 
 @dataclass(frozen=True)

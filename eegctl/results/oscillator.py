@@ -18,6 +18,8 @@ import numpy as np
 
 from eegctl.simulate.oscillator import OscillatorSDE
 
+from .checks import ModelChecks
+
 __all__ = ["OscillatorFit", "OscillatorCorrection", "ClassSelection", "Alternative", "EMBEDDING_NOTE"]
 
 EMBEDDING_NOTE = ("v is the time derivative of the observed, normalized x: a coordinate of the "
@@ -92,6 +94,9 @@ class OscillatorFit:
     damping_rate : float
         ``-dF/dv / 2`` at the origin, 1/s (negative: self-excited, a limit cycle is possible).
     embedding_note : str
+    checks : ModelChecks or None
+        The model checks of the oscillator on the recording (as ``ChannelFit.checks`` for the
+        1-D model; serialized under ``channels.NAME.oscillator.checks``).
     """
 
     dt: float
@@ -107,6 +112,7 @@ class OscillatorFit:
     natural_hz: float | None
     damping_rate: float
     embedding_note: str = EMBEDDING_NOTE
+    checks: ModelChecks | None = None
 
     def sde(self) -> OscillatorSDE:
         """The identified model as a plant (input gain 1)."""

@@ -7,8 +7,8 @@ nothing, so the CLI can build its option types without loading any scientific li
 
 from __future__ import annotations
 
-__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "SAMPLE_SEED", "VALIDATION_CASES",
-           "VALIDATION_NOISE_MODES"]
+__all__ = ["ESTIMATORS", "ESTIMATOR_LABELS", "NOISE_MODES", "NORMALIZATIONS", "RANGES", "Range", "SAMPLE_SEED",
+           "SEED_MAX", "VALIDATION_CASES", "VALIDATION_NOISE_MODES"]
 
 ESTIMATORS = ("corrected", "paper")
 """Kramers-Moyal estimators: ``corrected`` (dt- and block-average-aware, the default) and
@@ -34,3 +34,82 @@ VALIDATION_CASES = ("low-noise", "ngrc-vs-sngrc", "robustness", "multiplicative"
 SAMPLE_SEED = 2025
 """Default seed of the bundled synthetic recording (``eegctl sample-data --seed``; the
 generator :mod:`eegctl.simulate.eeg_model` names it ``DEFAULT_SEED``)."""
+
+
+class Range:
+    """The allowed values of one numeric setting: ``low <= v <= high`` (``<`` where open);
+    NaN is never allowed, infinity only where a bound is ``inf`` and closed."""
+
+    __slots__ = ("low", "high", "low_open", "high_open")
+
+    def __init__(self, low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> None:
+        self.low, self.high, self.low_open, self.high_open = low, high, low_open, high_open
+
+    def __contains__(self, value: float) -> bool:
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return bool(above and below)  # NaN: both comparisons are False
+
+    def __str__(self) -> str:
+        def show(v: float) -> str:
+            return "inf" if v == float("inf") else "-inf" if v == -float("inf") else f"{v:g}" if v != int(v) else str(int(v))
+        return f"{'(' if self.low_open else '['}{show(self.low)}, {show(self.high)}{')' if self.high_open else ']'}"
+
+
+_INF = float("inf")
+_BIG = 10**7  # seconds or samples: far beyond any recording (115 days at 1 Hz), small enough to allocate nothing absurd
+SEED_MAX = 2**32 - 1
+
+RANGES: dict[str, Range] = {
+    # EEG pipeline (pipelines/eeg.toml) and the shared top-level keys
+    "seed": Range(0, SEED_MAX),
+    "preprocess.downsample": Range(1, 4096),
+    "preprocess.window_samples": Range(10, _BIG),
+    "preprocess.onset_sample": Range(0, _BIG),
+    "preprocess.start": Range(0, _BIG),
+    "preprocess.duration": Range(0, _BIG, low_open=True),
+    "preprocess.onset": Range(0, _BIG),
+    "identify.degree": Range(1, 5),
+    "identify.threshold": Range(0, 1),
+    "identify.n_alphas": Range(1, 1000),
+    "identify.cv": Range(2, 50),
+    "identify.test_size": Range(0, 1, low_open=True, high_open=True),
+    "identify.diagnostic_paths": Range(1, 1000),
+    "control.gain": Range(-1, 1, low_open=True, high_open=True),
+    "control.u_max": Range(0, _INF, low_open=True),
+    "control.trigger": Range(0, _INF, high_open=True),
+    "control.perturbation_amplitude": Range(0, _INF, low_open=True, high_open=True),
+    "control.train_steps": Range(1, _BIG),
+    "control.validate_steps": Range(1, _BIG),
+    "control.control_start": Range(1, _BIG),
+    "control.control_steps": Range(0, _BIG),
+    "control.target_samples": Range(1, _BIG),
+    # Van der Pol validation (pipelines/vdp.toml)
+    "dt": Range(0, 10, low_open=True),
+    "n_seeds": Range(1, 1000),
+    "system.s1": Range(0, 100),
+    "system.s2": Range(0, 100),
+    "system.eps": Range(0, 100),
+    "sweep.sigma": Range(0, 100),
+    "sweep.eps": Range(0, 100),
+    "data.n_samples": Range(10, _BIG),
+    "data.n_discard": Range(0, _BIG),
+    "data.n_train": Range(1, _BIG),
+    "data.n_test": Range(1, _BIG),
+    "data.x0_low": Range(-1000, 1000),
+    "data.x0_high": Range(-1000, 1000),
+    "perturbation.amplitude": Range(0, 1e6),
+    "perturbation.hold": Range(1, _BIG),
+    "model.alpha_min": Range(0, 1e12, low_open=True),
+    "model.alpha_max": Range(0, 1e12, low_open=True),
+    "model.n_alphas": Range(1, 10000),
+    "model.val_fraction": Range(0, 1, low_open=True, high_open=True),
+    "control.start": Range(1, _BIG),
+    "control.switches": Range(1, _BIG),
+    "control.end": Range(1, _BIG),
+    "control.scales": Range(0, 1e6),
+    "control.bound": Range(0, _INF, low_open=True),
+}
+"""The allowed range of every numeric setting (dotted key of the pipeline files, as ``--set``
+writes it), checked wherever a value enters: a pipeline file, ``--set``, or the flag that sets
+it (the CLI's help shows the range). A list setting (``sweep.sigma``) has the range per element."""

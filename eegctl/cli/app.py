@@ -8,14 +8,17 @@ scientific library, so ``eegctl --help`` stays fast.
 from __future__ import annotations
 
 import logging
+import re
 import sys
+from typing import Any
 
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from eegctl._version import __version__
 
-__all__ = ["app", "console", "err_console", "fail", "warn"]
+__all__ = ["app", "console", "err_console", "fail", "neutral", "warn"]
 
 app = typer.Typer(
     name="eegctl",
@@ -31,8 +34,35 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
-console = Console(soft_wrap=True)  # printed lines (output paths) stay whole, even when piped
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+
+
+def neutral(text: object) -> str:
+    """``text`` with every control character (ESC, BEL, CSI, carriage return, ...) shown as
+    ``\\xNN``: a file name or a label from outside can neither clear the screen nor set the
+    window title (tab and newline stay)."""
+    return _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", str(text))
+
+
+class SafeConsole(Console):
+    """A rich console that neutralizes the control characters of every string and
+    :class:`~rich.text.Text` it prints (the terminal output boundary: names from input files
+    reach it inside paths, titles and table cells)."""
+
+    def print(self, *objects: Any, **kwargs: Any) -> None:
+        super().print(*(_neutral_renderable(o) for o in objects), **kwargs)
+
+
+def _neutral_renderable(obj: Any) -> Any:
+    if isinstance(obj, str):
+        return neutral(obj)
+    if isinstance(obj, Text) and _CONTROL.search(obj.plain):
+        return Text(neutral(obj.plain), style=obj.style)
+    return obj
+
+
+console = SafeConsole(soft_wrap=True)  # printed lines (output paths) stay whole, even when piped
+err_console = SafeConsole(stderr=True, highlight=False, soft_wrap=True)
 
 
 def _version_callback(value: bool) -> None:

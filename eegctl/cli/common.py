@@ -13,9 +13,9 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from eegctl.cli.app import err_console
+from eegctl.cli.app import err_console, neutral
 from eegctl.errors import ConfigError
-from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS
+from eegctl.options import ESTIMATORS, NOISE_MODES, NORMALIZATIONS, RANGES
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -34,8 +34,40 @@ else:
     NoiseMode = choices("NoiseMode", NOISE_MODES)
 
 
+def ranged(help_text: str, key: str) -> str:
+    """``help_text`` with the range of setting ``key`` (:data:`eegctl.options.RANGES`) added
+    before its ``[default: ...]``: the range is checked when the configuration is built."""
+    head, sep, default = help_text.partition(" [default")
+    return f"{head.rstrip('.')}; range {RANGES[key]}.{' ' + sep.strip() + default if sep else ''}"
+
+
+def int_min(key: str) -> int:
+    """The smallest value of integer setting ``key`` (:data:`eegctl.options.RANGES`), as
+    ``min=`` of :func:`typer.Option`: out of range is a usage error at parse time."""
+    rng = RANGES[key]
+    return int(rng.low) + int(rng.low_open)
+
+
+def int_max(key: str) -> int | None:
+    """The largest value of integer setting ``key`` (None: unbounded), as ``max=``."""
+    rng = RANGES[key]
+    return int(rng.high) - int(rng.high_open) if rng.high < 2**63 else None
+
+
+def check_flag(flag: str, key: str, value: float | None) -> None:
+    """Check a value a flag gives outside a configuration (``info --onset``) against the range
+    of setting ``key``; raise :class:`ConfigError` naming ``flag``."""
+    from eegctl.pipeline.config import check_range
+
+    try:
+        check_range(key, value)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace(key, flag, 1), key=key) from None
+
+
 # Options shared by the recording commands (identify, control): ``name: ConfigOption = None``.
-OnsetOption = Annotated[float | None, typer.Option("--onset", help="Seizure onset in seconds (overrides annotations).")]
+OnsetOption = Annotated[float | None, typer.Option("--onset", help=ranged(
+    "Seizure onset in seconds (overrides annotations).", "preprocess.onset"))]
 SummaryOption = Annotated[Path | None, typer.Option(
     "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording).")]
 ConfigOption = Annotated[Path | None, typer.Option("--config", help="Pipeline TOML (default: pipelines/eeg.toml).")]
@@ -129,15 +161,15 @@ def progress_bar(description: str) -> Iterator:
 def text_table(title: str, columns) -> Table:
     """A rich table whose title is plain text (names from input files never act as markup) and
     whose cells are never cut."""
-    table = Table(title=Text(str(title)))
+    table = Table(title=Text(neutral(title)))
     for col in columns:  # cells wrap (long words fold), never end in an ellipsis
-        table.add_column(Text(str(col)), overflow="fold")
+        table.add_column(Text(neutral(col)), overflow="fold")
     return table
 
 
 def add_text_row(table: Table, *cells) -> None:
     """Add a row of plain-text cells: a label like ``[/bold]`` shows as typed."""
-    table.add_row(*(Text(str(c)) for c in cells))
+    table.add_row(*(Text(neutral(c)) for c in cells))
 
 
 def print_outputs(console, table: Table, result_path, report_path) -> None:

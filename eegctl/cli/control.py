@@ -17,6 +17,9 @@ from eegctl.cli.common import (
     OutOption,
     ShowIdentifiersOption,
     SummaryOption,
+    int_max,
+    int_min,
+    ranged,
 )
 from eegctl.io.paths import check_out_folder
 
@@ -39,12 +42,12 @@ def control(
     onset: OnsetOption = None,
     summary: SummaryOption = None,
     noise_mode: NoiseMode | None = typer.Option(None, "--noise-mode", help="causal (a device could run it) or oracle (the paper's idealization) [default: causal]."),
-    gain: float | None = typer.Option(None, "--gain", help="Error gain k, |k| < 1 (e_(i+1) = k e_i) [default: 0]."),
-    u_max: float | None = typer.Option(None, "--u-max", help="Bound on |u| in normalized units / s; 'inf' for none [default: 5]."),
-    trigger: float | None = typer.Option(None, "--trigger", min=0.0, help="Event-trigger threshold on |e| (0: update every step) [default: 0]."),
-    perturbation_amplitude: float | None = typer.Option(None, "--perturbation-amplitude", help="Amplitude A of the training perturbation [default: 1]."),
-    control_steps: int | None = typer.Option(None, "--control-steps", min=0, help="Phase C length in steps; 0 = to the end of the seizure [default: 100]."),
-    seed: int | None = typer.Option(None, "--seed", help="Seed of every random draw [default: 0]."),
+    gain: float | None = typer.Option(None, "--gain", help=ranged("Error gain k, |k| < 1 (e_(i+1) = k e_i) [default: 0].", "control.gain")),
+    u_max: float | None = typer.Option(None, "--u-max", help=ranged("Bound on |u| in normalized units / s; 'inf' for none [default: 5].", "control.u_max")),
+    trigger: float | None = typer.Option(None, "--trigger", help=ranged("Event-trigger threshold on |e| (0: update every step) [default: 0].", "control.trigger")),
+    perturbation_amplitude: float | None = typer.Option(None, "--perturbation-amplitude", help=ranged("Amplitude A of the training perturbation [default: 1].", "control.perturbation_amplitude")),
+    control_steps: int | None = typer.Option(None, "--control-steps", min=int_min("control.control_steps"), max=int_max("control.control_steps"), help=ranged("Phase C length in steps; 0 = to the end of the seizure [default: 100].", "control.control_steps")),
+    seed: int | None = typer.Option(None, "--seed", help=ranged("Seed of every random draw [default: 0].", "seed")),
     estimator: Estimator | None = typer.Option(None, "--estimator", help="Identification estimator when no --model is given [default: corrected]."),
     config: ConfigOption = None,
     out: OutOption = Path("reports"),

@@ -8,13 +8,13 @@ from pathlib import Path
 import typer
 
 from eegctl.cli.app import console
-from eegctl.cli.common import add_text_row, text_table
+from eegctl.cli.common import add_text_row, check_flag, ranged, text_table
 
 
 def info(
     recording: Path = typer.Argument(..., help="Recording (EDF, BDF, GDF, BrainVision .vhdr, EEGLAB .set, FIF) or a BIDS folder holding one.", show_default=False),
     summary: Path | None = typer.Option(None, "--summary", help="CHB-MIT chbNN-summary.txt (default: found beside the recording or one folder up)."),
-    onset: float | None = typer.Option(None, "--onset", help="Seizure onset in seconds (overrides annotations)."),
+    onset: float | None = typer.Option(None, "--onset", help=ranged("Seizure onset in seconds (overrides annotations).", "preprocess.onset")),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of tables."),
     show_identifiers: bool = typer.Option(False, "--show-identifiers", help="Also show EDF header patient/recording identifiers."),
 ) -> None:
@@ -22,6 +22,7 @@ def info(
 
     Example: eegctl info data/chb00_01.edf --json
     """
+    check_flag("--onset", "preprocess.onset", onset)
     from eegctl.io.describe import describe_recording
 
     desc = describe_recording(recording, summary=summary, onset=onset, show_identifiers=show_identifiers)

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from eegctl.cli.common import int_max, int_min, ranged
 from eegctl.io.paths import check_out_folder
 from eegctl.options import SAMPLE_SEED
 
@@ -21,7 +22,7 @@ def register(app: typer.Typer) -> None:
         out: Annotated[
             Path, typer.Option("--out", help="Output folder (created if missing).")
         ] = DEFAULT_OUT,
-        seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the generator.")] = (
+        seed: Annotated[int, typer.Option("--seed", min=int_min("seed"), max=int_max("seed"), help=ranged("Seed of the generator.", "seed"))] = (
             SAMPLE_SEED
         ),
         duration: Annotated[

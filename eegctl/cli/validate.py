@@ -11,7 +11,15 @@ from rich import box
 from rich.table import Table
 
 from eegctl.cli.app import console
-from eegctl.cli.common import choices, command_line, naming_flags, progress_bar
+from eegctl.cli.common import (
+    choices,
+    command_line,
+    int_max,
+    int_min,
+    naming_flags,
+    progress_bar,
+    ranged,
+)
 from eegctl.io.paths import check_out_folder
 from eegctl.options import VALIDATION_CASES, VALIDATION_NOISE_MODES
 
@@ -73,12 +81,12 @@ def _print_summary(run: ValidateRun) -> None:
 
 def validate(
     cases: list[Case] | None = typer.Argument(None, help="Cases to run (default: all four).", show_default=False),
-    seeds: int = typer.Option(5, "--seeds", min=1, help="Independent seeds per setting."),
+    seeds: int = typer.Option(5, "--seeds", min=int_min("n_seeds"), max=int_max("n_seeds"), help=ranged("Independent seeds per setting.", "n_seeds")),
     noise_mode: ValidateNoiseMode = typer.Option(
         ValidateNoiseMode("both"), "--noise-mode", help="S-NGRC noise feature at control time (NG-RC is always causal)."
     ),
-    gain: float | None = typer.Option(None, "--gain", help="Error gain k of K = k I, |k| < 1 [default: 0, oracle control exact]."),
-    dt: float | None = typer.Option(None, "--dt", help="Time step in seconds [default: 0.02]."),
+    gain: float | None = typer.Option(None, "--gain", help=ranged("Error gain k of K = k I, |k| < 1 [default: 0, oracle control exact].", "control.gain")),
+    dt: float | None = typer.Option(None, "--dt", help=ranged("Time step in seconds [default: 0.02].", "dt")),
     out: Path = typer.Option(Path("reports"), "--out", help="Output folder; files go to OUT/validate/ (another configuration: OUT/validate-<what differs>-<hash>/)."),
     workers: int = typer.Option(1, "--workers", min=1, help="Processes running settings in parallel (same results)."),
 ) -> None:

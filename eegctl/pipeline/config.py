@@ -4,7 +4,8 @@ Precedence: dataclass defaults < TOML file (and the files it ``extends``) < ``--
 overrides (dotted keys for nested sections, values parsed as TOML literals, falling back to a
 plain string). Unknown keys raise :class:`eegctl.errors.ConfigError` with a "did you mean"
 suggestion; values are type-checked and coerced (int -> float, list -> tuple of the element
-type). Generic: any frozen dataclass tree works (the VdP validation and the EEG pipeline).
+type) and every numeric value is checked against its range in :data:`eegctl.options.RANGES`
+(:func:`check_range`; NaN is never a valid number). Generic: any frozen dataclass tree works (the VdP validation and the EEG pipeline).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 from eegctl.errors import ConfigError, suggest
+from eegctl.options import RANGES
 
 __all__ = [
     "build",
@@ -27,7 +29,22 @@ __all__ = [
     "apply_overrides",
     "load_config",
     "config_to_dict",
+    "check_range",
 ]
+
+
+def check_range(key: str, value: Any) -> Any:
+    """Check a numeric setting (or each element of a list setting) against its range in
+    :data:`eegctl.options.RANGES`; raise :class:`ConfigError` naming ``key`` (the CLI names the
+    flag instead when the value came from one). Returns ``value``; a key without a range, or a
+    value that is not a number (``None``), passes."""
+    rng = RANGES.get(key)
+    if rng is None:
+        return value
+    for v in value if isinstance(value, tuple | list) else (value,):
+        if isinstance(v, int | float) and not isinstance(v, bool) and v not in rng:
+            raise ConfigError(f"{key} must be in {rng}, got {v!r}.", key=key)
+    return value
 
 
 def _type_name(tp) -> str:
@@ -113,7 +130,7 @@ def build(cls, data: Mapping[str, Any] | None = None, *, where: str = ""):
     kwargs = {}
     for name, value in data.items():
         full = f"{where}.{name}" if where else name
-        kwargs[name] = _coerce(value, hints[name], full)
+        kwargs[name] = check_range(full, _coerce(value, hints[name], full))
     try:
         obj = cls(**kwargs)
     except ConfigError:

@@ -41,6 +41,10 @@ def batch(
     Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
     """
     check_out_folder(out)
+    import logging
+
+    if not logging.getLogger("eegctl").isEnabledFor(logging.INFO):  # Dask's chatter, even while a stopped run closes
+        logging.getLogger("distributed").setLevel(logging.ERROR)
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

@@ -112,11 +112,13 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         return fail(f"{where}{exc.strerror or exc}; check the path and its permissions, or give another --out.").exit_code
     except (typer.Abort, KeyboardInterrupt):
-        return _stopped("interrupted (Ctrl-C)", INTERRUPTED)
+        return _stopped("interrupted; stopped by Ctrl-C", INTERRUPTED)
     except Terminated:
-        return _stopped("terminated (SIGTERM)", TERMINATED)
+        return _stopped("interrupted; stopped by SIGTERM", TERMINATED)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    if code == INTERRUPTED:  # typer turns Ctrl-C (KeyboardInterrupt) into this exit code
+        return _stopped("interrupted; stopped by Ctrl-C", INTERRUPTED)
     return code if isinstance(code, int) else 0
 
 

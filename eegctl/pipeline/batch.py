@@ -25,6 +25,7 @@ import hashlib
 import logging
 import os
 import resource
+import signal
 import sys
 import threading
 import time
@@ -185,16 +186,61 @@ def _client(scheduler: str | None, n_workers: int | None) -> Iterator:
         quiet.setLevel(level)
 
 
+CONNECT_TIMEOUT_S = 30
+"""How long :func:`run_batch` tries to reach a ``--scheduler`` before giving up, seconds."""
+
+
 @contextlib.contextmanager
 def _connect(Client, LocalCluster, scheduler: str | None, n_workers: int | None) -> Iterator:
     if scheduler:
-        with Client(scheduler, timeout="30s") as client:
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, ValueError, TypeError) as exc:  # refused, timed out, not an address, unknown scheme
+            raise InputError(
+                f"cannot connect to the Dask scheduler {scheduler!r}: {' '.join(str(exc).split())}. Give the address "
+                "of a running 'dask scheduler' (e.g. --scheduler tcp://HOST:8786), or leave --scheduler out for a "
+                "local cluster."
+            ) from None
+        with client:
             yield client
         return
     n = n_workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, scheduler_kwargs={"dashboard": False},
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with _signals_deferred():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               scheduler_kwargs={"dashboard": False},
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+    with cluster, client:
         yield client
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM while the local cluster starts, then deliver them.
+
+    A signal in the middle of Dask's start-up leaves half-started workers (tracebacks, Dask's
+    log lines, leaked semaphores); held, it arrives once the cluster is whole, which then closes
+    cleanly. The worker processes inherit the mask, so a Ctrl-C at the terminal (sent to the
+    whole process group) stops only the driver, which closes them.
+    """
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _results_folder(root: Path) -> Path:
+    """``root/results``, refused (before any work) when it, or ``root``, is a file."""
+    results = root / "results"
+    for p in (root, results):
+        if p.exists() and not p.is_dir():
+            raise InputError(f"{p} is a file, but the batch keeps its results in this folder; move or remove the file, "
+                             "or give another --out.")
+    return results
 
 
 def _write_failures(path: Path, failures: list[Failure]) -> None:
@@ -292,8 +338,7 @@ def run_batch(
     paths = expand_inputs(inputs)
     chash = config_hash(config, stage, channels)
     root = output_dir(out, batch_folder(config, stage, channels))
-    results = root / "results"
-    results.mkdir(parents=True, exist_ok=True)
+    results = _results_folder(root)
     started = time.time()
     t0 = time.perf_counter()
     outcomes: list[RecordingOutcome] = []
@@ -302,6 +347,7 @@ def run_batch(
     if progress:
         progress(0, total)
     with _client(scheduler, n_workers) as client:
+        results.mkdir(parents=True, exist_ok=True)  # only once connected: a refused scheduler leaves nothing
         workers = len(client.scheduler_info().get("workers", {}))
         address = scheduler or "embedded LocalCluster"
         futures = _submit(client, paths, results, force=force, stage=stage, channels=channels, config=config,

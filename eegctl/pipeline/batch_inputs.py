@@ -43,11 +43,12 @@ def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
     for item in inputs:
         s = os.fspath(item).removeprefix("file://")
         if is_url(s):
-            import fsspec
-
-            fs, root = fsspec.core.url_to_fs(s)
+            fs, root = _url_fs(s)
             proto = s.split("://", 1)[0]
-            hits = fs.glob(root) if glob.has_magic(root) else [root]
+            try:
+                hits = fs.glob(root) if glob.has_magic(root) else [root]
+            except (OSError, ValueError) as exc:  # no such bucket, no credentials, no network
+                raise InputError(f"cannot list {s!r}: {' '.join(str(exc).split()) or type(exc).__name__}.") from None
             matched = [f"{proto}://{h}" for h in sorted(hits) if is_recording_name(h)]
         elif glob.has_magic(s):
             matched = [str(Path(p).resolve()) for p in sorted(glob.glob(s, recursive=True)) if Path(p).is_file()]
@@ -63,6 +64,19 @@ def expand_inputs(inputs: Iterable[str | os.PathLike[str]]) -> list[str]:
     if not found:
         raise InputError("no recordings given; pass EDF files, folders or globs, e.g. eegctl batch 'data/*.edf'.")
     return found
+
+
+def _url_fs(url: str):  # noqa: ANN202 - an fsspec file system and the path in it
+    """The fsspec file system of ``url``; a scheme without its driver (``s3://`` without
+    s3fs) or an unknown scheme is an :class:`InputError` saying what to install."""
+    import fsspec
+
+    try:
+        return fsspec.core.url_to_fs(url)
+    except ImportError as exc:
+        raise InputError(f"cannot read {url!r}: {' '.join(str(exc).split())} (e.g. pip install s3fs for s3://).") from None
+    except ValueError as exc:
+        raise InputError(f"cannot read {url!r}: {' '.join(str(exc).split())}.") from None
 
 
 @contextlib.contextmanager

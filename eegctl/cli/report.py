@@ -21,8 +21,11 @@ def report(
     """
     if out is not None:
         check_out_file(out)
+    from eegctl.pipeline.result_checks import check_result
     from eegctl.report.render import render_result
+    from eegctl.results import load, result_file
 
+    check_result(load(result_file(result)), result_file(result))  # a hand-edited file: the field that is wrong
     path = render_result(result, out, show_identifiers=show_identifiers)
     console.print(f"report: {path}", markup=False, highlight=False)
 

@@ -115,7 +115,9 @@ def check_model(channel: str, fit: SeriesFit, *, force: bool) -> list[str]:
 
 
 def _load_model(path: str | os.PathLike, channel: str, dt: float, sha: str) -> tuple[SeriesFit, list[str]]:
-    res = load(path)
+    from .result_checks import check_result
+
+    res = check_result(load(path), path)
     if not isinstance(res, IdentifyResult):
         raise InputError(f"--model must be an identify result.json, got kind {res.KIND!r} in {os.fspath(path)!r}.")
     fit = res.channel(channel)

@@ -1,0 +1,78 @@
+"""Checks of a loaded result beyond its types: the configuration it records, and the model it holds.
+
+:func:`eegctl.results.load` checks every field's type; a hand-edited ``result.json`` can still
+hold a configuration no run accepts (a string amplitude, an unknown noise mode) or a model
+whose coefficients do not match its basis. ``eegctl report`` and ``eegctl control --model``
+call :func:`check_result` before they use one, so such a file ends in one error naming the
+field, not a traceback three layers away.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+from eegctl.errors import ConfigError, InputError
+from eegctl.options import NOISE_MODES
+
+from .config import build
+from .eeg_config import EEGConfig
+from .validate_config import ExecutionConfig
+
+__all__ = ["check_result", "check_series_fit"]
+
+_DAMAGED = "The file may be damaged or edited by hand; re-run the command that wrote it."
+
+
+def _numbers(v: Any) -> Any:
+    """The saved configuration back in the types :func:`build` takes (``"inf"`` -> inf)."""
+    if isinstance(v, dict):
+        return {k: _numbers(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_numbers(x) for x in v]
+    return float(v) if v in ("inf", "-inf") else v
+
+
+def _check_config(result: Any) -> None:
+    kind, config = result.KIND, _numbers(result.config)
+    if kind in ("identify", "control", "batch"):
+        build(EEGConfig, config, where="config")
+    elif kind == "validate":
+        from eegctl.control.vdp_config import VdPConfig
+
+        if not isinstance(config, dict) or not isinstance(config.get("cases"), dict):
+            raise ConfigError(f"config.cases must be an object of case settings, got {config.get('cases')!r}.")
+        for name, case in config["cases"].items():
+            build(VdPConfig, case, where=f"config.cases.{name}")
+        build(ExecutionConfig, config.get("execution") or {}, where="config.execution")
+
+
+def check_series_fit(fit: Any, where: str) -> None:
+    """A channel's fitted SDE must be usable: ``dt > 0`` and one coefficient per basis term."""
+    if not (math.isfinite(fit.dt) and fit.dt > 0):
+        raise InputError(f"{where}.dt must be a time step > 0 seconds, got {fit.dt!r}.")
+    for part in ("drift", "diffusion"):
+        coef = getattr(fit, part).coef
+        if len(coef) != len(fit.basis):
+            raise InputError(f"{where}.{part}.coef must hold one coefficient per basis term ({len(fit.basis)}: "
+                             f"{', '.join(fit.basis)}), got {len(coef)}.")
+        bad = [i for i, c in enumerate(coef) if not math.isfinite(c)]
+        if bad:
+            raise InputError(f"{where}.{part}.coef[{bad[0]}] must be a finite number, got {coef[bad[0]]!r}.")
+
+
+def check_result(result: Any, path: str | os.PathLike[str]) -> Any:
+    """Raise :class:`InputError` naming the field when a loaded result cannot be used; return it."""
+    where = os.fspath(path)
+    try:
+        _check_config(result)
+        if result.KIND == "control" and result.control.noise_mode not in NOISE_MODES:
+            raise InputError(f"control.noise_mode must be one of {', '.join(map(repr, NOISE_MODES))}, "
+                             f"got {result.control.noise_mode!r}.")
+        if result.KIND == "identify":
+            for label, fit in result.channels.items():
+                check_series_fit(fit, f"channels.{label}")
+    except (ConfigError, InputError) as exc:
+        raise InputError(f"{where}: {exc} {_DAMAGED}") from None
+    return result

@@ -326,8 +326,6 @@ def run_batch(
     InputError, ConfigError
         Bad inputs or options (nothing is run).
     """
-    from distributed import as_completed
-
     check_option("stage", stage, STAGES)
     if config is None:
         from .identify import load_eeg_config
@@ -339,6 +337,8 @@ def run_batch(
     chash = config_hash(config, stage, channels)
     root = output_dir(out, batch_folder(config, stage, channels))
     results = _results_folder(root)
+    from distributed import as_completed
+
     started = time.time()
     t0 = time.perf_counter()
     outcomes: list[RecordingOutcome] = []

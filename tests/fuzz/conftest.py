@@ -57,6 +57,8 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ARG0
         f"{c['partial']}; written outside --out {c['outside']}; inputs modified {c['modified']}; "
         f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}"
     )
+    if COLLECTOR.by_class:
+        tr.write_line("fuzz classes: " + ", ".join(f"{k} {v}" for k, v in sorted(COLLECTOR.by_class.items())))
     for line in COLLECTOR.failures[:20]:
         tr.write_line(f"  fuzz failure: {line}")
     for line in _verdict():

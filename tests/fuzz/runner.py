@@ -47,11 +47,14 @@ class Collector:
 
     counts: dict = field(default_factory=lambda: dict.fromkeys(COUNTERS, 0))
     by_command: dict = field(default_factory=dict)
+    by_class: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
 
     def add(self, outcome: Outcome) -> None:
         self.counts["tried"] += 1
         self.by_command[outcome.command] = self.by_command.get(outcome.command, 0) + 1
+        if outcome.klass:
+            self.by_class[outcome.klass] = self.by_class.get(outcome.klass, 0) + 1
         self.counts[outcome.kind] += 1
         for p in outcome.problems:
             self.counts[p.split(":", 1)[0]] += 1
@@ -73,6 +76,7 @@ class Outcome:
     elapsed: float
     problems: list[str]
     detail: str = ""
+    klass: str = ""  # the class of hostile input (issue 17: os-errors, values, usage, escapes, results, ...)
 
     @property
     def ok(self) -> bool:
@@ -159,7 +163,7 @@ class Sandbox:
 
 
 def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = True,
-            collector: Collector = COLLECTOR) -> Outcome:
+            collector: Collector = COLLECTOR, klass: str = "") -> Outcome:
     """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``."""
     from eegctl.cli.main import main
 
@@ -189,6 +193,8 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     elapsed = time.perf_counter() - t0
     err = stderr.getvalue()
     problems: list[str] = []
+    if "\x1b" in err or "\x1b" in stdout.getvalue():
+        problems.append("bad_error: a raw ESC reached the terminal")
     if not kind:
         if "Traceback (most recent call last)" in err or "Traceback" in stdout.getvalue():
             kind, detail = "tracebacks", err
@@ -220,7 +226,7 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     stray += [p for p in _files(sandbox.root) if sandbox.work not in p.parents and sandbox.inputs not in p.parents]
     if stray:
         problems.append(f"outside: files written outside --out: {[os.fspath(p) for p in stray]}")
-    outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail)
+    outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail, klass)
     collector.add(outcome)
     return outcome
 

@@ -43,8 +43,8 @@ def batch(
     check_out_folder(out)
     import logging
 
-    if not logging.getLogger("eegctl").isEnabledFor(logging.INFO):  # Dask's chatter, even while a stopped run closes
-        logging.getLogger("distributed").setLevel(logging.ERROR)
+    if not logging.getLogger("eegctl").isEnabledFor(logging.INFO):  # Dask's chatter and its tracebacks of a lost
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # scheduler: the batch says it in one line
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

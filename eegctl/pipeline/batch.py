@@ -233,6 +233,19 @@ def _signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def _scheduler_lost(client: Any, exc: BaseException) -> bool:
+    """True when a task failed because the scheduler went away (not because of its recording)."""
+    return "connection-lost" in str(getattr(exc, "reason", "")) or client.status not in ("running", "newly-created")
+
+
+def _lost(address: str, results: Path, finished: int, total: int) -> InputError:
+    return InputError(
+        f"lost the connection to the Dask scheduler ({address}) after {finished} of {total} recording(s); the "
+        f"finished ones are kept in {results}. Start the scheduler again and run the same command again: it "
+        "resumes (finished recordings are reused)."
+    )
+
+
 def _results_folder(root: Path) -> Path:
     """``root/results``, refused (before any work) when it, or ``root``, is a file."""
     results = root / "results"
@@ -357,6 +370,8 @@ def run_batch(
             try:
                 done, rows = fut.result()
             except Exception as exc:  # the task was lost (worker died) or could not be deserialized
+                if _scheduler_lost(client, exc):  # not this recording's fault: stop, keep what is done
+                    raise _lost(address, results, len(outcomes), total) from None
                 done, rows = RecordingOutcome(path, "failed", error=f"{type(exc).__name__}: {exc}", stage="worker"), []
             outcome = _finish(done, rows, results, stage, chash, config, channels)
             outcomes.append(outcome)

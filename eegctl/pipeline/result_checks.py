@@ -16,7 +16,7 @@ from typing import Any
 from eegctl.errors import ConfigError, InputError
 from eegctl.options import NOISE_MODES
 
-from .config import build
+from .config import build, config_to_dict
 from .eeg_config import EEGConfig
 from .validate_config import ExecutionConfig
 
@@ -34,18 +34,34 @@ def _numbers(v: Any) -> Any:
     return float(v) if v in ("inf", "-inf") else v
 
 
+def _complete(cls: type, config: Any, where: str) -> None:
+    """``config`` (saved) builds as ``cls`` and holds every setting (a report reads them all)."""
+    if not isinstance(config, dict):
+        raise ConfigError(f"{where} must be an object of settings, got {config!r}.")
+    full = config_to_dict(build(cls, config, where=where))
+
+    def missing(saved: dict, built: dict, at: str) -> None:
+        for key, value in built.items():
+            if key not in saved:
+                raise ConfigError(f"{at}.{key} is missing.")
+            if isinstance(value, dict):
+                missing(saved[key], value, f"{at}.{key}")
+
+    missing(config, full, where)
+
+
 def _check_config(result: Any) -> None:
     kind, config = result.KIND, _numbers(result.config)
     if kind in ("identify", "control", "batch"):
-        build(EEGConfig, config, where="config")
+        _complete(EEGConfig, config, "config")
     elif kind == "validate":
         from eegctl.control.vdp_config import VdPConfig
 
         if not isinstance(config, dict) or not isinstance(config.get("cases"), dict):
             raise ConfigError(f"config.cases must be an object of case settings, got {config.get('cases')!r}.")
         for name, case in config["cases"].items():
-            build(VdPConfig, case, where=f"config.cases.{name}")
-        build(ExecutionConfig, config.get("execution") or {}, where="config.execution")
+            _complete(VdPConfig, case, f"config.cases.{name}")
+        _complete(ExecutionConfig, config.get("execution"), "config.execution")
 
 
 def check_series_fit(fit: Any, where: str) -> None:

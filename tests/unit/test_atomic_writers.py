@@ -69,3 +69,16 @@ def test_written_files_count_what_a_stopped_run_kept(tmp_path):
     write_text_atomic(tmp_path / "a.txt", "a")
     write_text_atomic(tmp_path / "b.txt", "b")
     assert atomic.written_files() == (2, tmp_path / "b.txt")
+
+
+def test_readme_lists_every_range_as_defined():
+    """The README's table of ranges is :data:`eegctl.options.RANGES`, row for row."""
+    import re
+    from pathlib import Path
+
+    from eegctl.options import RANGES
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    table = readme.split("<!-- ranges:start -->", 1)[1].split("<!-- ranges:end -->", 1)[0]
+    rows = dict(re.findall(r"^\| `([^`]+)` \| `([^`]+)` \|$", table, re.M))
+    assert rows == {k: str(v) for k, v in RANGES.items()}

@@ -81,7 +81,13 @@ def _root(
     """eegctl: identify stochastic models of seizure EEG and simulate closed-loop control."""
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(_UserFormatter())
+    if not verbose:  # Dask's and its event loop's records (tracebacks of a lost connection, INFO
+        handler.addFilter(_not_dask)  # lines while a cluster closes): eegctl says what matters in one line
     logging.basicConfig(level=logging.INFO if verbose else logging.WARNING, handlers=[handler])
+
+
+def _not_dask(record: logging.LogRecord) -> bool:
+    return not record.name.startswith(("distributed", "tornado", "asyncio"))
 
 
 class _UserFormatter(logging.Formatter):

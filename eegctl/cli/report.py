@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import typer
 
 from eegctl.cli.app import console
+from eegctl.errors import EegctlError, InputError
 from eegctl.io.paths import check_out_file
 
 
@@ -25,8 +27,18 @@ def report(
     from eegctl.report.render import render_result
     from eegctl.results import load, result_file
 
-    check_result(load(result_file(result)), result_file(result))  # a hand-edited file: the field that is wrong
-    path = render_result(result, out, show_identifiers=show_identifiers)
+    path_in = result_file(result)
+    check_result(load(path_in), path_in)  # a hand-edited file: the field that is wrong
+    try:
+        path = render_result(result, out, show_identifiers=show_identifiers)
+    except EegctlError:  # already one clear message
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError) as exc:  # values no run writes
+        logging.getLogger("eegctl").debug("rendering %s failed", path_in, exc_info=True)
+        raise InputError(
+            f"{path_in}: cannot render a report from its values ({type(exc).__name__}: {' '.join(str(exc).split())}). "
+            "The file may be damaged or edited by hand; re-run the command that wrote it (--verbose shows where)."
+        ) from None
     console.print(f"report: {path}", markup=False, highlight=False)
 
 

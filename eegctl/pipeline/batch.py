@@ -178,7 +178,7 @@ def _client(scheduler: str | None, n_workers: int | None) -> Iterator:
     quiet = logging.getLogger("distributed")
     level = quiet.level
     if not logger.isEnabledFor(logging.DEBUG):  # Dask's INFO chatter is not for eegctl users
-        quiet.setLevel(logging.ERROR)
+        quiet.setLevel(max(level, logging.ERROR))
     try:
         with _connect(Client, LocalCluster, scheduler, n_workers) as client:
             yield client
@@ -216,20 +216,24 @@ def _connect(Client, LocalCluster, scheduler: str | None, n_workers: int | None)
 
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
-    """Hold Ctrl-C and SIGTERM while the local cluster starts, then deliver them.
+    """Start the local cluster's worker processes deaf to Ctrl-C; hold SIGTERM meanwhile.
 
-    A signal in the middle of Dask's start-up leaves half-started workers (tracebacks, Dask's
-    log lines, leaked semaphores); held, it arrives once the cluster is whole, which then closes
-    cleanly. The worker processes inherit the mask, so a Ctrl-C at the terminal (sent to the
-    whole process group) stops only the driver, which closes them.
+    A terminal's Ctrl-C goes to the whole process group: a worker still importing would print
+    its own traceback, and one killed mid-start-up leaves Dask's log lines and leaked
+    semaphores. The workers inherit the ignored SIGINT, so Ctrl-C stops only the driver, which
+    closes them. The driver itself ignores a Ctrl-C during the few seconds of the start-up (an
+    ignored signal cannot be held) and takes it again once the cluster is up; a SIGTERM
+    meanwhile is held and delivered then.
     """
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
     try:
         yield
     finally:
+        signal.signal(signal.SIGINT, handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 

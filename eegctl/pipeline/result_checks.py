@@ -38,7 +38,10 @@ def _complete(cls: type, config: Any, where: str) -> None:
     """``config`` (saved) builds as ``cls`` and holds every setting (a report reads them all)."""
     if not isinstance(config, dict):
         raise ConfigError(f"{where} must be an object of settings, got {config!r}.")
-    full = config_to_dict(build(cls, config, where=where))
+    try:  # built without a prefix: the ranges are looked up by the setting's own key
+        full = config_to_dict(build(cls, config))
+    except ConfigError as exc:
+        raise ConfigError(f"{where}.{exc}" if exc.key and str(exc).startswith(exc.key) else f"{where}: {exc}") from None
 
     def missing(saved: dict, built: dict, at: str) -> None:
         for key, value in built.items():
@@ -65,11 +68,15 @@ def _check_config(result: Any) -> None:
 
 
 def check_series_fit(fit: Any, where: str) -> None:
-    """A channel's fitted SDE must be usable: ``dt > 0`` and one coefficient per basis term."""
+    """A fitted SDE must be usable: ``dt > 0`` and one finite coefficient per basis term, in its
+    drift and diffusion and in those of the other estimator's fit beside it (``other``)."""
     if not (math.isfinite(fit.dt) and fit.dt > 0):
         raise InputError(f"{where}.dt must be a time step > 0 seconds, got {fit.dt!r}.")
-    for part in ("drift", "diffusion"):
-        coef = getattr(fit, part).coef
+    parts = [("drift", fit.drift), ("diffusion", fit.diffusion)]
+    if getattr(fit, "other", None) is not None:
+        parts += [("other.drift", fit.other.drift), ("other.diffusion", fit.other.diffusion)]
+    for part, regression in parts:
+        coef = regression.coef
         if len(coef) != len(fit.basis):
             raise InputError(f"{where}.{part}.coef must hold one coefficient per basis term ({len(fit.basis)}: "
                              f"{', '.join(fit.basis)}), got {len(coef)}.")

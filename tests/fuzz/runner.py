@@ -163,8 +163,9 @@ class Sandbox:
 
 
 def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = True,
-            collector: Collector = COLLECTOR, klass: str = "") -> Outcome:
-    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``."""
+            collector: Collector = COLLECTOR, klass: str = "", hang_s: float = HANG_S) -> Outcome:
+    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``;
+    a run longer than ``hang_s`` is a hang (a whole report of a hand-edited result: longer)."""
     from eegctl.cli.main import main
 
     argv = [str(a) for a in argv] + (["--out", "out"] if uses_out else [])
@@ -179,11 +180,11 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     t0 = time.perf_counter()
     try:
         os.chdir(sandbox.work)
-        signal.setitimer(signal.ITIMER_REAL, HANG_S)
+        signal.setitimer(signal.ITIMER_REAL, hang_s)
         with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
             code = main(argv)
     except Hang:
-        kind, detail = "hangs", f"still running after {HANG_S} s"
+        kind, detail = "hangs", f"still running after {hang_s} s"
     except BaseException:  # noqa: BLE001 - the point is to see every escape
         kind, detail = "tracebacks", traceback.format_exc()
     finally:

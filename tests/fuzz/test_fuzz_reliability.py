@@ -207,13 +207,23 @@ def _leaves(obj, path=()):
 
 
 MUTATIONS = {"deleted": None, "a string": "abc", "null": None, "a list": [1, "x"], "an object": {"a": 1}, "NaN-like": -1e308}
+REPORT_HANG_S = 40.0  # a success renders the whole report (matplotlib figures) on a loaded 2-core machine
 PER_KIND = 14  # fields per kind, spread over the whole file (every mutation of each)
 
 
+def _value(data: dict, path: tuple):
+    for k in path:
+        data = data[k]
+    return data
+
+
 def _cases(data: dict) -> list[tuple[tuple, str]]:
-    paths = [p for p in _leaves(data) if p[0] not in ("schema_version", "eegctl_version")]
+    """Fields spread over the file, each deleted or given another type. Free text (provenance,
+    input) is left to the report fuzz: a wrong-but-valid edit there renders a whole report."""
+    paths = [p for p in _leaves(data) if p[0] not in ("schema_version", "eegctl_version", "provenance", "input")]
     step = max(1, len(paths) // PER_KIND)
-    return [(p, m) for p in paths[::step][:PER_KIND] for m in MUTATIONS]
+    return [(p, m) for p in paths[::step][:PER_KIND] for m in MUTATIONS
+            if not (m == "a string" and isinstance(_value(data, p), str))]
 
 
 def _mutated(data: dict, path: tuple, mutation: str) -> dict:
@@ -239,7 +249,8 @@ def _run_edited(saved: Path, edited: dict, argv_of, case: str):
         if (saved.parent / "arrays.npz").exists():
             shutil.copy(saved.parent / "arrays.npz", folder / "arrays.npz")
         (folder / "result.json").write_text(json.dumps(edited))
-        outcome = run_cli(sb, argv_of(rec, folder / "result.json"), case=case, uses_out=False, klass="results")
+        outcome = run_cli(sb, argv_of(rec, folder / "result.json"), case=case, uses_out=False, klass="results",
+                          hang_s=REPORT_HANG_S)
         assert outcome.ok, outcome.describe()
         if outcome.kind == "errors":  # the message names the field (its last key at least)
             return outcome
@@ -257,7 +268,8 @@ def test_hand_edited_results_through_report(saved_results, kind):
                               f"results: report {kind} {'.'.join(map(str, path))} {mutation}")
         if outcome.kind == "errors":
             errors += 1
-            assert str(path[-1]) in outcome.stderr or "kind" in outcome.stderr, outcome.describe()
+            named = next(str(k) for k in reversed(path) if isinstance(k, str))  # a list item: its list
+            assert named in outcome.stderr or "kind" in outcome.stderr, outcome.describe()
     assert errors, "no mutation was refused: the cases test nothing"
 
 

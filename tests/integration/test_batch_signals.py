@@ -45,15 +45,23 @@ def _cluster_starting(pid: int, timeout: float = 60) -> None:
         time.sleep(0.02)
 
 
-@pytest.mark.parametrize(("signum", "delay"), [(signal.SIGINT, 0.0), (signal.SIGINT, 2.5), (signal.SIGTERM, 0.0),
-                                               (signal.SIGTERM, 2.5)], ids=["ctrl-c-start-up", "ctrl-c-later",
-                                                                            "sigterm-start-up", "sigterm-later"])
-def test_a_signal_to_batch_ends_in_one_line(tmp_path, signum, delay):
+def _problems(out: Path) -> list[str]:
+    """Partial or unreadable files (a batch's result.json has no arrays.npz: none is expected)."""
+    return [p for p in check_outputs(out) if "without arrays.npz" not in p] if out.exists() else []
+
+
+@pytest.mark.parametrize(("signum", "moment"), [(signal.SIGINT, "start-up"), (signal.SIGINT, "running"),
+                                                (signal.SIGTERM, "start-up"), (signal.SIGTERM, "running")],
+                         ids=["ctrl-c-start-up", "ctrl-c-running", "sigterm-start-up", "sigterm-running"])
+def test_a_signal_to_batch_ends_in_one_line(tmp_path, signum, moment):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-c", LAUNCH, "batch", str(SAMPLE), "--workers", "2", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, MPLBACKEND="Agg"))
-    _cluster_starting(proc.pid)
-    time.sleep(delay)  # 0: in the middle of the cluster's start-up; later: workers running
+    _cluster_starting(proc.pid)  # the cluster's start-up is under way
+    if moment == "running":  # the cluster is up (the results folder is made once connected)
+        deadline = time.monotonic() + 120
+        while not (out / "batch" / "results").exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
     if proc.poll() is None:
         if signum == signal.SIGINT:
             os.killpg(proc.pid, signum)  # Ctrl-C: the driver and its workers
@@ -61,16 +69,16 @@ def test_a_signal_to_batch_ends_in_one_line(tmp_path, signum, delay):
             proc.send_signal(signum)
     _, err = proc.communicate(timeout=180)
     if proc.returncode == 0:  # the batch finished (a Ctrl-C in the start-up is ignored): whole, quiet
-        assert not err.strip() and not check_outputs(out), err
-        if signum == signal.SIGINT and delay == 0.0:
+        assert not err.strip() and not _problems(out), err
+        if signum == signal.SIGINT and moment == "start-up":
             return
-        pytest.skip(f"the batch ended within {delay} s of its start-up")
+        pytest.skip(f"the batch ended before the signal ({moment})")
     assert proc.returncode == 128 + signum, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: interrupted; stopped by "), err
     for word in ("Traceback", "leaked", "INFO", "distributed."):
         assert word not in err, err
-    assert not check_outputs(out) if out.exists() else True
+    assert not _problems(out)
     deadline = time.monotonic() + 30
     while _group_alive(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.2)

@@ -1,8 +1,9 @@
 """SIGKILL a running ``eegctl identify`` / ``eegctl control`` at random moments (seeded).
 
 Afterwards every output under ``--out`` is either complete and valid or absent. Outputs are
-written to a hidden temporary sibling (``.<name>.<random>.tmp``) and renamed into place, so a
-kill can leave at most such a hidden temporary file behind; it is never read as a result
+written to a hidden temporary sibling (``.<name>.<host>.<pid>.<random>.tmp``) and renamed into
+place, so a kill can leave at most such a hidden temporary file behind (the next run's writer
+removes it at once: its writer is dead); it is never read as a result
 (readers open ``result.json`` / ``arrays.npz`` / ``report.html`` by name only) and this test
 checks that no visible file is half-written. A later successful run into the same folder
 leaves its outputs whole and valid.
@@ -68,3 +69,5 @@ def test_sigkill_leaves_whole_outputs_or_none(command, tmp_path):
     assert proc.wait(timeout=300) == 0, proc.stderr.read().decode()
     assert not _visible_problems(out)
     assert len(list(out.rglob("result.json"))) == 1
+    # the killed writers are dead (their PIDs run nothing): their temporaries went at once (issue 17)
+    assert not check_outputs(out), check_outputs(out)

@@ -85,11 +85,30 @@ def check_series_fit(fit: Any, where: str) -> None:
             raise InputError(f"{where}.{part}.coef[{bad[0]}] must be a finite number, got {coef[bad[0]]!r}.")
 
 
+LARGEST = 1e12
+"""No run writes a float larger in magnitude (the largest setting is a ridge penalty of 1e12):
+a larger one was edited in, and the report's axes and tables cannot show it."""
+
+
+def _check_magnitudes(data: Any, where: str = "") -> None:
+    if isinstance(data, dict):
+        for k, v in data.items():
+            _check_magnitudes(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            _check_magnitudes(v, f"{where}[{i}]")
+    elif isinstance(data, float) and abs(data) > LARGEST:
+        raise InputError(f"{where} is {data!r}; no run writes a number beyond +-{LARGEST:g}.")
+
+
 def check_result(result: Any, path: str | os.PathLike[str]) -> Any:
     """Raise :class:`InputError` naming the field when a loaded result cannot be used; return it."""
     where = os.fspath(path)
     try:
         _check_config(result)
+        from eegctl.results import to_json
+
+        _check_magnitudes(to_json(result))
         if result.KIND == "control" and result.control.noise_mode not in NOISE_MODES:
             raise InputError(f"control.noise_mode must be one of {', '.join(map(repr, NOISE_MODES))}, "
                              f"got {result.control.noise_mode!r}.")

@@ -40,10 +40,11 @@ class Range:
     """The allowed values of one numeric setting: ``low <= v <= high`` (``<`` where open);
     NaN is never allowed, infinity only where a bound is ``inf`` and closed."""
 
-    __slots__ = ("low", "high", "low_open", "high_open")
+    __slots__ = ("low", "high", "low_open", "high_open", "note")
 
-    def __init__(self, low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> None:
-        self.low, self.high, self.low_open, self.high_open = low, high, low_open, high_open
+    def __init__(self, low: float, high: float, *, low_open: bool = False, high_open: bool = False,
+                 note: str = "") -> None:
+        self.low, self.high, self.low_open, self.high_open, self.note = low, high, low_open, high_open, note
 
     def __contains__(self, value: float) -> bool:
         above = value > self.low if self.low_open else value >= self.low
@@ -75,7 +76,8 @@ RANGES: dict[str, Range] = {
     "identify.cv": Range(2, 50),
     "identify.test_size": Range(0, 1, low_open=True, high_open=True),
     "identify.diagnostic_paths": Range(1, 1000),
-    "control.gain": Range(-1, 1, low_open=True, high_open=True),
+    "control.gain": Range(-1, 1, low_open=True, high_open=True,
+                          note="|k| < 1 keeps the spectral radius of the error gain K = k I below 1"),
     "control.u_max": Range(0, _INF, low_open=True),
     "control.trigger": Range(0, _INF, high_open=True),
     "control.perturbation_amplitude": Range(0, _INF, low_open=True, high_open=True),

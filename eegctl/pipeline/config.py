@@ -43,7 +43,7 @@ def check_range(key: str, value: Any) -> Any:
         return value
     for v in value if isinstance(value, tuple | list) else (value,):
         if isinstance(v, int | float) and not isinstance(v, bool) and v not in rng:
-            raise ConfigError(f"{key} must be in {rng}, got {v!r}.", key=key)
+            raise ConfigError(f"{key} must be in {rng}, got {v!r}{' (' + rng.note + ')' if rng.note else ''}.", key=key)
     return value
 
 

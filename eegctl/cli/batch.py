@@ -55,6 +55,10 @@ def batch(
     Example: eegctl batch 'data/*.edf' --channel FP1-F7 --regimes --workers 2
     """
     check_out_folder(out)
+    import logging
+
+    if not logging.getLogger("eegctl").isEnabledFor(logging.INFO):  # Dask's chatter and its tracebacks of a lost
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # scheduler: the batch says it in one line
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

@@ -25,6 +25,7 @@ import hashlib
 import logging
 import os
 import resource
+import signal
 import sys
 import threading
 import time
@@ -182,7 +183,7 @@ def _client(scheduler: str | None, n_workers: int | None) -> Iterator:
     quiet = logging.getLogger("distributed")
     level = quiet.level
     if not logger.isEnabledFor(logging.DEBUG):  # Dask's INFO chatter is not for eegctl users
-        quiet.setLevel(logging.ERROR)
+        quiet.setLevel(max(level, logging.ERROR))
     try:
         with _connect(Client, LocalCluster, scheduler, n_workers) as client:
             yield client
@@ -190,16 +191,78 @@ def _client(scheduler: str | None, n_workers: int | None) -> Iterator:
         quiet.setLevel(level)
 
 
+CONNECT_TIMEOUT_S = 30
+"""How long :func:`run_batch` tries to reach a ``--scheduler`` before giving up, seconds."""
+
+
 @contextlib.contextmanager
 def _connect(Client, LocalCluster, scheduler: str | None, n_workers: int | None) -> Iterator:
     if scheduler:
-        with Client(scheduler, timeout="30s") as client:
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, ValueError, TypeError) as exc:  # refused, timed out, not an address, unknown scheme
+            raise InputError(
+                f"cannot connect to the Dask scheduler {scheduler!r}: {' '.join(str(exc).split())}. Give the address "
+                "of a running 'dask scheduler' (e.g. --scheduler tcp://HOST:8786), or leave --scheduler out for a "
+                "local cluster."
+            ) from None
+        with client:
             yield client
         return
     n = n_workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, scheduler_kwargs={"dashboard": False},
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with _signals_deferred():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               scheduler_kwargs={"dashboard": False},
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+    with cluster, client:
         yield client
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Start the local cluster's worker processes deaf to Ctrl-C; hold SIGTERM meanwhile.
+
+    A terminal's Ctrl-C goes to the whole process group: a worker still importing would print
+    its own traceback, and one killed mid-start-up leaves Dask's log lines and leaked
+    semaphores. The workers inherit the ignored SIGINT, so Ctrl-C stops only the driver, which
+    closes them. The driver itself ignores a Ctrl-C during the few seconds of the start-up (an
+    ignored signal cannot be held) and takes it again once the cluster is up; a SIGTERM
+    meanwhile is held and delivered then.
+    """
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _scheduler_lost(client: Any, exc: BaseException) -> bool:
+    """True when a task failed because the scheduler went away (not because of its recording)."""
+    return "connection-lost" in str(getattr(exc, "reason", "")) or client.status not in ("running", "newly-created")
+
+
+def _lost(address: str, results: Path, finished: int, total: int) -> InputError:
+    return InputError(
+        f"lost the connection to the Dask scheduler ({address}) after {finished} of {total} recording(s); the "
+        f"finished ones are kept in {results}. Start the scheduler again and run the same command again: it "
+        "resumes (finished recordings are reused)."
+    )
+
+
+def _results_folder(root: Path) -> Path:
+    """``root/results``, refused (before any work) when it, or ``root``, is a file."""
+    results = root / "results"
+    for p in (root, results):
+        if p.exists() and not p.is_dir():
+            raise InputError(f"{p} is a file, but the batch keeps its results in this folder; move or remove the file, "
+                             "or give another --out.")
+    return results
 
 
 def _write_failures(path: Path, failures: list[Failure]) -> None:
@@ -290,8 +353,6 @@ def run_batch(
     InputError, ConfigError
         Bad inputs or options (nothing is run).
     """
-    from distributed import as_completed
-
     check_option("stage", stage, STAGES)
     if config is None:
         from .identify import load_eeg_config
@@ -303,6 +364,8 @@ def run_batch(
     chash = config_hash(config, stage, channels)
     name = batch_folder(config, stage, channels)
     root = output_dir(out, name)
+    plain_results = _results_folder(root)  # refuses a root or results that is a file, in either layout
+    source = None
     if bids_derivatives:
         from eegctl.io.bids_derivatives import (
             check_derivatives_out,
@@ -313,12 +376,11 @@ def run_batch(
         source = check_derivatives_out(out, paths)
         results, results_dir = Path(out).resolve(), ".."
         targets = {p: derivative_name(p, out, name).file("sde", ".parquet") for p in paths}
-        write_dataset_description(out, source, __version__)
     else:
-        results, results_dir = root / "results", "results"
+        results, results_dir = plain_results, "results"
         targets = {p: results / results_file_name(p) for p in paths}
-    root.mkdir(parents=True, exist_ok=True)
-    results.mkdir(parents=True, exist_ok=True)
+    from distributed import as_completed
+
     started = time.time()
     t0 = time.perf_counter()
     outcomes: list[RecordingOutcome] = []
@@ -327,6 +389,10 @@ def run_batch(
     if progress:
         progress(0, total)
     with _client(scheduler, n_workers) as client:
+        results.mkdir(parents=True, exist_ok=True)  # only once connected: a refused scheduler leaves nothing
+        root.mkdir(parents=True, exist_ok=True)
+        if bids_derivatives:
+            write_dataset_description(out, source, __version__)
         workers = len(client.scheduler_info().get("workers", {}))
         address = scheduler or "embedded LocalCluster"
         futures = _submit(client, paths, targets, force=force, stage=stage, channels=channels, config=config,
@@ -336,6 +402,8 @@ def run_batch(
             try:
                 done, rows = fut.result()
             except Exception as exc:  # the task was lost (worker died) or could not be deserialized
+                if _scheduler_lost(client, exc):  # not this recording's fault: stop, keep what is done
+                    raise _lost(address, results, len(outcomes), total) from None
                 done, rows = RecordingOutcome(path, "failed", error=f"{type(exc).__name__}: {exc}", stage="worker"), []
             outcome = _finish(done, rows, targets[path], results, stage, chash, config, channels)
             outcomes.append(outcome)

@@ -55,11 +55,11 @@ class Collector:
     by_class: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
 
-    def add(self, outcome: Outcome, klass: str | None = None) -> None:
+    def add(self, outcome: Outcome) -> None:
         self.counts["tried"] += 1
         self.by_command[outcome.command] = self.by_command.get(outcome.command, 0) + 1
-        if klass:
-            self.by_class[klass] = self.by_class.get(klass, 0) + 1
+        if outcome.klass:
+            self.by_class[outcome.klass] = self.by_class.get(outcome.klass, 0) + 1
         self.counts[outcome.kind] += 1
         for p in outcome.problems:
             self.counts[p.split(":", 1)[0]] += 1
@@ -81,6 +81,7 @@ class Outcome:
     elapsed: float
     problems: list[str]
     detail: str = ""
+    klass: str = ""  # the class of hostile input (issue 17: os-errors, values, usage, escapes, results, ...)
 
     @property
     def ok(self) -> bool:
@@ -167,8 +168,10 @@ class Sandbox:
 
 
 def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = True,
-            collector: Collector = COLLECTOR, klass: str | None = None, expect: str | None = None) -> Outcome:
-    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``.
+            collector: Collector = COLLECTOR, klass: str = "", expect: str | None = None,
+            hang_s: float = HANG_S) -> Outcome:
+    """Run ``eegctl argv...`` (``--out out`` appended when ``uses_out``) inside ``sandbox``;
+    a run longer than ``hang_s`` is a hang (a whole report of a hand-edited result: longer).
 
     ``expect``: a regex the one error line must match (the case must be refused so).
     """
@@ -186,11 +189,11 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     t0 = time.perf_counter()
     try:
         os.chdir(sandbox.work)
-        signal.setitimer(signal.ITIMER_REAL, HANG_S)
+        signal.setitimer(signal.ITIMER_REAL, hang_s)
         with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
             code = main(argv)
     except Hang:
-        kind, detail = "hangs", f"still running after {HANG_S} s"
+        kind, detail = "hangs", f"still running after {hang_s} s"
     except BaseException:  # noqa: BLE001 - the point is to see every escape
         kind, detail = "tracebacks", traceback.format_exc()
     finally:
@@ -200,6 +203,8 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
     elapsed = time.perf_counter() - t0
     err = stderr.getvalue()
     problems: list[str] = []
+    if "\x1b" in err or "\x1b" in stdout.getvalue():
+        problems.append("bad_error: a raw ESC reached the terminal")
     if not kind:
         if "Traceback (most recent call last)" in err or "Traceback" in stdout.getvalue():
             kind, detail = "tracebacks", err
@@ -235,8 +240,8 @@ def run_cli(sandbox: Sandbox, argv: list[str], *, case: str, uses_out: bool = Tr
         lines = _error_lines(err)
         if kind != "errors" or not lines or not re.search(expect, lines[0]):
             problems.append(f"wrong: expected an error matching {expect!r}, got {kind} (exit {code}): {lines[:1]!r}")
-    outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail)
-    collector.add(outcome, klass)
+    outcome = Outcome(argv[0], case, code, stdout.getvalue(), err, kind, elapsed, problems, detail, klass)
+    collector.add(outcome)
     return outcome
 
 

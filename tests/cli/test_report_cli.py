@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from eegctl.report.identify_detail import detail_figures
 from tests.helpers import shared_file
 
 HOSTILE_FILE = "<img src=x onerror=alert(1)>"  # a file name cannot hold "/"
@@ -158,7 +159,7 @@ def test_detail_sections_for_the_channels_asked(run_cli, s001_result, tmp_path):
         assert f'<a href="#{sid}">{ch}</a>' in html  # the row links to it
     assert html.count("<h2 id=\"s-channel-") == 2
     assert html.index(f"Channel {b}</h2>") < html.index(f"Channel {a}</h2>")  # in the order asked
-    assert len(_imgs(html)) == 1 + 64 + 2
+    assert len(_imgs(html)) == 1 + 64 + 2 * detail_figures()  # overview, sparklines, each detail section's figures
 
 
 def test_detail_of_an_unknown_channel_is_one_error_line(run_cli, s001_result, tmp_path):

@@ -10,6 +10,7 @@ into failures that ask for the mark to go.
 from __future__ import annotations
 
 import functools
+import os
 
 import numpy as np
 import pytest
@@ -30,6 +31,13 @@ UNMET = {  # (system, n, sampling, invariant): measured median error
 }
 
 
+LONG = pytest.mark.skipif(
+    os.environ.get("EEGCTL_LONG_TESTS") != "1",
+    reason="57,600-sample accuracy runs take about 30 min on 2 cores; set EEGCTL_LONG_TESTS=1 (the same "
+           "numbers are printed by benchmarks/bench_oscillator_accuracy.py)",
+)
+
+
 @functools.cache
 def _run(system: str, n: int, sampling: str) -> AccuracyRun:
     return run_accuracy(system, n, sampling, n_paths=N_PATHS, seed=SEED)
@@ -40,6 +48,8 @@ def _cases(n: int):
         for sampling in ("direct", "block"):
             for key in keys:
                 marks = [pytest.mark.slow]
+                if n > 1500:
+                    marks.append(LONG)
                 if (system, n, sampling, key) in UNMET:
                     marks.append(pytest.mark.xfail(strict=True, reason=f"measured median error "
                                                    f"{UNMET[(system, n, sampling, key)]} > {TARGETS[key]}"))

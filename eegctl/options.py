@@ -84,6 +84,7 @@ RANGES: dict[str, Range] = {
     "identify.cv": Range(2, 50),
     "identify.test_size": Range(0, 1, low_open=True, high_open=True),
     "identify.diagnostic_paths": Range(1, 1000),
+    "identify.intervals": Range(0, 10000, note=f"0 = no intervals, else at least {MIN_INTERVAL_RESAMPLES} resamples"),
     "control.gain": Range(-1, 1, low_open=True, high_open=True,
                           note="|k| < 1 keeps the spectral radius of the error gain K = k I below 1"),
     "control.u_max": Range(0, _INF, low_open=True),

@@ -213,7 +213,7 @@ def _connect(Client, LocalCluster, scheduler: str | None, n_workers: int | None)
     with _signals_deferred():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                scheduler_kwargs={"dashboard": False},
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.CRITICAL)  # a worker torn down mid-task logs heartbeat errors; task errors reach the driver
         client = Client(cluster)
     with cluster, client:
         yield client

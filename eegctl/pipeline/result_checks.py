@@ -34,8 +34,15 @@ def _numbers(v: Any) -> Any:
     return float(v) if v in ("inf", "-inf") else v
 
 
+#: Settings added after results of schema version 2 were first written (and version-1 results,
+#: upgraded, never have): a saved config without them ran at their default, which is what
+#: ``build`` fills in; no report reads them unguarded.
+ADDED_LATER = frozenset({"preprocess.antialias", "identify.intervals", "identify.model_class"})
+
+
 def _complete(cls: type, config: Any, where: str) -> None:
-    """``config`` (saved) builds as ``cls`` and holds every setting (a report reads them all)."""
+    """``config`` (saved) builds as ``cls`` and holds every setting (a report reads them all),
+    except those of :data:`ADDED_LATER`."""
     if not isinstance(config, dict):
         raise ConfigError(f"{where} must be an object of settings, got {config!r}.")
     try:  # built without a prefix: the ranges are looked up by the setting's own key
@@ -46,6 +53,8 @@ def _complete(cls: type, config: Any, where: str) -> None:
     def missing(saved: dict, built: dict, at: str) -> None:
         for key, value in built.items():
             if key not in saved:
+                if f"{at}.{key}".removeprefix(f"{where}.") in ADDED_LATER:
+                    continue
                 raise ConfigError(f"{at}.{key} is missing.")
             if isinstance(value, dict):
                 missing(saved[key], value, f"{at}.{key}")
@@ -101,6 +110,34 @@ def _check_magnitudes(data: Any, where: str = "") -> None:
         raise InputError(f"{where} is {data!r}; no run writes a number beyond +-{LARGEST:g}.")
 
 
+#: Series of the model checks that are plotted against each other: each group has one length
+#: (a group of optional series may be empty as a whole).
+_PARALLEL = {
+    "spectrum": (("freqs_hz", "data_psd"), ("model_median", "model_p10", "model_p90")),
+    "moments": (("x", "drift", "drift_se", "diffusion", "diffusion_se"),
+                ("grid", "drift_fit", "drift_lo", "drift_hi", "diffusion_fit", "diffusion_lo", "diffusion_hi")),
+}
+
+
+def _check_parallel(checks: Any, where: str) -> None:
+    """The plotted series of a model check agree in length (a hand-edited file may not)."""
+    if checks is None:
+        return
+    for part, groups in _PARALLEL.items():
+        obj = getattr(checks, part, None)
+        if obj is None:
+            continue
+        for k, group in enumerate(groups):
+            sizes = {name: len(getattr(obj, name)) for name in group}
+            if k and not any(sizes.values()):
+                continue  # an optional group left out as a whole
+            first, n = group[0], sizes[group[0]]
+            for name, size in sizes.items():
+                if size != n or size == 0:
+                    raise InputError(f"{where}.{part}.{name} has {size} values where {where}.{part}.{first} has "
+                                     f"{n}; these series must have one length, and some values.")
+
+
 def check_result(result: Any, path: str | os.PathLike[str]) -> Any:
     """Raise :class:`InputError` naming the field when a loaded result cannot be used; return it."""
     where = os.fspath(path)
@@ -115,6 +152,9 @@ def check_result(result: Any, path: str | os.PathLike[str]) -> Any:
         if result.KIND == "identify":
             for label, fit in result.channels.items():
                 check_series_fit(fit, f"channels.{label}")
+                _check_parallel(fit.checks, f"channels.{label}.checks")
+                if fit.oscillator is not None:
+                    _check_parallel(fit.oscillator.checks, f"channels.{label}.oscillator.checks")
     except (ConfigError, InputError) as exc:
         raise InputError(f"{where}: {exc} {_DAMAGED}") from None
     return result

@@ -238,7 +238,7 @@ def render_identify(
     chosen = detail_channels(result, detail)
     rep = Report(f"Stochastic models of {_input_name(result)}", "identify", result, show_identifiers=show_identifiers,
                  result_path=result_path)
-    rep.expect_figures(1 + len(result.channels) + len(chosen) * detail_figures())
+    rep.expect_figures(1 + len(result.channels) + sum(detail_figures(result.channels[ch]) for ch in chosen))
     _summary(rep, result)
     _overview(rep, result, arrays)
     sampling_section(rep, result)

@@ -89,11 +89,12 @@ class DetailBlock:
 DETAIL_BLOCKS: list[DetailBlock] = []
 
 
-def detail_figures() -> int:
-    """Figures one detail section embeds: its own four-panel figure, the model-checks figure
-    (:func:`eegctl.report.checks.add_checks`; a second one when the oscillator is fitted is not
-    counted) and those of the blocks."""
-    return 2 + sum(b.figures for b in DETAIL_BLOCKS)
+def detail_figures(d: ChannelFit) -> int:
+    """Figures the detail section of channel fit ``d`` embeds: its own four-panel figure, one
+    model-checks figure per checked model class (:func:`eegctl.report.checks.add_checks`) and
+    those of the blocks."""
+    checked = (d.checks is not None) + (d.oscillator is not None and d.oscillator.checks is not None)
+    return 1 + checked + sum(b.figures for b in DETAIL_BLOCKS)
 
 
 def channel_arrays(d: ChannelFit, arrays: Arrays) -> dict[str, np.ndarray]:

@@ -26,5 +26,5 @@ def test_help_shows_each_range(run_cli, command):
 
 def test_every_flag_that_sets_a_number_has_a_range():
     numeric = [k for k in FLAGS if k not in ("preprocess.normalize", "identify.estimator", "identify.regimes",
-                                             "control.noise_mode")]
+                                             "control.noise_mode", "preprocess.antialias", "identify.model_class")]
     assert [k for k in numeric if k not in RANGES] == []

@@ -159,7 +159,9 @@ def test_detail_sections_for_the_channels_asked(run_cli, s001_result, tmp_path):
         assert f'<a href="#{sid}">{ch}</a>' in html  # the row links to it
     assert html.count("<h2 id=\"s-channel-") == 2
     assert html.index(f"Channel {b}</h2>") < html.index(f"Channel {a}</h2>")  # in the order asked
-    assert len(_imgs(html)) == 1 + 64 + 2 * detail_figures()  # overview, sparklines, each detail section's figures
+    # overview, sparklines, each detail section's figures (its own, and its model checks')
+    assert len(_imgs(html)) == 1 + 64 + detail_figures(result.channels[a]) + detail_figures(result.channels[b])
+    assert detail_figures(result.channels[a]) == 2
 
 
 def test_detail_of_an_unknown_channel_is_one_error_line(run_cli, s001_result, tmp_path):

@@ -68,14 +68,14 @@ def test_a_signal_to_batch_ends_in_one_line(tmp_path, signum, moment):
         else:
             proc.send_signal(signum)
     _, err = proc.communicate(timeout=180)
+    noise = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("warning: ")]  # not the recordings' warnings
     if proc.returncode == 0:  # the batch finished (a Ctrl-C in the start-up is ignored): whole, quiet
-        assert not err.strip() and not _problems(out), err
+        assert not noise and not _problems(out), err
         if signum == signal.SIGINT and moment == "start-up":
             return
         pytest.skip(f"the batch ended before the signal ({moment})")
     assert proc.returncode == 128 + signum, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: interrupted; stopped by "), err
+    assert len(noise) == 1 and noise[0].startswith("error: interrupted; stopped by "), err
     for word in ("Traceback", "leaked", "INFO", "distributed."):
         assert word not in err, err
     assert not _problems(out)

@@ -66,7 +66,7 @@ def test_64_channel_report_in_browser(chromium, eegmmidb_s001, tmp_path):
                             pdf_path=tmp_path / "s001.pdf", chromium=chromium)
     assert browser_problems(info, min_images=66) == []
     assert info["clipped_tables"] == [] and info["client_width"] == 1280
-    assert len(info["images"]) == 1 + 64 + 1
+    assert len(info["images"]) == 1 + 64 + 2  # overview, sparklines, Cz..'s figure and its model checks
     assert all(im["naturalWidth"] > 0 for im in info["images"])
     assert info["external_requests"] == [] and info["console_errors"] == []
     text = html_path.read_text()

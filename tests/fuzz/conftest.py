@@ -60,8 +60,6 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ARG0
         f"malformed errors {c['bad_error']}; unreadable outputs {c['bad_output']}; silent wrong results "
         f"{c['wrong']}"
     )
-    if COLLECTOR.by_class:
-        tr.write_line("fuzz classes: " + ", ".join(f"{k} {v}" for k, v in sorted(COLLECTOR.by_class.items())))
     for line in COLLECTOR.failures[:20]:
         tr.write_line(f"  fuzz failure: {line}")
     for line in _verdict():

@@ -44,12 +44,16 @@ print(json.dumps({"times": times, "size": os.path.getsize(out), "package": eegct
 """
 
 
-def identify(edf: Path, out: Path, channels: list[str]) -> Path:
-    """Run ``eegctl identify --no-report`` and return the result.json it wrote."""
+def identify(edf: Path, out: Path, channels: list[str], pythonpath: Path = ROOT) -> Path:
+    """Run ``eegctl identify --no-report`` with the package under ``pythonpath`` and return the
+    result.json it wrote (each renderer renders the result of its own eegctl: the reference
+    cannot read fields added since, such as the model checks)."""
     cmd = [sys.executable, "-m", "eegctl.cli.main", "identify", str(edf), "--no-report", "--out", str(out)]
     for ch in channels:
         cmd += ["--channel", ch]
-    subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)})
+    out.mkdir(parents=True, exist_ok=True)
+    subprocess.run(cmd, check=True, capture_output=True, cwd=out,
+                   env={**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(pythonpath)})
     (found,) = out.rglob("result.json")
     return found
 
@@ -58,7 +62,7 @@ def extract(commit: str, dest: Path) -> Path:
     """The ``eegctl`` package of ``commit`` extracted into ``dest`` (its PYTHONPATH entry)."""
     dest.mkdir(parents=True, exist_ok=True)
     archive = dest / "ref.tar"
-    subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), commit, "eegctl"],
+    subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), commit, "eegctl", "pipelines"],
                    check=True)
     with tarfile.open(archive) as tar:
         tar.extractall(dest, filter="data")
@@ -89,7 +93,7 @@ def main() -> None:
     for i, (name, edf, channels) in enumerate(cases):
         result = identify(edf, tmp / f"run{i}", channels)
         n = len(json.loads(result.read_text())["channels"])
-        before = render_times(ref, result, tmp / f"before{i}.html", args.repeats)
+        before = render_times(ref, identify(edf, tmp / f"ref{i}", channels, ref), tmp / f"before{i}.html", args.repeats)
         after = render_times(ROOT, result, tmp / f"after{i}.html", args.repeats)
         assert Path(before["package"]).is_relative_to(ref) and Path(after["package"]).is_relative_to(ROOT)
         rows.append((name, n, before, after))

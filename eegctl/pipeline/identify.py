@@ -11,7 +11,7 @@ import logging
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
@@ -181,18 +181,15 @@ def identify_recording(
 
 
 def _checks(found: dict[str, ChannelIdentification], series: dict[str, np.ndarray], prep: Prepared,
-            cfg: EEGConfig, classes: dict[str, dict[str, Any]]) -> dict[str, ModelChecks]:
+            cfg: EEGConfig, classes: dict[str, dict[str, Any]]) -> tuple[dict[str, ModelChecks], dict[str, ModelChecks]]:
     """The model checks of every identified channel's 1-D model, simulations batched (stream of
     channel ``name``: ``channel_seed(seed, name).spawn(1)[0]``, apart from the diagnostics').
 
-    Where the oscillator class was fitted too (``classes``), its model is checked as well (its
-    checks replace ``classes[name]["oscillator"]`` by a copy holding them; stream
+    Where the oscillator class was fitted too (``classes``), its model is checked as well (stream
     ``channel_seed(seed, name).spawn(2)[1]``), and each class's predictive check is compared
-    with the other's."""
+    with the other's. Returns the checks of the 1-D models and those of the oscillators."""
     if not found:
-        return {}
-    from dataclasses import replace
-
+        return {}, {}
     from eegctl.identify.oscillator_model import OscillatorCheckable
 
     names = list(found)
@@ -206,15 +203,12 @@ def _checks(found: dict[str, ChannelIdentification], series: dict[str, np.ndarra
                               [channel_seed(cfg.seed, n).spawn(1)[0] for n in names],
                               block_size=block, seed=cfg.seed,
                               others=[osc.get(n) for n in names] if osc else None)
-        if osc:
-            one_d = dict(zip(names, models, strict=True))
-            on = list(osc)
-            osc_checks = run_checks_many([osc[n] for n in on], [series[n] for n in on], prep.dt,
-                                         [channel_seed(cfg.seed, n).spawn(2)[1] for n in on], block_size=block,
-                                         seed=cfg.seed, others=[one_d[n] for n in on])
-            for n, c in zip(on, osc_checks, strict=True):
-                classes[n]["oscillator"] = replace(osc_fits[n], checks=c)
-    return dict(zip(names, out, strict=True))
+        one_d = dict(zip(names, models, strict=True))
+        on = list(osc)
+        osc_checks = run_checks_many([osc[n] for n in on], [series[n] for n in on], prep.dt,
+                                     [channel_seed(cfg.seed, n).spawn(2)[1] for n in on], block_size=block,
+                                     seed=cfg.seed, others=[one_d[n] for n in on]) if on else []
+    return dict(zip(names, out, strict=True)), dict(zip(on, osc_checks, strict=True))
 
 
 def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] | None, summary,
@@ -246,7 +240,10 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
     ) if todo else {}
     fine = [n for n in todo if not isinstance(found.get(n), EegctlError)]
     classes = class_fields({n: todo[n] for n in fine}, prep.dt, prep.downsample, cfg)
-    checks = _checks({n: f for n, f in found.items() if not isinstance(f, EegctlError)}, todo, prep, cfg, classes)
+    checks, osc_checks = _checks({n: f for n, f in found.items() if not isinstance(f, EegctlError)}, todo, prep,
+                                 cfg, classes)
+    for name, c in osc_checks.items():
+        classes[name]["oscillator"] = replace(classes[name]["oscillator"], checks=c)
     fits: dict[str, ChannelFit] = {}
     for i, name in enumerate(prep.ch_names):
         fit = found.get(name)

@@ -68,3 +68,17 @@ def test_every_class_runs_on_shared_recordings(parts):
             if model_class == "auto":
                 assert c.selection is not None and c.selection.kept == c.model_class
                 assert set(c.alternatives) == {"1d", "oscillator"} - {c.model_class}
+
+
+def test_the_oscillator_is_checked_and_gives_its_channels_verdict(ombao_ictal):
+    """With the oscillator fitted, its own model checks are stored (compared with the 1-D model's
+    prediction), and the channel's overall verdict is that of its class, not the 1-D diagnostics'."""
+    result, _ = ombao_ictal
+    for ch in ("T5", "Cz"):
+        c = result.channels[ch]
+        assert c.model_class == "oscillator" and c.oscillator is not None
+        oc = c.oscillator.checks
+        assert oc is not None and oc.model_class == "oscillator" and c.checks.model_class == "1d"
+        assert oc.predictive.other_class == "1d" and oc.predictive.other is not None  # scored against the 1-D model
+        assert c.overall_verdict.startswith("oscillator")
+        assert oc.misses_rhythm == c.overall_verdict.endswith(", " + oc.spectrum.verdict)

@@ -31,10 +31,10 @@ from eegctl.seeds import RandomState, spawn
 from .block_simulation import simulate_blocks
 from .check_types import ModelChecks
 from .langevin_checks import N_BOOT, block_weights, conditional_moments, markov_check, pawula_check
-from .predictive_check import predictive_check
+from .predictive_check import predictive_baselines, predictive_check
 from .spectrum_check import segment_length, spectrum_check, welch_psd
 
-__all__ = ["CheckableModel", "OneDModel", "run_checks", "run_checks_many", "N_PATHS"]
+__all__ = ["CheckableModel", "OneDModel", "run_checks", "run_checks_many", "run_checks_pairs", "N_PATHS"]
 
 N_PATHS = 12
 _VAR_FLOOR = 1e-8  # x the data's increment variance
@@ -148,19 +148,19 @@ def _order(model: CheckableModel) -> int:
 
 
 def _finish(model: CheckableModel, x: np.ndarray, dt: float, paths: np.ndarray, rng: np.random.Generator,
-            other: CheckableModel | None, seed: int | None, psd: tuple[np.ndarray, ...] | None) -> ModelChecks:
+            model_ll: np.ndarray, other: tuple[str, np.ndarray] | None, seed: int | None,
+            psd: tuple[np.ndarray, ...] | None, baselines: tuple[np.ndarray, ...]) -> ModelChecks:
     order = _order(model)
     weights = block_weights(x.size - 1, rng, N_BOOT)  # one bootstrap for Pawula and the moments
-    other_ll = other.one_step_loglik(x, dt) if other is not None else None
     moments = None
     if isinstance(model, OneDModel):
         moments = conditional_moments(x, dt, model.drift_coef, model.diffusion_coef, rng, weights=weights)
     return ModelChecks(
         model_class=model.model_class,
         spectrum=spectrum_check(x, paths, dt, psd=psd),  # type: ignore[arg-type]
-        predictive=predictive_check(x, model.one_step_loglik(x, dt), other_ll=other_ll,
-                                    other_class=None if other is None else other.model_class,
-                                    n_params=int(getattr(model, "n_params", 8))),
+        predictive=predictive_check(x, model_ll, other_ll=None if other is None else other[1],
+                                    other_class=None if other is None else other[0],
+                                    n_params=int(getattr(model, "n_params", 8)), baselines=baselines),
         markov=markov_check(x, paths, order=order),
         pawula=pawula_check(x, rng, order=order, weights=weights),
         moments=moments,
@@ -207,8 +207,75 @@ def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], 
     :class:`OneDModel` and :class:`~eegctl.identify.oscillator_model.OscillatorCheckable` do)
     and their series have one length. Model m gets exactly ``run_checks(models[m], xs[m], dt,
     rngs[m])``."""
-    gens = [spawn(r, 2) for r in spawn(list(rngs), len(rngs))]  # (simulation, the rest) per model
+    checked = _check([list(models)], xs, dt, [list(rngs)], block_size, n_paths, seed, others)
+    return [c for c in checked[0] if c is not None]
+
+
+def run_checks_pairs(first: Sequence[CheckableModel], second: Sequence[CheckableModel | None],
+                     xs: Sequence[np.ndarray], dt: float, rngs_first: Sequence[RandomState],
+                     rngs_second: Sequence[RandomState | None], *, block_size: int, n_paths: int = N_PATHS,
+                     seed: int | None = None) -> tuple[list[ModelChecks], list[ModelChecks | None]]:
+    """The checks of two classes' models of the same series (``first[m]`` and ``second[m]`` of
+    ``xs[m]``; ``second[m]`` None where that class was not fitted), each class's predictive
+    check scored against the other's model: ``run_checks_many(first, ..., others=second)`` and
+    ``run_checks_many(second, ..., others=first)`` in one pass, the data's PSD, the predictive
+    baselines and every model's one-step log-likelihood computed once per series.
+
+    A model that can fit its one-step predictor on its own simulated paths (``with_paths``,
+    as :class:`~eegctl.identify.oscillator_model.OscillatorCheckable`) gets it from the paths
+    of its checks before any likelihood is computed, in both calls alike."""
+    firsts, seconds = _check([list(first), list(second)], xs, dt, [list(rngs_first), list(rngs_second)],
+                             block_size, n_paths, seed, None)
+    return [c for c in firsts if c is not None], seconds
+
+
+def _check(classes: list[list], xs: Sequence[np.ndarray], dt: float, rngs: list[list], block_size: int,
+           n_paths: int, seed: int | None, others: Sequence[CheckableModel | None] | None,
+           ) -> list[list[ModelChecks | None]]:
+    """The checks of ``classes[c][m]`` (None: nothing to check) on ``xs[m]``; with two classes
+    each is scored against the other's model of the series, with one against ``others[m]``."""
     xs = [np.asarray(x, dtype=float) for x in xs]
+    gens: list[list] = []
+    paths: list[list] = []
+    for c, models in enumerate(classes):
+        todo = [m for m, model in enumerate(models) if model is not None]
+        streams = dict(zip(todo, (spawn(r, 2) for r in spawn([rngs[c][m] for m in todo], len(todo))), strict=True))
+        gens.append([streams.get(m) for m in range(len(models))])  # (simulation, the rest) per model
+        sims = _simulate([models[m] for m in todo], [xs[m] for m in todo], dt, n_paths,
+                         [streams[m][0] for m in todo], block_size)
+        paths.append([None] * len(models))
+        for m, p in zip(todo, sims, strict=True):
+            paths[c][m] = p
+            adopt = getattr(models[m], "with_paths", None)
+            if adopt is not None:  # its one-step predictor from these paths
+                models[m] = adopt(p, dt)
+    lls = [[None if model is None else model.one_step_loglik(x, dt) for model, x in zip(models, xs, strict=True)]
+           for models in classes]
+    psds = _welch_all(xs, paths, dt)
+    baselines = [predictive_baselines(x) if any(models[m] is not None for models in classes) else ()
+                 for m, x in enumerate(xs)]
+    out: list[list[ModelChecks | None]] = []
+    for c, models in enumerate(classes):
+        row: list[ModelChecks | None] = []
+        for m, model in enumerate(models):
+            if model is None:
+                row.append(None)
+                continue
+            other: tuple[str, np.ndarray] | None = None
+            if len(classes) == 2 and classes[1 - c][m] is not None:
+                other = (classes[1 - c][m].model_class, lls[1 - c][m])
+            elif len(classes) == 1 and others is not None and others[m] is not None:
+                other = (others[m].model_class, others[m].one_step_loglik(xs[m], dt))  # type: ignore[union-attr]
+            row.append(_finish(model, xs[m], dt, paths[c][m], gens[c][m][1], lls[c][m], other, seed,
+                               None if psds is None else (psds[0], psds[1][m], psds[2][c][m]),
+                               baselines[m]))
+        out.append(row)
+    return out
+
+
+def _simulate(models: list, xs: list[np.ndarray], dt: float, n_paths: int, gens: list[np.random.Generator],
+              block_size: int) -> list[np.ndarray]:
+    """Each model's paths, the models of one class that offers ``simulate_many`` in one run."""
     paths: list[np.ndarray | None] = [None] * len(models)
     by_type: dict[type, list[int]] = {}
     for m, model in enumerate(models):
@@ -216,35 +283,38 @@ def run_checks_many(models: Sequence[CheckableModel], xs: Sequence[np.ndarray], 
     for cls, idx in by_type.items():
         many = getattr(cls, "simulate_many", None)
         if many is not None and len(idx) > 1 and len({xs[m].size for m in idx}) == 1:
-            sims = many([models[m] for m in idx], [xs[m] for m in idx], dt, n_paths, [gens[m][0] for m in idx],
+            sims = many([models[m] for m in idx], [xs[m] for m in idx], dt, n_paths, [gens[m] for m in idx],
                         block_size=block_size)
             for m, p in zip(idx, sims, strict=True):
                 paths[m] = p
         else:
             for m in idx:
-                paths[m] = models[m].simulate_observed(xs[m], dt, n_paths, gens[m][0], block_size=block_size)
-    psds = _welch_all(xs, [p for p in paths if p is not None], dt)
-    out = []
-    for m, model in enumerate(models):
-        p = paths[m]
-        assert p is not None
-        out.append(_finish(model, xs[m], dt, p, gens[m][1], None if others is None else others[m], seed, psds[m]))
-    return out
+                paths[m] = models[m].simulate_observed(xs[m], dt, n_paths, gens[m], block_size=block_size)
+    return paths  # type: ignore[return-value]
 
 
-def _welch_all(xs: list[np.ndarray], paths: list[np.ndarray], dt: float) -> list[tuple[np.ndarray, ...] | None]:
-    """Welch PSDs of all series and paths of one length in one call (per-call overhead paid
-    once); None for a model whose series has another length (computed by the check)."""
+def _welch_all(xs: list[np.ndarray], paths: list[list], dt: float) -> tuple | None:
+    """Welch PSDs of all series and of every class's paths, in one call (per-call overhead
+    paid once; rows series by series, each followed by its paths): ``(freqs, PSD of series m,
+    [class][m] PSDs of its paths)``; None when the series differ in length (the spectrum
+    check computes its own)."""
     n = xs[0].size
-    same = [x.size == n for x in xs]
-    if not all(same):
-        return [None] * len(xs)
-    rows = [np.vstack([x[None, :], np.where(np.all(np.isfinite(p), axis=1)[:, None], p, 0.0)])
-            for x, p in zip(xs, paths, strict=True)]
+    if any(x.size != n for x in xs):
+        return None
+    rows = []
+    for m, x in enumerate(xs):
+        rows.append(x[None, :])
+        rows += [np.where(np.all(np.isfinite(p), axis=1)[:, None], p, 0.0)
+                 for p in (per_class[m] for per_class in paths) if p is not None]
     freqs, psd = welch_psd(np.vstack(rows), dt, segment_length(n))
-    out: list[tuple[np.ndarray, ...] | None] = []
+    data = []
+    out: list[list] = [[None] * len(xs) for _ in paths]
     start = 0
-    for r in rows:
-        out.append((freqs, psd[start], psd[start + 1:start + r.shape[0]]))
-        start += r.shape[0]
-    return out
+    for m in range(len(xs)):
+        data.append(psd[start])
+        start += 1
+        for c, per_class in enumerate(paths):
+            if per_class[m] is not None:
+                out[c][m] = psd[start:start + per_class[m].shape[0]]
+                start += per_class[m].shape[0]
+    return freqs, data, out

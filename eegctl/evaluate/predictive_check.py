@@ -24,7 +24,7 @@ import numpy as np
 
 from .check_types import PredictiveCheck
 
-__all__ = ["predictive_check", "ar_loglik", "N_FOLDS"]
+__all__ = ["predictive_check", "predictive_baselines", "ar_loglik", "N_FOLDS"]
 
 N_FOLDS = 5
 IMPOSSIBLE_LL = -50.0  # nats: a transition the model all but excludes
@@ -74,10 +74,21 @@ def _fold_labels(n: int, n_folds: int) -> np.ndarray:
     return np.minimum((np.arange(n) * n_folds) // n, n_folds - 1)
 
 
+def predictive_baselines(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held-out log-likelihood of each sample of ``x`` (n,) under the white-noise, AR(1) and
+    AR(2) baselines on the blocked folds (:func:`ar_loglik`): what :func:`predictive_check`
+    compares every model of the series with."""
+    x = np.asarray(x, dtype=float)
+    folds = _fold_labels(x.size, N_FOLDS)
+    return ar_loglik(x, 0, folds), ar_loglik(x, 1, folds), ar_loglik(x, 2, folds)
+
+
 def predictive_check(x: np.ndarray, model_ll: np.ndarray, *, other_ll: np.ndarray | None = None,
-                     other_class: str | None = None, n_params: int = 8) -> PredictiveCheck:
+                     other_class: str | None = None, n_params: int = 8,
+                     baselines: tuple[np.ndarray, ...] | None = None) -> PredictiveCheck:
     """Compare the model's one-step log-likelihoods ``model_ll`` (shape (n,): entry t scores
-    ``x[t+1]``, as :meth:`CheckableModel.one_step_loglik`) with the baselines on blocked folds."""
+    ``x[t+1]``, as :meth:`CheckableModel.one_step_loglik`) with the baselines on blocked folds
+    (``baselines``: :func:`predictive_baselines` of ``x`` if already computed)."""
     x = np.asarray(x, dtype=float)
     n = x.size
     folds = _fold_labels(n, N_FOLDS)
@@ -88,8 +99,7 @@ def predictive_check(x: np.ndarray, model_ll: np.ndarray, *, other_ll: np.ndarra
     if other_ll is not None:
         ll_other = np.full(n, np.nan)
         ll_other[1:] = np.asarray(other_ll, dtype=float)[: n - 1]
-    white = ar_loglik(x, 0, folds)
-    ar1, ar2 = ar_loglik(x, 1, folds), ar_loglik(x, 2, folds)
+    white, ar1, ar2 = predictive_baselines(x) if baselines is None else baselines
     scored = np.isfinite(ll_model) & np.isfinite(ar2) & (np.arange(n) >= 2)
     if ll_other is not None:
         scored &= np.isfinite(ll_other)

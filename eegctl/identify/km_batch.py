@@ -46,6 +46,7 @@ __all__ = [
     "KMFit",
     "KMStatistics",
     "diffusion_target",
+    "fit_drift_maps",
     "fit_statistics",
     "km_statistics",
     "series_targets",
@@ -204,6 +205,19 @@ def fit_statistics(stats: Sequence[KMStatistics], *, targets: bool = False) -> l
         out.append(_finish(s, drift, diffusion_stats, results[pos : pos + len(reqs)], targets))
         pos += len(reqs)
     return out
+
+
+def fit_drift_maps(stats: Sequence[KMStatistics]) -> list[np.ndarray]:
+    """:attr:`KMFit.drift_map_coef` of every fit (the fitted lag-1 rate), without the rest of
+    :func:`fit_statistics` (the diffusion stage and the drift's well-posedness projection)
+    where the estimator is the corrected one: its map is the corrected drift stage's. The
+    same values as ``fit_statistics(stats)[i].drift_map_coef``."""
+    corr = [i for i, s in enumerate(stats) if s.settings.corrected]
+    rest = [i for i in range(len(stats)) if i not in set(corr)]
+    maps = dict(zip(corr, (d.map_coef for d in fit_corrected_drifts([_drift_problem(stats[i]) for i in corr])),
+                    strict=True))
+    maps.update(zip(rest, (f.drift_map_coef for f in fit_statistics([stats[i] for i in rest])), strict=True))
+    return [maps[i] for i in range(len(stats))]
 
 
 def _xs(s: KMStatistics) -> slice:

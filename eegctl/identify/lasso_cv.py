@@ -59,6 +59,7 @@ FoldStats = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 #: One problem of :func:`lasso_cv_batch`: ``(stats, n_alphas, eps, extra_b)``.
 LassoRequest = tuple[FoldStats, int, float, "np.ndarray | None"]
 _CHUNK = 32  # problems per chunk of the objective evaluation in lasso_gram
+_SOLVE_CHUNK = 32  # problems per chunk of lasso_gram's active-set solves (6 features: 8 MB per chunk)
 
 
 @dataclass(frozen=True)
@@ -158,6 +159,12 @@ def lasso_gram(gram: np.ndarray, b: np.ndarray, alphas: np.ndarray) -> np.ndarra
     k, p, _ = gram.shape
     if p > MAX_EXACT_FEATURES:
         raise ValueError(f"exact Lasso supports at most {MAX_EXACT_FEATURES} features, got {p}")
+    if k > _SOLVE_CHUNK and p == MAX_EXACT_FEATURES:
+        # the (k, 3^p, p, p + 1) pattern arrays of many 6-feature problems outgrow the caches
+        # (462 problems: 4x slower than in chunks); the problems are independent
+        a2 = np.broadcast_to(alphas, (k, alphas.shape[-1]))
+        return np.concatenate([lasso_gram(gram[c:c + _SOLVE_CHUNK], b[c:c + _SOLVE_CHUNK], a2[c:c + _SOLVE_CHUNK])
+                               for c in range(0, k, _SOLVE_CHUNK)])
     mask, sign, sets, group = _patterns(p)  # (m, p), (m, p), (g, p), (m,)
     pair = sets[:, :, None] & sets[:, None, :]  # (g, p, p)
     eye = np.eye(p)

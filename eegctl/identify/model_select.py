@@ -22,9 +22,8 @@ import numpy as np
 from eegctl.errors import EegctlError
 from eegctl.seeds import channel_seed
 
-from .km_batch import fit_statistics, km_statistics
+from .km_batch import fit_drift_maps, km_statistics
 from .km_data import KMSeries, KMSettings
-from .kramers_moyal import KramersMoyal
 from .oscillator import OscillatorIdentification, fit_oscillators
 from .oscillator_model import _lag_design, gaussian_loglik, loglik_1d, one_step_gaussians
 
@@ -104,17 +103,18 @@ def heldout_scores(series: Mapping[str, np.ndarray], dt: float, *, block_size: i
         for tr, te, key in ((a, b, "a"), (b, a, "b")):
             if f"{name}\0{key}" in preds:
                 osc.append(_osc_score(preds[f"{name}\0{key}"][0], tr, te, dt))
-            km = one_d.get(f"{name}\0{key}")
-            if km is not None:
-                one.append(loglik_1d(km.drift_map_coef_, km.diffusion_coef_, tr, te, dt))
+            drift_map = one_d.get(f"{name}\0{key}")
+            if drift_map is not None:
+                one.append(loglik_1d(drift_map, tr, te, dt))
         out[name] = ClassScores(oscillator=float(np.mean(osc)) if len(osc) == 2 else None,
                                 one_d=float(np.mean(one)) if len(one) == 2 else None)
     return out
 
 
-def _fit_1d(series: Mapping[str, np.ndarray], dt: float, settings: KMSettings) -> dict[str, KramersMoyal]:
-    """``KramersMoyal(**settings).fit(x, dt)`` of every series that can be fitted, all Lasso
-    problems batched (:func:`~eegctl.identify.km_batch.fit_statistics`: each fit as alone)."""
+def _fit_1d(series: Mapping[str, np.ndarray], dt: float, settings: KMSettings) -> dict[str, np.ndarray]:
+    """The fitted lag-1 rate map (``KramersMoyal(**settings).fit(x, dt).drift_map_coef_``, all
+    the 1-D class's held-out predictor needs) of every series that can be fitted, all Lasso
+    problems batched (:func:`~eegctl.identify.km_batch.fit_drift_maps`: each fit as alone)."""
     stats, names = [], []
     for name, x in series.items():
         try:
@@ -122,4 +122,4 @@ def _fit_1d(series: Mapping[str, np.ndarray], dt: float, settings: KMSettings) -
             names.append(name)
         except EegctlError:
             continue
-    return {n: KramersMoyal.from_fit(f) for n, f in zip(names, fit_statistics(stats), strict=True)} if stats else {}
+    return dict(zip(names, fit_drift_maps(stats), strict=True)) if stats else {}

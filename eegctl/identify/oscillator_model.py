@@ -1,19 +1,18 @@
-"""The oscillator as a checkable model, and the held-out predictive choice of ``--model-class auto``.
+"""The oscillator as a checkable model, and the one-step predictors of ``--model-class auto``.
 
 :class:`OscillatorCheckable` implements the ``CheckableModel`` protocol of
 :mod:`eegctl.evaluate.model_checks` (INTERFACE_13.md section 2): simulated paths of the
 observed x sampled as the data were, and the model's Gaussian one-step transition.
 
 The one-step transition of a second-order model given the observed past is not closed-form
-(v is not observed). It is computed from the model itself: a long simulation of the model,
-sampled as the data are, is regressed (least squares) on the cubic monomials of
+(v is not observed). It is computed from the model itself: simulated paths of the model,
+sampled as the data are, are regressed (least squares) on the cubic monomials of
 ``(x_t, (x_t - x_{t-1}) / dt)``; the fitted regression is the model's predictor of
 ``x_{t+1}`` from the last two samples and its residual variance the predictive variance. No
-data enter it.
-
-:func:`heldout_loglik` is the interim selection rule of ``auto`` until the model checks'
-``predictive`` check is available: two blocked folds (the window's halves), each class
-fitted on one half and scored on the other (mean one-step log-likelihood per sample).
+data enter it. In the model checks the paths are the checks' own
+(:meth:`OscillatorCheckable.with_paths`); elsewhere :func:`one_step_gaussians` simulates
+:data:`PREDICTOR_SAMPLES` samples for it. The held-out choice of ``auto`` that uses them is in
+:mod:`eegctl.identify.model_select`.
 """
 
 from __future__ import annotations
@@ -94,16 +93,19 @@ def one_step_gaussians(models: list[OscillatorSDE], dt: float, block_size: int,
     else:
         parts = simulate_observed_many(models, list(start), [0.0] * len(models), n, dt, list(rng),
                                        block_size=block_size, n_paths=_PREDICTOR_PATHS)
-    out = []
-    for part in parts:
-        part = part[np.all(np.isfinite(part), axis=1), SIM_BURN_IN:]
-        if part.size == 0:
-            out.append((np.zeros(len(PREDICTOR_TERMS)), float("inf")))
-            continue
-        a, y = _lag_design(part, dt)
-        coef = solve_lstsq(a.T @ a, a.T @ y)
-        out.append((coef, float(np.mean((y - a @ coef) ** 2))))
-    return out
+    return [_predictor(part, dt) for part in parts]
+
+
+def _predictor(paths: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
+    """The one-step predictor regressed on simulated ``paths`` (n_paths, n) of the model, the
+    first :data:`SIM_BURN_IN` samples of each and the paths that diverged left out:
+    coefficients over :data:`PREDICTOR_TERMS` and residual variance (inf without paths)."""
+    part = paths[np.all(np.isfinite(paths), axis=1), SIM_BURN_IN:]
+    if part.shape[0] == 0 or part.shape[1] < 3:
+        return np.zeros(len(PREDICTOR_TERMS)), float("inf")
+    a, y = _lag_design(part, dt)
+    coef = solve_lstsq(a.T @ a, a.T @ y)
+    return coef, float(np.mean((y - a @ coef) ** 2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +160,19 @@ class OscillatorCheckable:
                 out[k] = replace(models[k], predictor=(float(dt), float(x0[k]), coef, var))
         return out
 
+    def with_paths(self, paths: np.ndarray, dt: float) -> OscillatorCheckable:
+        """The model with its one-step predictor regressed on ``paths`` (n_paths, n): paths of
+        this model sampled as the data at step dt, started from the series' first sample (the
+        model checks' own, :meth:`simulate_many`), so that the checks and the predictor share
+        one simulation. Used when they give at least :data:`PREDICTOR_SAMPLES` rows after the
+        burn-in (the 1500-sample window's 12 paths give 17,000), else the model is returned
+        unchanged (its predictor is then simulated on its own)."""
+        finite = int(np.all(np.isfinite(paths), axis=1).sum())
+        if finite * max(paths.shape[1] - SIM_BURN_IN - 2, 0) < PREDICTOR_SAMPLES:
+            return self
+        coef, var = _predictor(paths, dt)
+        return replace(self, predictor=(float(dt), float(paths[0, 0]), coef, var))
+
     def one_step_loglik(self, x: np.ndarray, dt: float) -> np.ndarray:
         """log p(x[t+1] | x[t], x[t-1]) of the model's Gaussian one-step transition, shape
         (len(x) - 1,): NaN for t = 0 (the velocity needs two samples)."""
@@ -175,11 +190,10 @@ class OscillatorCheckable:
         return out
 
 
-def loglik_1d(drift_map_coef: np.ndarray, diffusion_coef: np.ndarray, x_train: np.ndarray,
-              x_test: np.ndarray, dt: float) -> float:
+def loglik_1d(drift_map_coef: np.ndarray, x_train: np.ndarray, x_test: np.ndarray, dt: float) -> float:
     """Mean held-out one-step log-likelihood of a 1-D model: mean ``x + dt * map(x)`` (its
-    fitted lag-1 rate), variance the training residual variance of that predictor."""
-    del diffusion_coef  # the residual variance is used: comparable to the oscillator's
+    fitted lag-1 rate), variance the training residual variance of that predictor (not the
+    model's g^2: comparable to the oscillator's)."""
 
     def resid(x: np.ndarray) -> np.ndarray:
         return x[1:] - x[:-1] - dt * polyval(drift_map_coef, x[:-1])

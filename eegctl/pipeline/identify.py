@@ -16,18 +16,15 @@ from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from eegctl._version import __version__
 from eegctl.errors import EegctlError, InputError
-from eegctl.evaluate.model_checks import OneDModel, run_checks_many
 from eegctl.identify import ChannelIdentification, identify_many, identify_series
 from eegctl.io import RecordingInfo, read_info, resolve_channels
 from eegctl.io.describe import left_out_channels
 from eegctl.io.paths import config_folder, output_dir
 from eegctl.preprocess import Prepared, prepare_recording
 from eegctl.results.base import SCHEMA_VERSION, InputInfo, Result
-from eegctl.results.checks import ModelChecks
 from eegctl.results.files import save
 from eegctl.results.identify import (
     NO_ONSET,
@@ -43,7 +40,7 @@ from eegctl.seeds import CHANNEL_SEED_SCHEME, channel_seed
 from .config import config_to_dict, load_config
 from .eeg_config import EEGConfig
 from .files import pipeline_path
-from .identify_classes import class_fields
+from .identify_classes import check_classes, class_fields
 from .provenance import file_sha256, provenance
 
 __all__ = ["RunOutput", "load_eeg_config", "run_identify", "identify_recording", "identify_channel", "channel_seed"]
@@ -181,41 +178,6 @@ def identify_recording(
     return result, arrays
 
 
-def _checks(found: dict[str, ChannelIdentification], series: dict[str, np.ndarray], prep: Prepared,
-            cfg: EEGConfig, classes: dict[str, dict[str, Any]]) -> tuple[dict[str, ModelChecks], dict[str, ModelChecks]]:
-    """The model checks of every identified channel's 1-D model, simulations batched (stream of
-    channel ``name``: ``channel_seed(seed, name).spawn(1)[0]``, apart from the diagnostics').
-
-    Where the oscillator class was fitted too (``classes``), its model is checked as well (stream
-    ``channel_seed(seed, name).spawn(2)[1]``), and each class's predictive check is compared
-    with the other's. Returns the checks of the 1-D models and those of the oscillators."""
-    if not found:
-        return {}, {}
-    from eegctl.identify.oscillator_model import OscillatorCheckable
-
-    names = list(found)
-    block = int(prep.downsample)
-    models = [OneDModel(tuple(found[n].model.drift_coef_), tuple(found[n].model.diffusion_coef_), block_size=block)
-              for n in names]
-    osc_fits = {n: classes[n]["oscillator"] for n in names if classes.get(n, {}).get("oscillator") is not None}
-    # each oscillator's one-step predictor is simulated once (all channels in one run) and used
-    # by both classes' predictive checks
-    osc = dict(zip(osc_fits, OscillatorCheckable.with_predictors(
-        [OscillatorCheckable(f.sde(), block_size=block, seed=cfg.seed) for f in osc_fits.values()],
-        [float(series[n][0]) for n in osc_fits], prep.dt), strict=True))
-    with threadpool_limits(limits=1, user_api="blas"):
-        out = run_checks_many(models, [series[n] for n in names], prep.dt,
-                              [channel_seed(cfg.seed, n).spawn(1)[0] for n in names],
-                              block_size=block, seed=cfg.seed,
-                              others=[osc.get(n) for n in names] if osc else None)
-        one_d = dict(zip(names, models, strict=True))
-        on = list(osc)
-        osc_checks = run_checks_many([osc[n] for n in on], [series[n] for n in on], prep.dt,
-                                     [channel_seed(cfg.seed, n).spawn(2)[1] for n in on], block_size=block,
-                                     seed=cfg.seed, others=[one_d[n] for n in on]) if on else []
-    return dict(zip(names, out, strict=True)), dict(zip(on, osc_checks, strict=True))
-
-
 def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] | None, summary,
                        progress) -> tuple[dict[str, ChannelFit], dict[str, str], Prepared, dict[str, np.ndarray]]:
     names = resolve_channels(info, channels)
@@ -245,8 +207,8 @@ def _identify_channels(info: RecordingInfo, cfg: EEGConfig, channels: list[str] 
     ) if todo else {}
     fine = [n for n in todo if not isinstance(found.get(n), EegctlError)]
     classes = class_fields({n: todo[n] for n in fine}, prep.dt, prep.downsample, cfg)
-    checks, osc_checks = _checks({n: f for n, f in found.items() if not isinstance(f, EegctlError)}, todo, prep,
-                                 cfg, classes)
+    checks, osc_checks = check_classes({n: f.model for n, f in found.items() if not isinstance(f, EegctlError)},
+                                       todo, prep.dt, int(prep.downsample), cfg.seed, classes)
     for name, c in osc_checks.items():
         classes[name]["oscillator"] = replace(classes[name]["oscillator"], checks=c)
     fits: dict[str, ChannelFit] = {}

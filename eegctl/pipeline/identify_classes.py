@@ -1,7 +1,9 @@
-"""``--model-class``: the oscillator fits of a recording's channels and the ``auto`` choice.
+"""``--model-class``: the oscillator fits of a recording's channels, the ``auto`` choice, and
+the model checks of every fitted class.
 
-Called by :mod:`eegctl.pipeline.identify` after the 1-D fits (which are always computed);
-returns, per channel, the extra :class:`~eegctl.results.identify.ChannelFit` fields.
+Called by :mod:`eegctl.pipeline.identify` after the 1-D fits (which are always computed):
+:func:`class_fields` returns, per channel, the extra :class:`~eegctl.results.identify.ChannelFit`
+fields; :func:`check_classes` the checks of both classes' models.
 """
 
 from __future__ import annotations
@@ -10,15 +12,18 @@ import logging
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from eegctl.evaluate.model_checks import OneDModel, run_checks_pairs
 from eegctl.identify.model_select import choose_class, heldout_halves, heldout_scores
 from eegctl.identify.oscillator import OscillatorIdentification, fit_oscillators
+from eegctl.results.checks import ModelChecks
 from eegctl.results.oscillator import Alternative, ClassSelection, OscillatorFit
 from eegctl.seeds import channel_seed
 
 from .eeg_config import EEGConfig
 
-__all__ = ["class_fields"]
+__all__ = ["check_classes", "class_fields"]
 
 logger = logging.getLogger("eegctl")
 
@@ -56,3 +61,31 @@ def class_fields(series: dict[str, np.ndarray], dt: float, block_size: int, cfg:
                              selection=ClassSelection(kept=kept, reason=why, heldout_loglik=loglik, method=sc.method),
                              alternatives={other: Alternative(model_class=other, heldout_loglik=loglik[other])})
     return out
+
+
+def check_classes(models: dict[str, Any], series: dict[str, np.ndarray], dt: float, block_size: int, seed: int,
+                  classes: dict[str, dict[str, Any]]) -> tuple[dict[str, ModelChecks], dict[str, ModelChecks]]:
+    """The model checks of every channel's 1-D model (``models``: name -> fitted
+    ``KramersMoyal``) and, where :func:`class_fields` fitted it (``classes``), of its
+    oscillator, each class's predictive check scored against the other's model, in one pass
+    (:func:`~eegctl.evaluate.model_checks.run_checks_pairs`: simulations batched per class,
+    the oscillator's one-step predictor fitted on its checks' own paths). Streams of channel
+    ``name``: ``channel_seed(seed, name).spawn(1)[0]`` (1-D; apart from the diagnostics') and
+    ``.spawn(2)[1]`` (oscillator). Returns the checks of the 1-D models and of the oscillators."""
+    if not models:
+        return {}, {}
+    from eegctl.identify.oscillator_model import OscillatorCheckable
+
+    names = list(models)
+    one_d = [OneDModel(tuple(models[n].drift_coef_), tuple(models[n].diffusion_coef_), block_size=block_size)
+             for n in names]
+    osc = [OscillatorCheckable(f.sde(), block_size=block_size, seed=seed)
+           if (f := classes.get(n, {}).get("oscillator")) is not None else None for n in names]
+    with threadpool_limits(limits=1, user_api="blas"):
+        first, second = run_checks_pairs(one_d, osc, [series[n] for n in names], dt,
+                                         [channel_seed(seed, n).spawn(1)[0] for n in names],
+                                         [channel_seed(seed, n).spawn(2)[1] if o is not None else None
+                                          for n, o in zip(names, osc, strict=True)],
+                                         block_size=block_size, seed=seed)
+    return (dict(zip(names, first, strict=True)),
+            {n: c for n, c in zip(names, second, strict=True) if c is not None})

@@ -43,10 +43,10 @@ STAGES: tuple[tuple[str, str, str], ...] = (
     ("held-out: 1d refits on halves", "eegctl.identify.model_select", "_fit_1d"),
     ("held-out: osc predictors", "eegctl.identify.model_select", "one_step_gaussians"),
     ("held-out: scoring", "eegctl.pipeline.identify_classes", "heldout_scores"),
-    ("checks: osc predictors", "eegctl.identify.oscillator_model", "OscillatorCheckable.with_predictors"),
+    ("checks: osc predictors", "eegctl.identify.oscillator_model", "OscillatorCheckable.with_paths"),
     ("checks: 1d paths", "eegctl.evaluate.model_checks", "OneDModel.simulate_many"),
     ("checks: osc paths", "eegctl.identify.oscillator_model", "OscillatorCheckable.simulate_many"),
-    ("checks: statistics", "eegctl.pipeline.identify", "run_checks_many"),
+    ("checks: statistics", "eegctl.pipeline.identify_classes", "run_checks_pairs"),
 )
 
 

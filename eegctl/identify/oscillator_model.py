@@ -28,7 +28,6 @@ from eegctl.simulate.oscillator import OscillatorSDE, monomials_2d, simulate_man
 from .basis import polyval
 from .lasso_cv import solve_lstsq
 from .oscillator import SIM_BURN_IN, observed_substeps, simulate_observed
-from .oscillator_aux import design
 
 __all__ = ["OscillatorCheckable", "one_step_gaussian", "one_step_gaussians", "gaussian_loglik", "loglik_1d",
            "simulate_observed_many"]
@@ -44,9 +43,17 @@ def gaussian_loglik(resid: np.ndarray, var: float) -> np.ndarray:
 
 
 def _lag_design(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Design (rows t = 1..n-2) of (x_t, (x_t - x_{t-1}) / dt) and the targets x_{t+1}."""
-    x0, xm = x[..., 1:-1], x[..., :-2]
-    return design(PREDICTOR_TERMS, x0, (x0 - xm) / dt), np.ravel(x[..., 2:])
+    """Design (rows t = 1..n-2) of (x_t, (x_t - x_{t-1}) / dt) over :data:`PREDICTOR_TERMS` and
+    the targets x_{t+1} (the values of :func:`~eegctl.identify.oscillator_aux.design`, each
+    power computed once)."""
+    x0 = np.ravel(x[..., 1:-1])
+    v = np.ravel((x[..., 1:-1] - x[..., :-2]) / dt)
+    top = max(max(t) for t in PREDICTOR_TERMS)
+    xp, vp = [np.ones_like(x0), x0], [np.ones_like(v), v]
+    for _ in range(2, top + 1):
+        xp.append(xp[-1] * x0)
+        vp.append(vp[-1] * v)
+    return np.stack([xp[px] * vp[pv] for px, pv in PREDICTOR_TERMS], axis=1), np.ravel(x[..., 2:])
 
 
 def simulate_observed_many(models: Sequence[OscillatorSDE], x0: Sequence[float], v0: Sequence[float], n: int,

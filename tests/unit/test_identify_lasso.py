@@ -62,3 +62,22 @@ def test_solve_lstsq_falls_back_to_least_squares():
     stack = np.stack([g, singular])
     rhs = np.stack([b, [2.0, 2.0]])[..., None]
     np.testing.assert_allclose(solve_lstsq(stack, rhs)[..., 0], [np.linalg.solve(g, b), [1.0, 1.0]])
+
+
+def test_many_six_feature_problems_solved_in_chunks_equal_each_alone():
+    """lasso_gram splits many 6-feature problems into chunks: the same solutions as one by one,
+    each against sklearn's coordinate descent."""
+    rng = np.random.default_rng(1306)
+    k, p, n = 40, 6, 300  # more than one chunk of 32
+    a = rng.standard_normal((k, n, p))
+    y = a @ np.array([1.0, -0.5, 0.0, 0.2, 0.0, 0.0]) + rng.standard_normal((k, n))
+    gram, b = np.einsum("kni,knj->kij", a, a) / n, np.einsum("kni,kn->ki", a, y) / n
+    alphas = np.geomspace(1e-3, 0.5, 7)
+    many = lasso_gram(gram, b, alphas)
+    assert many.shape == (k, 7, p)
+    for i in (0, 31, 32, 39):
+        np.testing.assert_array_equal(many[i], lasso_gram(gram[i:i + 1], b[i:i + 1], alphas)[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = Lasso(alpha=alphas[3], fit_intercept=False, tol=1e-12, max_iter=200_000).fit(a[35], y[35])
+    np.testing.assert_allclose(many[35, 3], ref.coef_, atol=1e-6)

@@ -249,7 +249,8 @@ def _check(classes: list[list], xs: Sequence[np.ndarray], dt: float, rngs: list[
             adopt = getattr(models[m], "with_paths", None)
             if adopt is not None:  # its one-step predictor from these paths
                 models[m] = adopt(p, dt)
-    lls = [[None if model is None else model.one_step_loglik(x, dt) for model, x in zip(models, xs, strict=True)]
+    empty = np.empty(0)
+    lls = [[empty if model is None else model.one_step_loglik(x, dt) for model, x in zip(models, xs, strict=True)]
            for models in classes]
     psds = _welch_all(xs, paths, dt)
     baselines = [predictive_baselines(x) if any(models[m] is not None for models in classes) else ()

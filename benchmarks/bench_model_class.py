@@ -1,7 +1,8 @@
 """Benchmark (issue 13 item 9): identify all channels of the sample's 1500-sample window with
 ``--model-class auto`` against the ``1d`` identify stage, in the same run.
 
-Times (median of ``--repeats`` runs, same process, interleaved): the identify stage
+Times (median of ``--repeats`` runs, same process, interleaved; wall time and the process's CPU
+time, which the other jobs of a shared machine disturb much less): the identify stage
 (:func:`eegctl.pipeline.identify.identify_recording`: load, preprocess, fits, diagnostics and
 the model checks of issue 13 item 1 of every fitted class; no report, nothing written) with
 ``identify.model_class`` = ``1d`` (the reference), ``oscillator`` and ``auto``; and the ratio
@@ -9,8 +10,8 @@ to ``1d``. Target: auto <= 2x 1d. The opt-in coefficient intervals (``--interval
 13 item 2) are timed apart: ``1d`` and ``auto`` again with ``identify.intervals = N``
 (``--intervals 0`` skips them), and their cost is the difference to the same class without.
 
-Per-stage breakdown: in one more run per class (after the timed ones, so that the timers'
-overhead is not in the table above), the wall time spent in each stage, exclusive of the
+Per-stage breakdown: in ``--repeats`` more runs per class (after the timed ones, so that the
+timers' overhead is not in the table above), the CPU time spent in each stage, exclusive of the
 stages nested in it (:data:`STAGES`; "other" is the rest of the run: result assembly,
 diagnostics' bookkeeping), median over ``--repeats`` runs.
 
@@ -51,7 +52,8 @@ STAGES: tuple[tuple[str, str, str], ...] = (
 
 
 class StageTimer:
-    """Exclusive wall time per stage: a stage's time excludes the stages called inside it."""
+    """Exclusive CPU time per stage (``time.process_time``): a stage's time excludes the stages
+    called inside it."""
 
     def __init__(self) -> None:
         self.total: dict[str, float] = {}
@@ -60,12 +62,12 @@ class StageTimer:
     def wrap(self, label: str, fn: Callable) -> Callable:
         @functools.wraps(fn)
         def timed(*args, **kwargs):
-            self._stack.append([time.perf_counter(), 0.0])
+            self._stack.append([time.process_time(), 0.0])
             try:
                 return fn(*args, **kwargs)
             finally:
                 t0, nested = self._stack.pop()
-                spent = time.perf_counter() - t0
+                spent = time.process_time() - t0
                 self.total[label] = self.total.get(label, 0.0) + spent - nested
                 if self._stack:
                     self._stack[-1][1] += spent
@@ -96,16 +98,16 @@ def stage_timers(timer: StageTimer) -> Iterator[None]:
 
 
 def breakdown(recording: str, cfg, repeats: int) -> tuple[dict[str, float], float]:
-    """Median exclusive time per stage over ``repeats`` runs, and the median run time."""
+    """Median exclusive CPU time per stage over ``repeats`` runs, and the median run's."""
     per: dict[str, list[float]] = {label: [] for label, _, _ in STAGES}
     per["other"] = []
     runs = []
     for _ in range(repeats):
         timer = StageTimer()
         with stage_timers(timer):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             identify_recording(recording, config=cfg)
-            wall = time.perf_counter() - t0
+            wall = time.process_time() - t0
         runs.append(wall)
         for label in per:
             if label != "other":
@@ -132,28 +134,34 @@ def main() -> None:
         identify_recording(args.recording, config=cfgs[c])
     print(f"warm-up (one run of each class, first calls included): {time.perf_counter() - t0:.2f} s")
     times: dict[str, list[float]] = {k: [] for k in runs}
+    cpu: dict[str, list[float]] = {k: [] for k in runs}
     for _ in range(args.repeats):
         for k in runs:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             result, _ = identify_recording(args.recording, config=cfgs[k])
             times[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
     n = len(result.channels)
     med = {k: statistics.median(v) for k, v in times.items()}
-    ref = med["1d"]
-    print("| run | channels | median s | runs (s) | ratio to 1d |")
-    print("|---|---|---|---|---|")
+    mcpu = {k: statistics.median(v) for k, v in cpu.items()}
+    ref, cref = med["1d"], mcpu["1d"]
+    print("| run | channels | wall s (median) | wall runs (s) | ratio to 1d | CPU s (median) | ratio to 1d |")
+    print("|---|---|---|---|---|---|---|")
     for k in runs:
-        print(f"| {k} | {n} | {med[k]:.2f} | {', '.join(f'{t:.2f}' for t in times[k])} | {med[k] / ref:.2f} |")
-    print(f"auto / 1d = {med['auto'] / ref:.2f}; target: auto <= 2.0 x 1d -> "
-          f"{'met' if med['auto'] <= 2 * ref else 'NOT met'}")
+        print(f"| {k} | {n} | {med[k]:.2f} | {', '.join(f'{t:.2f}' for t in times[k])} | {med[k] / ref:.2f} "
+              f"| {mcpu[k]:.2f} | {mcpu[k] / cref:.2f} |")
+    for what, m, r in (("wall", med, ref), ("CPU", mcpu, cref)):
+        print(f"{what}: auto / 1d = {m['auto'] / r:.2f}; target: auto <= 2.0 x 1d -> "
+              f"{'met' if m['auto'] <= 2 * r else 'NOT met'}")
     if args.intervals:
         for c in ("1d", "auto"):
-            extra = med[f"{c} + intervals {args.intervals}"] - med[c]
-            print(f"cost of --intervals {args.intervals} on {c}: {extra:+.2f} s ({extra / ref:+.2f} x 1d)")
+            extra, cextra = (m[f"{c} + intervals {args.intervals}"] - m[c] for m in (med, mcpu))
+            print(f"cost of --intervals {args.intervals} on {c}: {extra:+.2f} s wall ({extra / ref:+.2f} x 1d), "
+                  f"{cextra:+.2f} s CPU ({cextra / cref:+.2f} x 1d)")
     if args.no_breakdown:
         return
     stages = {c: breakdown(args.recording, cfgs[c], args.repeats) for c in CLASSES}
-    print("\nper stage (exclusive wall s, median of runs with timers):")
+    print("\nper stage (exclusive CPU s, median of runs with timers):")
     print("| stage | " + " | ".join(CLASSES) + " |")
     print("|---|" + "---|" * len(CLASSES))
     for label in [s[0] for s in STAGES] + ["other"]:

@@ -31,6 +31,12 @@ Estimator, in three steps:
    correction becomes noisy, see the README's limits). A series that does not converge keeps
    its best point, is marked ``converged=False`` and is logged.
 
+**Linear F: the exact likelihood.** When the kept force terms are linear (1, x, v), the
+sampled model is an exact Gaussian ARMA(2, 2) process (ARMA(2, 1) for direct samples), and its
+likelihood replaces steps 2-3 (:mod:`eegctl.identify.oscillator_linear`; ``method`` says so):
+no Monte Carlo, at the efficiency bound, a millisecond per series. The indirect inference
+remains for nonlinear F.
+
 **Rhythm anchoring.** Where the window has a clear spectral peak (the spectrum check's
 thresholds, :func:`eegctl.identify.oscillator_aux.rhythm_peak`) and the auxiliary estimate's
 linear resonance ``sqrt(k - c^2/2)`` is absent or more than :data:`RHYTHM_TOL` of the peak
@@ -73,6 +79,7 @@ from .oscillator_aux import (
     rhythm_peak,
     select_terms,
 )
+from .oscillator_linear import LINEAR_TERMS, linear_model
 
 __all__ = [
     "DIFF2_TERMS",
@@ -142,7 +149,9 @@ class OscillatorIdentification:
     converged : bool
         Whether the simulated auxiliary statistics matched the data's within ``tol``.
     mismatch : float
-        Final relative mismatch of the auxiliary statistics (NaN for the rhythm's band fit).
+        Final relative mismatch of the auxiliary statistics (NaN for the rhythm's band fit; 0
+        for the exact linear likelihood, whose estimating equations, the likelihood's score,
+        are solved exactly).
     n_samples : int
     method : str
         How the model was obtained (indirect inference and its lag, or the rhythm's band fit).
@@ -221,6 +230,7 @@ class _Problem:
     substeps: int = 1
     seed: int = 0
     band: tuple[float, float] | None = None
+    exact: bool = False  # linear F: the exact likelihood, no indirect inference
 
 
 def fit_oscillators(
@@ -290,7 +300,7 @@ def fit_oscillators(
     }
     groups: dict[int, list[_Problem]] = {}
     for p in problems.values():
-        if p.done:  # anchored to its rhythm: no indirect inference
+        if p.done:  # anchored to its rhythm, or linear: no indirect inference
             continue
         groups.setdefault(p.substeps, []).append(p)
     for group in groups.values():
@@ -367,10 +377,12 @@ def _start(x, dt, block, candidates, keep, alpha, sim_paths, seed) -> _Problem:
     sf = np.full(cf.size, max(float(np.max(np.abs(cf) * rms_f)), 1e-300)) / np.maximum(rms_f, 1e-300)
     sg = np.full(cg.size, max(float(np.max(np.abs(cg) * rms_g)), 1e-300)) / np.maximum(rms_g, 1e-300)
     idx = np.linspace(0, xi.size - 1, sim_paths).astype(int)
+    exact = band is None and set(kept) <= LINEAR_TERMS
     return _Problem(
         x=x, keep=keep, alpha=alpha, target=target, scale=np.concatenate([sf, sg]),
         theta=target.copy(), h_inv=np.eye(target.size), starts=(xi[idx], vi[idx]), lag=lag,
-        substeps=_substeps(f0, damping, dt, block), seed=seed, band=band, done=band is not None,
+        substeps=_substeps(f0, damping, dt, block), seed=seed, band=band, done=band is not None or exact,
+        exact=exact,
     )
 
 
@@ -468,6 +480,8 @@ def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it:
 
 METHOD_II = ("indirect inference on the finite-difference (backward-velocity) regression at lag {lag}, "
              "simulated paths sampled as the data (block means when block_size > 1)")
+METHOD_EXACT = ("exact Gaussian likelihood of the linear oscillator (closed-form ARMA(2, 2) form of the samples "
+                "as taken: every dt or block means; no Monte Carlo)")
 METHOD_RHYTHM = ("linear oscillator of the rhythm's band {lo:.3g}-{hi:.3g} Hz (Whittle fit of the segments' "
                  "periodogram; the one-step regression misses the window's clear spectral peak)")
 
@@ -483,6 +497,16 @@ def _finish(p: _Problem, candidates, dt: float, block: int, tol: float) -> Oscil
             dt=float(dt), block_size=block, selected=cf != 0.0, lasso_alpha=float(p.alpha),
             iterations=0, converged=False, mismatch=float("nan"), n_samples=int(p.x.size),
             method=METHOD_RHYTHM.format(lo=p.band[0], hi=p.band[1]),
+        )
+    if p.exact:
+        kept = tuple(t for t, k in zip(candidates, p.keep, strict=True) if k)
+        cf, cg, ok, nit = linear_model(p.x, dt, block, candidates, kept, p.target[: len(kept)],
+                                       (DIFF2_TERMS, p.target[len(kept):]))
+        return OscillatorIdentification(
+            model=OscillatorSDE(cf, candidates, cg, DIFF2_TERMS),
+            naive=OscillatorSDE(nf, candidates, ng, DIFF2_TERMS),
+            dt=float(dt), block_size=block, selected=p.keep.copy(), lasso_alpha=float(p.alpha),
+            iterations=nit, converged=ok, mismatch=0.0, n_samples=int(p.x.size), method=METHOD_EXACT,
         )
     mismatch, theta = p.best if p.best is not None else (float("inf"), p.theta)
     cf, cg = _unpack(p, theta, n_cand)

@@ -13,11 +13,10 @@ that passes ``noise`` (S-NGRC noise feature, control); within a step the fine in
 are a Brownian bridge between those values, drawn from ``rng`` (in blocks of 64 steps, the
 same numbers in the same order as step by step).
 
-Speed: the loop over substeps is Python, so its cost is the number of array operations per
-substep, not the number of paths. The integrator evaluates F and G^2 as one product of their
-coefficients with a monomial matrix of ``(x, h v)`` kept in place (about a dozen operations per
-substep for a cubic F), and :func:`simulate_many` runs several models (e.g. every channel of a
-recording, each with its own substeps and random stream) in one loop.
+Speed: the loop over paths, steps and substeps is compiled by numba
+(:mod:`eegctl.simulate.oscillator_kernel`, imported on first simulation only, cached on
+disk), one call per chunk of 64 output steps; :func:`simulate_many` runs several models (e.g.
+every channel of a recording, each with its own substeps and random stream) in one call.
 """
 
 from __future__ import annotations
@@ -351,19 +350,6 @@ def _monomial_rows(degree: int) -> dict[tuple[int, int], int]:
     return rows
 
 
-def _monomial_ops(mono: np.ndarray, degree: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``(a, b, out)`` views of ``mono`` whose products ``out = a * b``, in order, fill the
-    rows of :func:`_monomial_rows` from rows 1 and 2 (x and the state's second coordinate):
-    ``2 * degree - 2`` array operations."""
-    ops = [(mono[2 * k - 3:2 * k - 1], mono[1:3], mono[2 * k - 1:2 * k + 1]) for k in range(2, degree + 1)]
-    at = 2 * degree + 1
-    for j in range(1, degree):
-        n = degree - j
-        ops.append((mono[1:2 * n:2], mono[2 * j], mono[at:at + n]))
-        at += n
-    return ops
-
-
 _CHUNK = 64  # output steps whose fine increments are drawn at once
 
 
@@ -376,77 +362,37 @@ def _integrate(grid: np.ndarray, degree: int, x: np.ndarray, v: np.ndarray, n_st
     rows of ``(x, w)`` (:meth:`OscillatorSDE._coef_grid`); ``m`` and ``h``: substeps and
     substep [s], per path or shared; ``increments(i, k)`` the fine Wiener increments
     (k, max m, n_paths) of steps i..i+k-1 (0 past a path's own m); ``push`` (n_steps, n_paths)
-    the input's ``h^2 b u`` per substep. Per substep: the monomials (:func:`_monomial_ops`),
-    one product of the coefficients with them (a matrix product for a shared model, a
-    contraction for per-path ones) and seven in-place updates (one more where paths have
-    different m: a path past its own m does not move)."""
+    the input's ``h^2 b u`` per substep. The loop itself is compiled
+    (:func:`eegctl.simulate.oscillator_kernel.integrate_chunk`), one call per chunk of
+    :data:`_CHUNK` output steps (the draws of one chunk at a time)."""
+    from .oscillator_kernel import integrate_chunk
+
     n_paths = x.size
-    m_max = int(np.max(m))
-    mixed = np.ndim(m) > 0 and bool(np.any(m != m_max))
-    active = [np.asarray(m > j, dtype=float) for j in range(m_max)] if mixed else []
-    grids = [grid * a for a in active] if mixed else [grid] * m_max
-    idle = (m_max - np.asarray(m)).astype(float)
+    rows = sorted(_monomial_rows(degree).items(), key=lambda kv: kv[1])
+    px = np.array([t[0] for t, _ in rows], dtype=np.int64)
+    pw = np.array([t[1] for t, _ in rows], dtype=np.int64)
+    grid = np.ascontiguousarray(np.broadcast_to(grid[..., None] if grid.ndim == 2 else grid, (2, len(rows), n_paths)))
+    m_paths = np.ascontiguousarray(np.broadcast_to(np.asarray(m, dtype=np.int64), (n_paths,)))
+    h_paths = np.broadcast_to(np.asarray(h, dtype=float), (n_paths,))
+    limit = np.stack([np.full(n_paths, float(bound)), bound * h_paths])
     xs = np.full((n_steps + 1, n_paths), np.nan)
-    vs = np.full((n_steps + 1, n_paths), np.nan)
-    xs[0], vs[0] = x, v
-    mono = np.ones((grid.shape[1], n_paths))
-    state = mono[1:3]  # (2, n_paths): x and w = h v, the monomial matrix's rows 1 and 2
-    state[0], state[1] = x, v * h
+    ws = np.full((n_steps + 1, n_paths), np.nan)
+    xs[0], ws[0] = x, v * h_paths
+    state = np.stack([x, v * h_paths])
     dead = ~np.all(np.isfinite(state), axis=0)
     state[:, dead] = 0.0
-    died = np.where(dead, 1, n_steps + 1)
-    x, w = state[0], state[1]
-    ops = _monomial_ops(mono, degree)
-    limit = np.stack(np.broadcast_arrays(np.float64(bound), bound * np.asarray(h)))
-    limit = limit[:, None] if limit.ndim == 1 else limit
-    fg = np.empty((2, n_paths))
-    f, g = fg[0], fg[1]
-    acc = np.empty(n_paths)
-    tmp = np.empty(n_paths)
-    shared = grid.ndim == 2
-    dw = np.empty((0, m_max, n_paths))
+    died = np.where(dead, 1, n_steps + 1).astype(np.int64)
+    no_push = np.zeros((_CHUNK, n_paths))
     with np.errstate(over="ignore", invalid="ignore"):
-        for i in range(n_steps if np.any(died > 1) else 0):  # all dead from the start: nothing to do
-            c = i % _CHUNK
-            if c == 0:
-                dw = increments(i, min(_CHUNK, n_steps - i))
-            acc[:] = 0.0
-            for j in range(m_max):
-                for a, b, o in ops:
-                    np.multiply(a, b, out=o)
-                if shared:
-                    np.dot(grids[j], mono, out=fg)
-                else:
-                    np.einsum("fkp,kp->fp", grids[j], mono, out=fg)
-                np.maximum(g, 0.0, out=g)
-                np.sqrt(g, out=g)
-                g *= dw[c, j]
-                w += f
-                w += g
-                if push is not None:
-                    w += push[i]
-                if mixed:
-                    np.multiply(w, active[j], out=tmp)
-                    x += tmp
-                else:
-                    x += w
-                if mean_x:
-                    acc += x
-            inside = np.abs(state) <= limit  # False for NaN and inf too
-            if not inside.all():
-                ok = inside.all(axis=0)
-                died = np.where(~ok & (died > n_steps), i + 1, died)
-                state[:, ~ok] = 0.0
-                if not np.any(died > i + 1):  # every path has left
-                    break
-            if mean_x:
-                if mixed:  # a path past its own m added its end state (m_max - m) times
-                    acc -= idle * x
-                np.divide(acc, m, out=xs[i + 1])
-            else:
-                xs[i + 1] = x
-            np.divide(w, h, out=vs[i + 1])
+        for i in range(0, n_steps if np.any(~dead) else 0, _CHUNK):
+            k = min(_CHUNK, n_steps - i)
+            pk = no_push[:k] if push is None else push[i:i + k]
+            integrate_chunk(grid, px, pw, state, np.ascontiguousarray(increments(i, k), dtype=float), m_paths,
+                            np.ascontiguousarray(pk, dtype=float), limit, mean_x, died, i, xs[i + 1:i + 1 + k],
+                            ws[i + 1:i + 1 + k])
+            if not np.any(died > i + k):  # every path has left
+                break
     lost = np.arange(n_steps + 1)[:, None] >= died[None, :]
     xs[lost] = np.nan
-    vs[lost] = np.nan
-    return xs, vs
+    ws[lost] = np.nan
+    return xs, ws / h_paths

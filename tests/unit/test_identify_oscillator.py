@@ -126,6 +126,8 @@ def test_rhythm_on_a_broadband_background_gets_its_band_oscillator():
     assert aux_lag(4.4, dt) == 1 and aux_lag(1.0, 0.0625) == 2
 
 
-def test_hidden_truth_keeps_the_indirect_inference(damped_fits):
+def test_hidden_truth_is_not_anchored_to_a_band(damped_fits):
+    # the damped truth is linear: the exact likelihood, not the rhythm's band fit (the indirect
+    # inference of nonlinear fits: tests/unit/test_oscillator_linear.py)
     for f in damped_fits.values():
-        assert f.method.startswith("indirect inference") and "lag 2" in f.method
+        assert f.method.startswith("exact Gaussian likelihood")

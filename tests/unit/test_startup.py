@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-HEAVY = ("pandas", "pyarrow", "dask", "matplotlib", "scipy", "sklearn", "mne", "seaborn", "jinja2")
+HEAVY = ("pandas", "pyarrow", "dask", "matplotlib", "scipy", "sklearn", "mne", "seaborn", "jinja2", "numba")
 COMMANDS = ("info", "sample-data", "identify", "validate", "run", "control", "report", "batch", "demo")
 PACKAGES = ("io", "simulate", "preprocess", "identify", "model", "control", "evaluate", "report")
 

@@ -402,8 +402,9 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
     n_cand = len(candidates)
     m = problems[0].substeps
     n_steps = n_sim + SIM_BURN_IN
-    # common random numbers: the same draws for every iteration of a series, (n_steps * m, its paths) each
-    noise = [np.random.default_rng(p.seed).standard_normal((n_steps * m, p.starts[0].size)) for p in problems]
+    # common random numbers: the same draws for every iteration of a series, (n_steps, m, its paths) each
+    noise = [np.random.default_rng(p.seed).standard_normal((n_steps * m, p.starts[0].size)).reshape(n_steps, m, -1)
+             for p in problems]
     for it in range(iterations):
         live = [p for p in problems if not p.done]
         if not live:
@@ -415,7 +416,7 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
         model = OscillatorSDE(force, candidates, diff2, DIFF2_TERMS)
         x0 = np.concatenate([p.starts[0] for p in live])
         v0 = np.concatenate([p.starts[1] for p in live])
-        draws = np.concatenate([noise[j] for j, p in enumerate(problems) if not p.done], axis=1)
+        draws = np.concatenate([noise[j] for j, p in enumerate(problems) if not p.done], axis=2)
         sims = _simulate_fine(model, x0, v0, n_steps, dt, m, draws, block)[:, SIM_BURN_IN:]
         ends = np.cumsum(paths)
         for p, end, k in zip(live, ends, paths, strict=True):
@@ -425,12 +426,10 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
 def _simulate_fine(model: OscillatorSDE, x0: np.ndarray, v0: np.ndarray, n: int, dt: float, m: int,
                    noise: np.ndarray, block: int) -> np.ndarray:
     """Observed paths (n_paths, n) from ``m`` integrator steps per sample, every fine Wiener
-    increment given (``noise`` shape (n * m, n_paths)): x at every m-th step, or (``block >
-    1``) the mean of x at the m step ends of each sample, as :func:`simulate_observed`."""
-    xs, _ = model.simulate(x0, v0, n * m, dt / m, None, n_paths=noise.shape[1], substeps=1, noise=noise)
-    fine = xs[1:]
-    obs = fine.reshape(n, m, -1).mean(axis=1) if block > 1 else fine[m - 1 :: m]
-    return obs.T
+    increment given (``noise`` shape (n, m, n_paths)): x at the end of each sample, or
+    (``block > 1``) the mean of x at its m step ends, as :func:`simulate_observed`."""
+    xs, _ = model.simulate(x0, v0, n, dt, None, n_paths=noise.shape[2], substeps=m, noise=noise, mean_x=block > 1)
+    return xs[1:].T
 
 
 def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it: int) -> None:

@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-from eegctl.simulate.oscillator import eval_monomials
 
 from .basis import threshold_terms
 from .lasso_cv import LassoRequest, fold_stats, lasso_cv_batch, solve_lstsq
@@ -69,9 +68,16 @@ def reconstruct(x: np.ndarray, dt: float, lag: int = 1) -> tuple[np.ndarray, np.
 
 def design(terms: tuple[tuple[int, int], ...], x: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Monomial design matrix, shape (x.size, len(terms)), of flattened ``x`` and ``v``."""
-    x, v = np.ravel(x), np.ravel(v)
-    eye = np.eye(len(terms))
-    return np.stack([eval_monomials(eye[k], terms, x, v) for k in range(len(terms))], axis=1)
+    x, v = np.ravel(np.asarray(x, dtype=float)), np.ravel(np.asarray(v, dtype=float))
+    top = max((max(t) for t in terms), default=0)
+    xp, vp = [np.ones_like(x), x], [np.ones_like(v), v]
+    for _ in range(2, top + 1):  # powers by repeated products, as eval_monomials
+        xp.append(xp[-1] * x)
+        vp.append(vp[-1] * v)
+    out = np.empty((x.size, len(terms)))
+    for k, (px, pv) in enumerate(terms):
+        np.multiply(xp[px], vp[pv], out=out[:, k])
+    return out
 
 
 def _ols(a: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

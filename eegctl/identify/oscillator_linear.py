@@ -95,16 +95,18 @@ def _profile(x: np.ndarray, k: float, c: float, dt: float, block: int) -> tuple[
     for i in range(2):
         lam, w = lams[i], ws[i]
         kern = complex(1.0)
-        if block > 1:
-            sp, sm = complex(0.0), complex(0.0)
+        if block > 1:  # sums of powers of exp(+-lam d), by repeated products
+            z, zi = cmath.exp(lam * d), cmath.exp(-lam * d)
+            sp, sm, za, zb = complex(0.0), complex(0.0), complex(1.0), complex(1.0)
+            g0 = complex(block)  # sum over a, a' of exp(lam |a - a'| d) = block + 2 sum_l (block - l) z^l
             for a in range(block):
-                sp += cmath.exp(lam * a * d)
-                sm += cmath.exp(-lam * a * d)
+                sp += za
+                sm += zb
+                if a > 0:
+                    g0 += 2 * (block - a) * za
+                za *= z
+                zb *= zi
             kern = sp * sm / (block * block)
-            g0 = complex(0.0)
-            for a in range(block):
-                for b in range(block):
-                    g0 += cmath.exp(lam * abs(a - b) * d)
             gam[0] += (w * g0).real / (block * block)
         else:
             gam[0] += w.real
@@ -150,11 +152,14 @@ def linear_mle(x: np.ndarray, dt: float, block: int, start: tuple[float, float])
 
     The likelihood is the exact Gaussian likelihood of ``y = AR(L) (x - mean x)``, an MA(2)
     series with a banded Toeplitz covariance (:func:`_profile`, compiled by numba): only the
-    first two samples' information is left out. ``s2`` is profiled out; Powell's
-    method on (log k, log c) from ``start`` (values <= 0 are replaced by a natural frequency of
-    a quarter of the sampling rate and a damping of 0.2 sqrt(k)). Measured on the damped hidden
-    truth: about 50 likelihood evaluations per series (a Nelder-Mead simplex needed 90 and
-    stalled on one of 20 series; BFGS with numerical gradients 200)."""
+    first two samples' information is left out. ``s2`` is profiled out; Nelder-Mead on
+    (log k, log c) within bounds (natural frequency up to Nyquist) from ``start`` (values <= 0
+    are replaced by a natural frequency of a quarter of the sampling rate and a damping of
+    0.2 sqrt(k)). Measured on the damped hidden truth and the sample's channels: about 90
+    likelihood evaluations per series, 4 ms; Powell's method needed 60-320 and stopped short
+    of the optimum on the bound, L-BFGS-B with numerical gradients took 3-5 times as long. A
+    broadband window without a rhythm can put the optimum on the bound: k = (pi / dt)^2 with
+    a large c, a first-order (OU-like) process with a fast second root."""
     from scipy.optimize import minimize
 
     xc = np.ascontiguousarray(np.asarray(x, dtype=float) - float(np.mean(x)))
@@ -166,11 +171,12 @@ def linear_mle(x: np.ndarray, dt: float, block: int, start: tuple[float, float])
 
     k0 = start[0] if start[0] > 0 and math.isfinite(start[0]) else (2 * math.pi * 0.25 / dt) ** 2
     c0 = start[1] if start[1] > 0 and math.isfinite(start[1]) else 0.2 * math.sqrt(k0)
-    w_s = 2 * math.pi / dt  # bounds: natural frequency 0.001 to 1 times the sampling rate, damping 1e-3 to 10 w_s
-    bounds = [(math.log((1e-3 * w_s) ** 2), math.log(w_s**2)), (math.log(1e-3), math.log(10 * w_s))]
+    w_n = math.pi / dt  # bounds: natural frequency 0.001 to 1 times Nyquist (one alias: for direct samples
+    # w and 2 w_n - w give the same ARMA), damping 1e-3 to 20 w_n /s
+    bounds = [(math.log((1e-3 * w_n) ** 2), math.log(w_n**2)), (math.log(1e-3), math.log(20 * w_n))]
     theta0 = np.clip(np.log([k0, c0]), [b[0] for b in bounds], [b[1] for b in bounds])
-    res = minimize(lambda th: profile(th)[0], theta0, method="Powell", bounds=bounds,
-                   options={"ftol": 1e-7, "xtol": 1e-4})
+    res = minimize(lambda th: profile(th)[0], theta0, method="Nelder-Mead", bounds=bounds,
+                   options={"xatol": 1e-4, "fatol": 1e-6})
     theta, nit, ok = res.x, int(res.nit), bool(res.success)
     k, c = (float(v) for v in np.exp(theta))
     return k, c, profile(theta)[1], ok, nit

@@ -228,9 +228,10 @@ class OscillatorSDE:
             Semi-implicit Euler steps per ``dt``; default :meth:`default_substeps`.
         u : ndarray, shape (n_steps,) or (n_steps, n_paths), optional
             Input held constant over each output step; enters dv with gain ``input_gain``.
-        noise : ndarray, shape (n_steps, n_paths), optional
+        noise : ndarray, shape (n_steps, n_paths) or (n_steps, substeps, n_paths), optional
             Standard normal draws per output step: the Wiener increment of step i is exactly
-            ``sqrt(dt) * noise[i]``.
+            ``sqrt(dt) * noise[i]``. With 3 axes, per substep: the increment of substep j of
+            step i is ``sqrt(dt / substeps) * noise[i, j]`` (no bridge draws).
         bound : float
             A path leaving ``|x|, |v| <= bound`` (or becoming non-finite) is NaN from then on.
         mean_x : bool
@@ -248,8 +249,8 @@ class OscillatorSDE:
         if noise is None:
             noise = gen.standard_normal((n_steps, n_paths))
         noise = np.asarray(noise, dtype=float)
-        if noise.shape != (n_steps, n_paths):
-            raise ValueError(f"noise must have shape {(n_steps, n_paths)}, got {noise.shape}")
+        if noise.shape not in ((n_steps, n_paths), (n_steps, m, n_paths)):
+            raise ValueError(f"noise must have shape {(n_steps, n_paths)} or {(n_steps, m, n_paths)}, got {noise.shape}")
         push = None
         if u is not None:
             u = np.asarray(u, dtype=float)
@@ -257,6 +258,8 @@ class OscillatorSDE:
         deg, h, sq = self._degree(), dt / m, math.sqrt(dt)
 
         def increments(i: int, k: int) -> np.ndarray:
+            if noise.ndim == 3:
+                return noise[i:i + k] * math.sqrt(h)
             total = noise[i:i + k] * sq
             return total[:, None, :] if m == 1 else _bridge(total, gen.standard_normal((k, m, n_paths)), h)
 

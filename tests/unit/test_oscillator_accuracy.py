@@ -23,10 +23,6 @@ SYSTEMS = {"vdp-lienard": ("freq", "amp", "psd_hz", "f_l2"), "vdp-paper": ("freq
            "stuart-landau": ("freq", "amp", "psd_hz"), "damped": ("freq", "damping", "psd_hz", "f_l2")}
 
 UNMET = {  # (system, n, sampling, invariant): measured median error
-    ("damped", 1500, "block", "damping"): "0.147",
-    # Monte Carlo of the indirect inference, not a bias: with the data fixed, other seeds of its
-    # simulations give 0.053-0.147 (mean 0.104; benchmarks/bench_oscillator_mc.py)
-    ("damped", 1500, "direct", "damping"): "0.104 (0.091 at base 9ae0c4e, 0.080 at 7b93901: other draws)",
     ("stuart-landau", 57600, "block", "amp"): "0.100 (rounded; just above 0.10)",
 }
 

@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-
 from .basis import threshold_terms
 from .lasso_cv import LassoRequest, fold_stats, lasso_cv_batch, solve_lstsq
 

@@ -39,7 +39,7 @@ remains for nonlinear F.
 
 **Rhythm anchoring.** Where the window has a clear spectral peak (the spectrum check's
 thresholds, :func:`eegctl.identify.oscillator_aux.rhythm_peak`) and the auxiliary estimate's
-linear resonance ``sqrt(k - c^2/2)`` is absent or more than :data:`RHYTHM_TOL` of the peak
+linear resonance ``sqrt(k - c^2/2)`` is absent or more than :data:`~eegctl.identify.oscillator_aux.RHYTHM_TOL` of the peak
 frequency away from it, the one-step statistics are describing broadband content, not the
 rhythm (measured on the Ombao ictal EEG at 25 Hz: every corrected model was overdamped with no
 peak, or blew up). Such a series gets instead the *linear* oscillator of the rhythm's band:
@@ -69,14 +69,13 @@ from eegctl.simulate.oscillator import OscillatorSDE, monomials_2d
 
 from .km_data import validate_series
 from .oscillator_aux import (
-    RHYTHM_BAND,
     aux_lag,
     aux_statistics,
-    band_whittle,
     design,
     rates_hz,
     reconstruct,
-    rhythm_peak,
+    rhythm_band,
+    rhythm_model,
     select_terms,
 )
 from .oscillator_linear import LINEAR_TERMS, linear_model
@@ -110,11 +109,6 @@ than ``STALL`` (relative): the class cannot reach the data's auxiliary statistic
 
 MAX_BACKTRACKS = 4
 """Consecutive rejected steps after which a series stops at its best point."""
-
-RHYTHM_TOL = 0.25
-"""The linear part is anchored to the data's rhythm (see the module docstring) when the
-auxiliary estimate's linear resonance is absent or further than this fraction of the rhythm's
-frequency from it."""
 
 MAX_SUBSTEPS = 64
 """Most integrator substeps per sample: a model stiffer than that at the sampling step is
@@ -335,38 +329,11 @@ def _substeps(f0_hz: float, damping: float, dt: float, block: int) -> int:
     return int(min(2 ** math.ceil(math.log2(m)), MAX_SUBSTEPS))
 
 
-def _rhythm_band(x: np.ndarray, dt: float, k: float, c: float) -> tuple[float, float] | None:
-    """The band (Hz) of the rhythm the linear part is anchored to, or None: only when ``x`` has
-    a clear peak that the linear resonance ``sqrt(k - c^2 / 2)`` of the auxiliary estimate
-    misses by more than :data:`RHYTHM_TOL` of its frequency."""
-    f_d = rhythm_peak(x, dt, SIM_LENGTH)
-    if f_d is None or f_d * RHYTHM_BAND[1] >= 0.5 / dt:
-        return None
-    w2 = k - c * c / 2
-    if w2 > 0 and abs(math.sqrt(w2) / (2 * math.pi) - f_d) <= RHYTHM_TOL * f_d:
-        return None
-    return (RHYTHM_BAND[0] * f_d, RHYTHM_BAND[1] * f_d)
-
-
-def _rhythm_model(x: np.ndarray, dt: float, band: tuple[float, float], candidates) -> tuple[np.ndarray, np.ndarray]:
-    """Coefficients (force over ``candidates``, G^2) of the linear oscillator of the rhythm's
-    band: k, c from :func:`band_whittle` on the window's segments, the constant that keeps the
-    window's mean, and G^2 = 2 k c var(x) (the linear oscillator's stationary variance)."""
-    w0 = math.pi * (band[0] + band[1])
-    k, c = band_whittle(x, dt, band, SIM_LENGTH, (w0 * w0, 0.2 * w0))
-    coef_f = np.zeros(len(candidates))
-    coef_f[candidates.index((1, 0))], coef_f[candidates.index((0, 1))] = -k, -c
-    coef_f[candidates.index((0, 0))] = k * float(np.mean(x))
-    coef_g = np.zeros(len(DIFF2_TERMS))
-    coef_g[DIFF2_TERMS.index((0, 0))] = 2 * k * c * float(np.var(x))
-    return coef_f, coef_g
-
-
 def _start(x, dt, block, candidates, keep, alpha, sim_paths, seed) -> _Problem:
     kept = tuple(t for t, k in zip(candidates, keep, strict=True) if k)
     cf, cg = aux_statistics(x, dt, kept, DIFF2_TERMS)
     f0, damping = rates_hz(cf, kept)
-    band = _rhythm_band(x, dt, (2 * math.pi * f0) ** 2, damping)
+    band = rhythm_band(x, dt, (2 * math.pi * f0) ** 2, damping, SIM_LENGTH)
     lag = aux_lag(f0, dt)
     if lag > 1:
         cf, cg = aux_statistics(x, dt, kept, DIFF2_TERMS, lag)
@@ -489,7 +456,7 @@ def _finish(p: _Problem, candidates, dt: float, block: int, tol: float) -> Oscil
     n_cand = len(candidates)
     nf, ng = _unpack(p, p.target, n_cand)
     if p.band is not None:
-        cf, cg = _rhythm_model(p.x, dt, p.band, candidates)
+        cf, cg = rhythm_model(p.x, dt, p.band, candidates, DIFF2_TERMS, SIM_LENGTH)
         return OscillatorIdentification(
             model=OscillatorSDE(cf, candidates, cg, DIFF2_TERMS),
             naive=OscillatorSDE(nf, candidates, ng, DIFF2_TERMS),

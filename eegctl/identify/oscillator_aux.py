@@ -29,7 +29,8 @@ import numpy as np
 from .basis import threshold_terms
 from .lasso_cv import LassoRequest, fold_stats, lasso_cv_batch, solve_lstsq
 
-__all__ = ["reconstruct", "design", "aux_statistics", "select_terms", "aux_lag", "rates_hz", "rhythm_peak", "band_whittle", "G2_FACTOR",
+__all__ = ["reconstruct", "design", "aux_statistics", "select_terms", "aux_lag", "rates_hz", "rhythm_peak", "band_whittle",
+           "rhythm_band", "rhythm_model", "RHYTHM_TOL", "G2_FACTOR",
            "RHYTHM_RATIO", "RHYTHM_PROMINENCE", "RHYTHM_BAND", "MAX_LAG"]
 
 MAX_LAG = 4
@@ -207,3 +208,39 @@ def band_whittle(x: np.ndarray, dt: float, band: tuple[float, float], seg: int,
                    options={"xatol": 1e-4, "fatol": 1e-10})
     k, c = np.exp(res.x)
     return float(k), float(c)
+
+
+RHYTHM_TOL = 0.25
+"""The linear part is anchored to the data's rhythm (:mod:`eegctl.identify.oscillator`'s
+docstring) when the auxiliary estimate's linear resonance is absent or further than this
+fraction of the rhythm's frequency from it."""
+
+
+def rhythm_band(x: np.ndarray, dt: float, k: float, c: float, nperseg: int) -> tuple[float, float] | None:
+    """The band (Hz) of the rhythm the linear part is anchored to, or None: only when ``x`` has
+    a clear peak (:func:`rhythm_peak`, segments of ``nperseg``) that the linear resonance
+    ``sqrt(k - c^2 / 2)`` of the auxiliary estimate misses by more than :data:`RHYTHM_TOL` of
+    its frequency."""
+    f_d = rhythm_peak(x, dt, nperseg)
+    if f_d is None or f_d * RHYTHM_BAND[1] >= 0.5 / dt:
+        return None
+    w2 = k - c * c / 2
+    if w2 > 0 and abs(math.sqrt(w2) / (2 * math.pi) - f_d) <= RHYTHM_TOL * f_d:
+        return None
+    return (RHYTHM_BAND[0] * f_d, RHYTHM_BAND[1] * f_d)
+
+
+def rhythm_model(x: np.ndarray, dt: float, band: tuple[float, float], candidates: tuple[tuple[int, int], ...],
+                 diff2_terms: tuple[tuple[int, int], ...], seg: int) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients (force over ``candidates``, G^2 over ``diff2_terms``) of the linear
+    oscillator of the rhythm's band: k, c from :func:`band_whittle` on the window's segments
+    (length ``seg``), the constant that keeps the window's mean, and G^2 = 2 k c var(x) (the
+    linear oscillator's stationary variance)."""
+    w0 = math.pi * (band[0] + band[1])
+    k, c = band_whittle(x, dt, band, seg, (w0 * w0, 0.2 * w0))
+    coef_f = np.zeros(len(candidates))
+    coef_f[candidates.index((1, 0))], coef_f[candidates.index((0, 1))] = -k, -c
+    coef_f[candidates.index((0, 0))] = k * float(np.mean(x))
+    coef_g = np.zeros(len(diff2_terms))
+    coef_g[diff2_terms.index((0, 0))] = 2 * k * c * float(np.var(x))
+    return coef_f, coef_g

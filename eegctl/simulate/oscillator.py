@@ -374,8 +374,11 @@ def _integrate(grid: np.ndarray, degree: int, x: np.ndarray, v: np.ndarray, n_st
     rows = sorted(_monomial_rows(degree).items(), key=lambda kv: kv[1])
     px = np.array([t[0] for t, _ in rows], dtype=np.int64)
     pw = np.array([t[1] for t, _ in rows], dtype=np.int64)
-    grid = np.ascontiguousarray(np.broadcast_to(grid[..., None] if grid.ndim == 2 else grid, (2, len(rows), n_paths)))
-    m_paths = np.ascontiguousarray(np.broadcast_to(np.asarray(m, dtype=np.int64), (n_paths,)))
+    def own(a: np.ndarray, dtype: type = float) -> np.ndarray:  # C-contiguous and writable: one compiled signature
+        return np.require(a, dtype=dtype, requirements=["C", "W"])
+
+    grid = own(np.broadcast_to(grid[..., None] if grid.ndim == 2 else grid, (2, len(rows), n_paths)))
+    m_paths = own(np.broadcast_to(np.asarray(m, dtype=np.int64), (n_paths,)), np.int64)
     h_paths = np.broadcast_to(np.asarray(h, dtype=float), (n_paths,))
     limit = np.stack([np.full(n_paths, float(bound)), bound * h_paths])
     xs = np.full((n_steps + 1, n_paths), np.nan)
@@ -390,9 +393,8 @@ def _integrate(grid: np.ndarray, degree: int, x: np.ndarray, v: np.ndarray, n_st
         for i in range(0, n_steps if np.any(~dead) else 0, _CHUNK):
             k = min(_CHUNK, n_steps - i)
             pk = no_push[:k] if push is None else push[i:i + k]
-            integrate_chunk(grid, px, pw, state, np.ascontiguousarray(increments(i, k), dtype=float), m_paths,
-                            np.ascontiguousarray(pk, dtype=float), limit, mean_x, died, i, xs[i + 1:i + 1 + k],
-                            ws[i + 1:i + 1 + k])
+            integrate_chunk(grid, px, pw, state, own(increments(i, k)), m_paths, own(pk), limit, mean_x, died, i,
+                            xs[i + 1:i + 1 + k], ws[i + 1:i + 1 + k])
             if not np.any(died > i + k):  # every path has left
                 break
     lost = np.arange(n_steps + 1)[:, None] >= died[None, :]

@@ -1,11 +1,13 @@
 """Monte Carlo part of an oscillator accuracy figure (issue 13 item 6): the same data (seed 13's
 paths), fitted with ``--fit-seeds`` different seeds of the indirect inference's simulations.
 
-Run by hand: ``python benchmarks/bench_oscillator_mc.py [--system damped] [--n 1500]
-[--sampling direct] [--key damping] [--fit-seeds 8] [--sim-factor 2] [--substeps M]``
+Run by hand: ``python benchmarks/bench_oscillator_mc.py [--system stuart-landau] [--n 1500]
+[--sampling direct] [--key amp] [--fit-seeds 8] [--sim-factor 2] [--substeps M]``
 (``--substeps``: every series' integrator substeps forced to M instead of the estimator's rule). Prints, per fit seed,
 the median error over the paths (and the mean signed relative error of ``--key``), then the
-mean and range over fit seeds; the first row is the accuracy test's own fit stream.
+mean and range over fit seeds; the first row is the accuracy test's own fit stream. Only fits
+made by the indirect inference have a Monte Carlo part: the damped oscillator's (linear) fits
+come from the exact likelihood, the same for every fit seed.
 """
 
 from __future__ import annotations
@@ -21,10 +23,10 @@ from eegctl.identify import oscillator
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--system", default="damped")
+    ap.add_argument("--system", default="stuart-landau")
     ap.add_argument("--n", type=int, default=1500)
     ap.add_argument("--sampling", default="direct", choices=("direct", "block"))
-    ap.add_argument("--key", default="damping")
+    ap.add_argument("--key", default="amp")
     ap.add_argument("--paths", type=int, default=20)
     ap.add_argument("--seed", type=int, default=13)
     ap.add_argument("--fit-seeds", type=int, default=8)

@@ -122,3 +122,29 @@ def test_checks_of_a_batch_equal_each_channel_checked_alone():
         assert batch[k].spectrum.model_median == pytest.approx(alone.spectrum.model_median, rel=1e-9)
         assert batch[k].predictive.model == pytest.approx(alone.predictive.model, rel=1e-9)
         assert batch[k].markov.model_mean == pytest.approx(alone.markov.model_mean, rel=1e-9, abs=1e-12)
+
+
+def test_per_substep_noise_and_divergence_equal_the_plain_scheme():
+    """Fine draws given per substep (the indirect inference's common random numbers): the plain
+    scheme with exactly those increments; a path that leaves the bound is NaN from the output
+    step at whose end it is outside, and the others are unaffected."""
+    stable, m, n, dt = cubic(30.0, 1.5, 0.5, 0.8), 4, 120, 1 / 16
+    unstable = OscillatorSDE(np.array([-30.0, 3.0]), ((1, 0), (0, 1)), np.array([0.5]), ((0, 0),))
+    rng = np.random.default_rng(SEED)
+    fine = rng.standard_normal((n, m, 2))
+    h = dt / m
+    for k, md in enumerate((stable, unstable)):
+        x, v = md.simulate(0.2, 0.0, n, dt, None, n_paths=2, substeps=m, noise=fine, bound=50.0)
+        xr, vr = 0.2 * np.ones(2), np.zeros(2)
+        dead = np.zeros(2, dtype=bool)
+        for i in range(n):
+            for j in range(m):
+                g = np.sqrt(np.maximum(md.diff2(xr, vr), 0.0))
+                vr = vr + md.force(xr, vr) * h + g * np.sqrt(h) * fine[i, j]
+                xr = xr + vr * h
+            dead |= ~((np.abs(xr) <= 50.0) & (np.abs(vr * h) <= 50.0 * h))
+            if dead.any():
+                assert np.all(np.isnan(x[i + 1, dead])) and np.all(np.isnan(v[i + 1, dead]))
+            np.testing.assert_allclose(x[i + 1, ~dead], xr[~dead], rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(v[i + 1, ~dead], vr[~dead], rtol=1e-9, atol=1e-11)
+        assert dead.all() == (k == 1)  # the negatively damped model leaves the bound, the stable one does not

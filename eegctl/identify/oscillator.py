@@ -31,9 +31,15 @@ Estimator, in three steps:
    correction becomes noisy, see the README's limits). A series that does not converge keeps
    its best point, is marked ``converged=False`` and is logged.
 
+**Linear F: the exact likelihood.** When the kept force terms are linear (1, x, v), the
+sampled model is an exact Gaussian ARMA(2, 2) process (ARMA(2, 1) for direct samples), and its
+likelihood replaces steps 2-3 (:mod:`eegctl.identify.oscillator_linear`; ``method`` says so):
+no Monte Carlo, at the efficiency bound, a millisecond per series. The indirect inference
+remains for nonlinear F.
+
 **Rhythm anchoring.** Where the window has a clear spectral peak (the spectrum check's
 thresholds, :func:`eegctl.identify.oscillator_aux.rhythm_peak`) and the auxiliary estimate's
-linear resonance ``sqrt(k - c^2/2)`` is absent or more than :data:`RHYTHM_TOL` of the peak
+linear resonance ``sqrt(k - c^2/2)`` is absent or more than :data:`~eegctl.identify.oscillator_aux.RHYTHM_TOL` of the peak
 frequency away from it, the one-step statistics are describing broadband content, not the
 rhythm (measured on the Ombao ictal EEG at 25 Hz: every corrected model was overdamped with no
 peak, or blew up). Such a series gets instead the *linear* oscillator of the rhythm's band:
@@ -63,16 +69,16 @@ from eegctl.simulate.oscillator import OscillatorSDE, monomials_2d
 
 from .km_data import validate_series
 from .oscillator_aux import (
-    RHYTHM_BAND,
     aux_lag,
     aux_statistics,
-    band_whittle,
     design,
     rates_hz,
     reconstruct,
-    rhythm_peak,
+    rhythm_band,
+    rhythm_model,
     select_terms,
 )
+from .oscillator_linear import LINEAR_TERMS, linear_model
 
 __all__ = [
     "DIFF2_TERMS",
@@ -103,11 +109,6 @@ than ``STALL`` (relative): the class cannot reach the data's auxiliary statistic
 
 MAX_BACKTRACKS = 4
 """Consecutive rejected steps after which a series stops at its best point."""
-
-RHYTHM_TOL = 0.25
-"""The linear part is anchored to the data's rhythm (see the module docstring) when the
-auxiliary estimate's linear resonance is absent or further than this fraction of the rhythm's
-frequency from it."""
 
 MAX_SUBSTEPS = 64
 """Most integrator substeps per sample: a model stiffer than that at the sampling step is
@@ -142,7 +143,9 @@ class OscillatorIdentification:
     converged : bool
         Whether the simulated auxiliary statistics matched the data's within ``tol``.
     mismatch : float
-        Final relative mismatch of the auxiliary statistics (NaN for the rhythm's band fit).
+        Final relative mismatch of the auxiliary statistics (NaN for the rhythm's band fit; 0
+        for the exact linear likelihood, whose estimating equations, the likelihood's score,
+        are solved exactly).
     n_samples : int
     method : str
         How the model was obtained (indirect inference and its lag, or the rhythm's band fit).
@@ -221,6 +224,7 @@ class _Problem:
     substeps: int = 1
     seed: int = 0
     band: tuple[float, float] | None = None
+    exact: bool = False  # linear F: the exact likelihood, no indirect inference
 
 
 def fit_oscillators(
@@ -290,7 +294,7 @@ def fit_oscillators(
     }
     groups: dict[int, list[_Problem]] = {}
     for p in problems.values():
-        if p.done:  # anchored to its rhythm: no indirect inference
+        if p.done:  # anchored to its rhythm, or linear: no indirect inference
             continue
         groups.setdefault(p.substeps, []).append(p)
     for group in groups.values():
@@ -325,38 +329,11 @@ def _substeps(f0_hz: float, damping: float, dt: float, block: int) -> int:
     return int(min(2 ** math.ceil(math.log2(m)), MAX_SUBSTEPS))
 
 
-def _rhythm_band(x: np.ndarray, dt: float, k: float, c: float) -> tuple[float, float] | None:
-    """The band (Hz) of the rhythm the linear part is anchored to, or None: only when ``x`` has
-    a clear peak that the linear resonance ``sqrt(k - c^2 / 2)`` of the auxiliary estimate
-    misses by more than :data:`RHYTHM_TOL` of its frequency."""
-    f_d = rhythm_peak(x, dt, SIM_LENGTH)
-    if f_d is None or f_d * RHYTHM_BAND[1] >= 0.5 / dt:
-        return None
-    w2 = k - c * c / 2
-    if w2 > 0 and abs(math.sqrt(w2) / (2 * math.pi) - f_d) <= RHYTHM_TOL * f_d:
-        return None
-    return (RHYTHM_BAND[0] * f_d, RHYTHM_BAND[1] * f_d)
-
-
-def _rhythm_model(x: np.ndarray, dt: float, band: tuple[float, float], candidates) -> tuple[np.ndarray, np.ndarray]:
-    """Coefficients (force over ``candidates``, G^2) of the linear oscillator of the rhythm's
-    band: k, c from :func:`band_whittle` on the window's segments, the constant that keeps the
-    window's mean, and G^2 = 2 k c var(x) (the linear oscillator's stationary variance)."""
-    w0 = math.pi * (band[0] + band[1])
-    k, c = band_whittle(x, dt, band, SIM_LENGTH, (w0 * w0, 0.2 * w0))
-    coef_f = np.zeros(len(candidates))
-    coef_f[candidates.index((1, 0))], coef_f[candidates.index((0, 1))] = -k, -c
-    coef_f[candidates.index((0, 0))] = k * float(np.mean(x))
-    coef_g = np.zeros(len(DIFF2_TERMS))
-    coef_g[DIFF2_TERMS.index((0, 0))] = 2 * k * c * float(np.var(x))
-    return coef_f, coef_g
-
-
 def _start(x, dt, block, candidates, keep, alpha, sim_paths, seed) -> _Problem:
     kept = tuple(t for t, k in zip(candidates, keep, strict=True) if k)
     cf, cg = aux_statistics(x, dt, kept, DIFF2_TERMS)
     f0, damping = rates_hz(cf, kept)
-    band = _rhythm_band(x, dt, (2 * math.pi * f0) ** 2, damping)
+    band = rhythm_band(x, dt, (2 * math.pi * f0) ** 2, damping, SIM_LENGTH)
     lag = aux_lag(f0, dt)
     if lag > 1:
         cf, cg = aux_statistics(x, dt, kept, DIFF2_TERMS, lag)
@@ -367,10 +344,12 @@ def _start(x, dt, block, candidates, keep, alpha, sim_paths, seed) -> _Problem:
     sf = np.full(cf.size, max(float(np.max(np.abs(cf) * rms_f)), 1e-300)) / np.maximum(rms_f, 1e-300)
     sg = np.full(cg.size, max(float(np.max(np.abs(cg) * rms_g)), 1e-300)) / np.maximum(rms_g, 1e-300)
     idx = np.linspace(0, xi.size - 1, sim_paths).astype(int)
+    exact = band is None and set(kept) <= LINEAR_TERMS
     return _Problem(
         x=x, keep=keep, alpha=alpha, target=target, scale=np.concatenate([sf, sg]),
         theta=target.copy(), h_inv=np.eye(target.size), starts=(xi[idx], vi[idx]), lag=lag,
-        substeps=_substeps(f0, damping, dt, block), seed=seed, band=band, done=band is not None,
+        substeps=_substeps(f0, damping, dt, block), seed=seed, band=band, done=band is not None or exact,
+        exact=exact,
     )
 
 
@@ -390,8 +369,9 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
     n_cand = len(candidates)
     m = problems[0].substeps
     n_steps = n_sim + SIM_BURN_IN
-    # common random numbers: the same draws for every iteration of a series, (n_steps * m, its paths) each
-    noise = [np.random.default_rng(p.seed).standard_normal((n_steps * m, p.starts[0].size)) for p in problems]
+    # common random numbers: the same draws for every iteration of a series, (n_steps, m, its paths) each
+    noise = [np.random.default_rng(p.seed).standard_normal((n_steps * m, p.starts[0].size)).reshape(n_steps, m, -1)
+             for p in problems]
     for it in range(iterations):
         live = [p for p in problems if not p.done]
         if not live:
@@ -403,7 +383,7 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
         model = OscillatorSDE(force, candidates, diff2, DIFF2_TERMS)
         x0 = np.concatenate([p.starts[0] for p in live])
         v0 = np.concatenate([p.starts[1] for p in live])
-        draws = np.concatenate([noise[j] for j, p in enumerate(problems) if not p.done], axis=1)
+        draws = np.concatenate([noise[j] for j, p in enumerate(problems) if not p.done], axis=2)
         sims = _simulate_fine(model, x0, v0, n_steps, dt, m, draws, block)[:, SIM_BURN_IN:]
         ends = np.cumsum(paths)
         for p, end, k in zip(live, ends, paths, strict=True):
@@ -413,12 +393,10 @@ def _iterate(problems: list[_Problem], n_sim: int, dt: float, block: int, candid
 def _simulate_fine(model: OscillatorSDE, x0: np.ndarray, v0: np.ndarray, n: int, dt: float, m: int,
                    noise: np.ndarray, block: int) -> np.ndarray:
     """Observed paths (n_paths, n) from ``m`` integrator steps per sample, every fine Wiener
-    increment given (``noise`` shape (n * m, n_paths)): x at every m-th step, or (``block >
-    1``) the mean of x at the m step ends of each sample, as :func:`simulate_observed`."""
-    xs, _ = model.simulate(x0, v0, n * m, dt / m, None, n_paths=noise.shape[1], substeps=1, noise=noise)
-    fine = xs[1:]
-    obs = fine.reshape(n, m, -1).mean(axis=1) if block > 1 else fine[m - 1 :: m]
-    return obs.T
+    increment given (``noise`` shape (n, m, n_paths)): x at the end of each sample, or
+    (``block > 1``) the mean of x at its m step ends, as :func:`simulate_observed`."""
+    xs, _ = model.simulate(x0, v0, n, dt, None, n_paths=noise.shape[2], substeps=m, noise=noise, mean_x=block > 1)
+    return xs[1:].T
 
 
 def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it: int) -> None:
@@ -468,6 +446,8 @@ def _update(p: _Problem, sim: np.ndarray, dt: float, candidates, tol: float, it:
 
 METHOD_II = ("indirect inference on the finite-difference (backward-velocity) regression at lag {lag}, "
              "simulated paths sampled as the data (block means when block_size > 1)")
+METHOD_EXACT = ("exact Gaussian likelihood of the linear oscillator (closed-form ARMA(2, 2) form of the samples "
+                "as taken: every dt or block means; no Monte Carlo)")
 METHOD_RHYTHM = ("linear oscillator of the rhythm's band {lo:.3g}-{hi:.3g} Hz (Whittle fit of the segments' "
                  "periodogram; the one-step regression misses the window's clear spectral peak)")
 
@@ -476,13 +456,23 @@ def _finish(p: _Problem, candidates, dt: float, block: int, tol: float) -> Oscil
     n_cand = len(candidates)
     nf, ng = _unpack(p, p.target, n_cand)
     if p.band is not None:
-        cf, cg = _rhythm_model(p.x, dt, p.band, candidates)
+        cf, cg = rhythm_model(p.x, dt, p.band, candidates, DIFF2_TERMS, SIM_LENGTH)
         return OscillatorIdentification(
             model=OscillatorSDE(cf, candidates, cg, DIFF2_TERMS),
             naive=OscillatorSDE(nf, candidates, ng, DIFF2_TERMS),
             dt=float(dt), block_size=block, selected=cf != 0.0, lasso_alpha=float(p.alpha),
             iterations=0, converged=False, mismatch=float("nan"), n_samples=int(p.x.size),
             method=METHOD_RHYTHM.format(lo=p.band[0], hi=p.band[1]),
+        )
+    if p.exact:
+        kept = tuple(t for t, k in zip(candidates, p.keep, strict=True) if k)
+        cf, cg, ok, nit = linear_model(p.x, dt, block, candidates, kept, p.target[: len(kept)],
+                                       (DIFF2_TERMS, p.target[len(kept):]))
+        return OscillatorIdentification(
+            model=OscillatorSDE(cf, candidates, cg, DIFF2_TERMS),
+            naive=OscillatorSDE(nf, candidates, ng, DIFF2_TERMS),
+            dt=float(dt), block_size=block, selected=p.keep.copy(), lasso_alpha=float(p.alpha),
+            iterations=nit, converged=ok, mismatch=0.0, n_samples=int(p.x.size), method=METHOD_EXACT,
         )
     mismatch, theta = p.best if p.best is not None else (float("inf"), p.theta)
     cf, cg = _unpack(p, theta, n_cand)

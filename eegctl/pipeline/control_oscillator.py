@@ -53,7 +53,7 @@ from eegctl.results.control import (
     Phases,
 )
 from eegctl.results.identify import SeriesFit
-from eegctl.results.oscillator import OscillatorFit
+from eegctl.results.oscillator import OscillatorCorrection, OscillatorFit
 from eegctl.seeds import channel_seed, spawn
 
 from .config import config_to_dict
@@ -134,10 +134,15 @@ def _plant_used(choice: PlantChoice, substeps: int, clipped: float) -> Oscillato
         source=choice.source, force_terms=tuple(fn), force_exponents=tuple(sde.force_terms),
         force_coef=tuple(map(float, sde.force_coef)), diff2_terms=tuple(gn), diff2_exponents=tuple(sde.diff2_terms),
         diff2_coef=tuple(map(float, sde.diff2_coef)), input_gain=float(sde.input_gain), equations=tuple(sde.equations()),
-        substeps=substeps, converged=fit.correction.converged,
-        mismatch=float(fit.correction.mismatch) if np.isfinite(fit.correction.mismatch) else None,
+        substeps=substeps, converged=None if _direct(fit.correction) else fit.correction.converged,
+        mismatch=fit.correction.mismatch,
         clipped_fraction=clipped,
     )
+
+
+def _direct(c: OscillatorCorrection) -> bool:
+    """A direct fit (the rhythm's band): no iterations, so no convergence to report."""
+    return c.mismatch is None and c.iterations == 0
 
 
 def _series(pc: OscillatorPhaseC, n: int) -> dict[str, np.ndarray]:
@@ -156,7 +161,7 @@ def _messages(osc: dict[str, float], plant: OscillatorPlantUsed, ev_u_max: float
     out = []
     if plant.converged is False:
         out.append("The oscillator identification did not converge (relative mismatch "
-                   f"{plant.mismatch if plant.mismatch is not None else 'not finite'}): the plant may not represent "
+                   f"{'not finite' if plant.mismatch is None else format(plant.mismatch, '.2g')}): the plant may not represent "
                    "the channel well.")
     ratio = osc["v_rms_controlled"] / osc["v_rms_uncontrolled"] if osc["v_rms_uncontrolled"] > 0 else np.inf
     if ratio > 2:

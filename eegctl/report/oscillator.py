@@ -39,10 +39,14 @@ def _lines(d: ChannelFit) -> list[str]:
         out.append(f"Linear part: natural frequency {o.natural_hz:.3g} Hz, damping rate {o.damping_rate:.3g} 1/s, {kind}.")
     else:
         out.append("Linear part: no restoring force at the origin (dF/dx >= 0).")
+    mismatch = "not finite" if c.mismatch is None else f"{c.mismatch:.2g}"
     state = ("converged" if c.converged else
-             f"did not converge (relative mismatch {c.mismatch:.2g}: the class does not reproduce this channel's "
+             f"did not converge (relative mismatch {mismatch}: the class does not reproduce this channel's "
              "short-lag statistics, so its coefficients are a best effort)")
-    out.append(f"Finite-dt correction: {c.method}; {c.iterations} iterations, {state}.")
+    if c.mismatch is None and c.iterations == 0:
+        out.append(f"Finite-dt correction: {c.method}; a direct fit, no iterations.")
+    else:
+        out.append(f"Finite-dt correction: {c.method}; {c.iterations} iterations, {state}.")
     out.append(f"Note: {o.embedding_note}.")
     return out
 

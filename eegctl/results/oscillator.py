@@ -54,9 +54,10 @@ class OscillatorCorrection:
         Indirect-inference iterations run.
     converged : bool
         Whether the model's simulated auxiliary statistics matched the data's within tolerance.
-    mismatch : float
+    mismatch : float or None
         Final relative mismatch (0 = exact match; >= 0.1: the class does not reproduce the
-        data's short-lag statistics).
+        data's short-lag statistics). None for the rhythm's band fit, which matches no auxiliary
+        statistics (``converged`` is then False by definition, not a failed iteration).
     naive_force, naive_diff2 : tuple of float
         The uncorrected finite-difference estimates, same terms.
     """
@@ -64,7 +65,7 @@ class OscillatorCorrection:
     method: str
     iterations: int
     converged: bool
-    mismatch: float
+    mismatch: float | None
     naive_force: tuple[float, ...]
     naive_diff2: tuple[float, ...]
 
@@ -133,7 +134,7 @@ class OscillatorFit:
             equations=m.equations(),
             correction=OscillatorCorrection(
                 method=fit.method,
-                iterations=int(fit.iterations), converged=bool(fit.converged), mismatch=float(fit.mismatch),
+                iterations=int(fit.iterations), converged=bool(fit.converged), mismatch=float(fit.mismatch) if np.isfinite(fit.mismatch) else None,
                 naive_force=tuple(float(v) for v in fit.naive.force_coef),
                 naive_diff2=tuple(float(v) for v in fit.naive.diff2_coef),
             ),

@@ -124,6 +124,19 @@ def test_rhythm_on_a_broadband_background_gets_its_band_oscillator():
     k, c = fit.model.linear_rates()
     assert abs(np.sqrt(k - c * c / 2) / (2 * np.pi) - 4.4) < 0.3
     assert aux_lag(4.4, dt) == 1 and aux_lag(1.0, 0.0625) == 2
+    # its typed result survives a save and a reload (a band fit has no mismatch: it is None, not
+    # NaN, which JSON writes as null and the loader used to reject), and the report calls it direct
+    from types import SimpleNamespace
+
+    from eegctl.report.oscillator import _lines
+    from eegctl.results.base import from_json, to_json
+    from eegctl.results.oscillator import OscillatorFit
+
+    typed = OscillatorFit.from_identification(fit)
+    assert typed.correction.mismatch is None
+    assert from_json(OscillatorFit, json.loads(json.dumps(to_json(typed)))) == typed
+    channel = SimpleNamespace(oscillator=typed, selection=None, model_class="oscillator")
+    assert any("a direct fit, no iterations" in line for line in _lines(channel))
 
 
 def test_hidden_truth_is_not_anchored_to_a_band(damped_fits):

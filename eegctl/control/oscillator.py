@@ -35,9 +35,11 @@ two-step prediction satisfies::
     Xhat_{i+1}(u) = W_X O_X(X_i, X_{i-1}) + w_u u + w_n On_i + c,
     xhat_{i+2}(u) = [W_X O_X(Xhat_{i+1}(u), X_i) + c]_x        (u_{i+1} and eta_{i+1} at 0),
 
-``On_i`` = eta_i (oracle) or 0 (causal), |k| < 1. The equation is a cubic polynomial in u_i (the
-features are cubic in ``Xhat_{i+1}``); it is solved by Newton's method from its linearization,
-with complex-step derivatives (exact to rounding). ``u_{i+1}`` and ``eta_{i+1}`` are set to 0 in
+``On_i`` = eta_i (oracle) or 0 (causal), |k| < 1. The equation is exactly a cubic polynomial in u_i
+(the features are cubic in ``Xhat_{i+1}``, which is affine in u_i); u_i is its root on the cubic's
+monotone branch through u = 0, or that branch's end when the target is out of the model's two-step
+reach (:mod:`eegctl.control.two_step`: the cubic's coefficients in closed form, the root by
+Newton's method inside a bracket, to rounding). ``u_{i+1}`` and ``eta_{i+1}`` are set to 0 in
 the prediction because they do not reach ``x_{i+2}`` (x-row of w_u and w_n zero in the plant,
 learned close to zero). The target (xd_{i+1}, xd_{i+2}) is a target for x only: v is left free,
 and is whatever the x target needs (a noisy target makes v and u large: see the report).
@@ -65,16 +67,17 @@ the law cancels each step's velocity noise with u, so |u| is of order ``G / (b s
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any, Protocol, cast
 
 import numpy as np
 
 from eegctl.errors import ConfigError, ModelError
 from eegctl.model import NGRC
-from eegctl.model.features import StateFeatureMap
 from eegctl.options import NOISE_MODES
 
 from .inverse import check_gain
+from .two_step import TwoStepCubic, branch_root
 
 __all__ = ["OSCILLATOR_LAW", "OscillatorPlant", "PlantRun", "SampledPlant", "TwoStepInverse", "TwoStepRun",
            "floor_increments", "run_two_step", "simulate_plant"]
@@ -99,6 +102,48 @@ class OscillatorPlant(Protocol):
                  ) -> tuple[np.ndarray, np.ndarray]: ...
 
 
+class _DriftFlow:
+    """Phi_dt of a model with one F for all states: the OscillatorSDE's scheme without its noise machinery.
+
+    ``m`` semi-implicit Euler substeps of length h = dt / m (``v <- v + h F(x, v)``, then
+    ``x <- x + h v``), with m the model's stable default (:meth:`OscillatorSDE.default_substeps`) unless
+    given; a state leaving ``|x|, |v| <= 1e6`` (or not finite) is NaN, as in ``simulate``. Per substep the
+    monomials of F (two products per degree) and one product with F's coefficients: the same arithmetic
+    as ``simulate(..., noise=0)`` up to rounding, without its per-call set-up (noise draws, coefficient
+    grid), which dominates a control step's observer.
+    """
+
+    def __init__(self, system: Any, dt: float, substeps: int | None) -> None:
+        from eegctl.simulate import monomials_2d
+
+        coef = np.asarray(system.force_coef, dtype=float)
+        terms = [tuple(t) for t, c in zip(system.force_terms, coef, strict=True) if c != 0.0]
+        self.degree = max((px + pv for px, pv in terms), default=1)
+        rows = {t: i for i, t in enumerate(monomials_2d(self.degree))}
+        self.m = int(system.default_substeps(dt) if substeps is None else substeps)
+        self.h = dt / self.m
+        self.coef = np.zeros(len(rows))
+        for t in terms:
+            self.coef[rows[t]] += coef[list(system.force_terms).index(t)] * self.h  # h F: the substep's change of v
+
+    def __call__(self, x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, v = x.astype(float), v.astype(float)
+        mono = np.ones((self.coef.size, x.size))
+        starts = [(d * (d + 1)) // 2 for d in range(self.degree + 2)]  # first row of each degree
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(self.m):
+                mono[1], mono[2] = x, v
+                for d in range(2, self.degree + 1):  # degree d from degree d - 1: times x, then the last times v
+                    a, b = starts[d - 1], starts[d]
+                    np.multiply(mono[a:b], x, out=mono[b : b + d])
+                    np.multiply(mono[b - 1], v, out=mono[b + d])
+                v += self.coef @ mono
+                x += self.h * v
+            out = ~(np.isfinite(x) & np.isfinite(v) & (np.abs(x) <= 1e6) & (np.abs(v) <= 1e6))
+        x[out], v[out] = np.nan, np.nan
+        return x, v
+
+
 @dataclass(frozen=True)
 class SampledPlant:
     """The sampled plant of the module docstring: ``system`` stepped at ``dt`` (flow, then kick).
@@ -118,15 +163,21 @@ class SampledPlant:
     substeps: int | None = None
     _drift_only: OscillatorPlant = field(init=False, repr=False, compare=False)
 
+    _drift: _DriftFlow | None = field(init=False, repr=False, compare=False)
+
     def __post_init__(self) -> None:
         # the flow runs the model with G = 0, so that its substeps draw no noise inside a step
         drift_only = replace(cast(Any, self.system), diff2_coef=np.zeros_like(self.system.diff2_coef))
         object.__setattr__(self, "_drift_only", drift_only)
+        shared = np.ndim(getattr(self.system, "force_coef", np.zeros((0, 0)))) == 1
+        object.__setattr__(self, "_drift", _DriftFlow(cast(Any, self.system), self.dt, self.substeps) if shared else None)
 
     def flow(self, x, v) -> tuple[np.ndarray, np.ndarray]:
         """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` over one step, for arrays of states (n,)."""
         x, v = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
         n = x.size
+        if self._drift is not None:
+            return self._drift(x.reshape(n), v.reshape(n))
         xs, vs = self._drift_only.simulate(x, v, 1, self.dt, None, n_paths=n, substeps=self.substeps,
                                            noise=np.zeros((1, n)))
         return np.asarray(xs)[1].reshape(n), np.asarray(vs)[1].reshape(n)
@@ -236,36 +287,51 @@ class TwoStepInverse:
                    c=np.array(model.intercept_, dtype=float), gain=k, noise_mode=noise_mode, trigger=float(trigger),
                    u_max=float(u_max))
 
-    def _residual(self, fm: StateFeatureMap, buf: np.ndarray, base: np.ndarray, X: np.ndarray, u: complex,
-                  xd1: float, xd2: float) -> complex:
-        X1 = base + self.w_u * u
-        x2 = self.W_X[0] @ fm(X1, X.astype(complex), out=buf) + self.c[0]
-        return complex(x2 - xd2 - self.gain * (X1[0] - xd1))
+    @cached_property
+    def cubic(self) -> TwoStepCubic:
+        """The law's equation as a cubic in u (:class:`eegctl.control.two_step.TwoStepCubic`)."""
+        return TwoStepCubic(W_X=self.W_X, w_u=self.w_u, w_n=self.w_n, c=self.c)
 
-    def solve(self, X: np.ndarray, Xp: np.ndarray, xd1: float, xd2: float, eta: float = 0.0, *,
-              fm: StateFeatureMap | None = None, max_iter: int = 30) -> float:
+    def solve_lanes(self, X: np.ndarray, Xp: np.ndarray, xd1, xd2, k=None, eta=0.0) -> np.ndarray:
+        """u per lane (n,) for states ``X = X_i``, ``Xp = X_{i-1}`` (n, 2), targets ``xd1 = xd_{i+1}``,
+        ``xd2 = xd_{i+2}``, gains ``k`` (default: the law's) and noise feature ``eta`` (each a number or (n,)).
+
+        The root of the law's cubic on its monotone branch through u = 0, or that branch's end when
+        the target is beyond it (:func:`eegctl.control.two_step.branch_root`); unbounded (the caller
+        clips). A lane whose state is not finite gets 0; one whose cubic overflows, NaN. Raises
+        :class:`ModelError` where ``d xhat_(i+2) / du`` at u = 0 is 0 or not finite.
+        """
+        X, Xp = np.atleast_2d(np.asarray(X, dtype=float)), np.atleast_2d(np.asarray(Xp, dtype=float))
+        n = X.shape[0]
+        live = np.isfinite(X).all(axis=1) & np.isfinite(Xp).all(axis=1)
+        u = np.zeros(n)
+        if not live.any():
+            return u
+
+        def lanes(a) -> np.ndarray:
+            return np.broadcast_to(np.asarray(a, dtype=float), (n,))[live]
+
+        with np.errstate(over="ignore", invalid="ignore"):
+            a = self.cubic.coefficients(X[live], Xp[live], lanes(xd1), lanes(xd2),
+                                        lanes(self.gain if k is None else k), lanes(eta))
+        bad = ~(np.isfinite(a[1]) & (a[1] != 0.0))
+        if bad.any():
+            i = int(np.flatnonzero(live)[np.argmax(bad)])
+            raise ModelError(f"the two-step law has no usable input gain at x = {X[i, 0]:.4g}, v = {X[i, 1]:.4g} "
+                             f"(d xhat_(i+2) / du = {a[1, np.argmax(bad)]:.3g}); the S-NGRC cannot steer x there.")
+        ok = np.isfinite(a).all(axis=0)
+        out = np.full(ok.size, np.nan)
+        out[ok] = branch_root(a[:, ok])[0]
+        u[live] = out
+        return u
+
+    def solve(self, X: np.ndarray, Xp: np.ndarray, xd1: float, xd2: float, eta: float = 0.0) -> float:
         """u_i for the state ``X = X_i``, ``Xp = X_{i-1}`` (each (x, v)), targets xd_{i+1}, xd_{i+2}.
 
         ``eta`` is the noise feature given to the controller (the coming eta_i in oracle mode, 0
-        causal). Newton's method on the cubic of the module docstring; unbounded (the caller clips).
+        causal). One lane of :meth:`solve_lanes`; unbounded (the caller clips).
         """
-        fm = fm or StateFeatureMap(2)
-        X, Xp = np.asarray(X, dtype=float), np.asarray(Xp, dtype=float)
-        base = (self.W_X @ fm(X, Xp) + self.w_n * eta + self.c).astype(complex)
-        buf = np.empty(fm.n_features, dtype=complex)
-        u = 0.0
-        for _ in range(max_iter):
-            h = 1e-20 * (1.0 + abs(u))
-            r = self._residual(fm, buf, base, X, u + 1j * h, xd1, xd2)
-            slope = r.imag / h
-            if not (np.isfinite(slope) and slope != 0.0):
-                raise ModelError(f"the two-step law has no usable input gain at x = {X[0]:.4g}, v = {X[1]:.4g} "
-                                 f"(d xhat_(i+2) / du = {slope:.3g}); the S-NGRC cannot steer x there.")
-            step = r.real / slope
-            u -= step
-            if abs(step) <= 1e-13 * (1.0 + abs(u)):
-                break
-        return float(u)
+        return float(self.solve_lanes(np.reshape(X, (1, 2)), np.reshape(Xp, (1, 2)), xd1, xd2, eta=eta)[0])
 
 
 @dataclass(frozen=True)
@@ -326,7 +392,6 @@ def run_two_step(law: TwoStepInverse, plant: SampledPlant, X0: np.ndarray, Xm1: 
     n = len(xi)
     if len(x_des) != n + 2:
         raise ConfigError(f"x_des must hold {n + 2} targets for {n} steps, got {len(x_des)}.")
-    fm = StateFeatureMap(2)
     x, v = np.full(n + 1, np.nan), np.full(n + 1, np.nan)
     u, eta = np.full(n, np.nan), np.zeros(n)
     x[0], v[0] = X0
@@ -337,7 +402,7 @@ def run_two_step(law: TwoStepInverse, plant: SampledPlant, X0: np.ndarray, Xm1: 
         X = np.array([x[i], v[i]])
         eta[i] = plant.noise(X[0], X[1], xi[i])
         if law.trigger == 0.0 or abs(X[0] - x_des[i]) >= law.trigger:
-            held = law.solve(X, Xp, x_des[i + 1], x_des[i + 2], eta[i] if oracle else 0.0, fm=fm)
+            held = law.solve(X, Xp, x_des[i + 1], x_des[i + 2], eta[i] if oracle else 0.0)
             upd[i] = True
         if abs(held) > law.u_max:
             held, sat[i] = float(np.clip(held, -law.u_max, law.u_max)), True

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eegctl.errors import ConfigError, ModelError, check_option
+from eegctl.errors import ConfigError, check_option
 from eegctl.model import NGRC
 from eegctl.model.features import StateFeatureMap
 from eegctl.options import OBJECTIVES
@@ -184,55 +184,6 @@ class InversePolicy:
         return u[:, None]
 
 
-def _two_step_solve(law: TwoStepInverse, fm: StateFeatureMap, X: np.ndarray, Xp: np.ndarray, xd1: np.ndarray,
-                    xd2: np.ndarray, k: np.ndarray, *, max_iter: int = 30) -> np.ndarray:
-    """:meth:`TwoStepInverse.solve` (causal) for all lanes at once: X, Xp (n, 2), xd1, xd2, k (n,) -> u (n,).
-
-    Newton's method on the cubic ``xhat_{j+2}(u) - xd2 - k (xhat_{j+1}(u) - xd1)`` with complex-step
-    derivatives, every lane in one array, **kept on the monotone branch through u = 0**: a step that
-    would reach a u where the slope has the other sign than at u = 0 is halved until it does not.
-    Beyond that branch the cubic is the model's extrapolation (more input moving x *back*), and a root
-    there is no steering (identified models with a stiff v^3 damping put one at |u| ~ 50 at 16 Hz).
-    When the target is beyond the branch (out of the model's two-step reach) u goes to the branch's
-    end, the model's closest reachable x_{j+2}. Lanes stop once their step is at rounding level.
-    """
-    n = X.shape[0]
-    base = (fm(X, Xp) @ law.W_X.T + law.c).astype(complex)
-    Xc, w_u, w0, c0 = X.astype(complex), law.w_u, law.W_X[0], law.c[0]
-    buf = np.empty((n, fm.n_features), dtype=complex)
-
-    def residual(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        h = 1e-20 * (1.0 + np.abs(u))
-        X1 = base + w_u[None, :] * (u + 1j * h)[:, None]
-        r = fm(X1, Xc, out=buf) @ w0 + c0 - xd2 - k * (X1[:, 0] - xd1)
-        return r.real, r.imag / h
-
-    u = np.zeros(n)
-    live = np.isfinite(base).all(axis=1)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        r, slope = residual(u)
-        bad = live & ~(np.isfinite(slope) & (slope != 0.0))
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise ModelError(f"the two-step law has no usable input gain at x = {X[i, 0]:.4g}, v = {X[i, 1]:.4g} "
-                             f"(lane {i}); the S-NGRC cannot steer x there.")
-        sign = np.sign(slope)
-        for _ in range(max_iter):
-            step = np.where(live, r / np.where(live, slope, 1.0), 0.0)
-            for _ in range(60):  # halve the steps that would leave the branch
-                r1, s1 = residual(u - step)
-                out = live & ~(np.isfinite(s1) & (np.sign(s1) == sign))
-                if not out.any():
-                    break
-                step = np.where(out, step / 2, step)
-            u = u - step
-            r, slope = r1, s1
-            live &= np.abs(step) > 1e-13 * (1.0 + np.abs(u))
-            if not live.any():
-                break
-    return u
-
-
 class TwoStepPolicy:
     """The causal two-step inverse law of the oscillator class, per lane (module docstring).
 
@@ -298,25 +249,39 @@ class TwoStepPolicy:
         y2, y1 = _history(self.history, y, 2)
         self._y1, self._v1, self._u1 = y1, (y1 - y2) / self.dt, np.zeros(self.n_lanes)
 
-    def _observe(self, y: np.ndarray, *, max_iter: int = 4) -> tuple[np.ndarray, np.ndarray]:
-        """``(vt_{j-1}, v_j)`` (n_lanes,) of the class docstring: Newton with a finite-difference slope, both
-        flows in one call (x after one step is close to linear in v: a few iterations reach rounding level)."""
+    def _observe(self, y: np.ndarray, *, max_iter: int = 4, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+        """``(vt_{j-1}, v_j)`` (n_lanes,) of the class docstring: Newton from the backward difference with a
+        finite-difference slope (x after one step is close to linear in v: a few iterations reach ``tol``).
+
+        One flow call per iteration gives Phi at ``(v, v + h)``: the slopes of Phi_x and Phi_v. A lane stops
+        once its step is within ``tol (1 + |v|)``; its ``Phi_v`` at the final v is then that call's value
+        moved along its slope by the last step (exact to O(step^2), rounding level), so no flow call is
+        spent on it. Lanes still moving after ``max_iter`` steps, or whose v is not finite (it then falls
+        back to the backward difference), get ``Phi_v`` from one more flow call.
+        """
         assert self.sampled is not None
-        flow, y1, n = self.sampled.flow, self._y1, self.n_lanes
-        v = (y - y1) / self.dt
+        flow, y1, dt = self.sampled.flow, self._y1, self.dt
+        v, vn = (y - y1) / dt, np.full(self.n_lanes, np.nan)
+        moving = np.arange(self.n_lanes)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             for _ in range(max_iter):
-                h = 1e-6 * (1.0 + np.abs(v))
-                xs, _ = flow(np.concatenate((y1, y1)), np.concatenate((v, v + h)))
-                slope = (xs[n:] - xs[:n]) / h
-                ok = np.isfinite(slope) & (slope != 0.0) & np.isfinite(xs[:n])
-                step = np.where(ok, (xs[:n] - y) / np.where(ok, slope, 1.0), 0.0)
-                v = v - step
-                if np.all(np.abs(step) <= 1e-10 * (1.0 + np.abs(v))):
+                m, vm, ym = moving.size, v[moving], y1[moving]
+                h = 1e-6 * (1.0 + np.abs(vm))
+                xs, vs = flow(np.concatenate((ym, ym)), np.concatenate((vm, vm + h)))
+                slope = (xs[m:] - xs[:m]) / h
+                ok = np.isfinite(slope) & (slope != 0.0) & np.isfinite(xs[:m])
+                step = np.where(ok, (xs[:m] - y[moving]) / np.where(ok, slope, 1.0), 0.0)
+                v[moving] = vm - step
+                vn[moving] = vs[:m] - (vs[m:] - vs[:m]) / h * step
+                moving = moving[~(np.abs(step) <= tol * (1.0 + np.abs(v[moving])))]
+                if not moving.size:
                     break
-            v = np.where(np.isfinite(v), v, (y - y1) / self.dt)
-            _, vn = flow(y1, v)
-        return v, vn + float(self.sampled.system.input_gain) * self.dt * self._u1
+            lost = ~np.isfinite(v)
+            v = np.where(lost, (y - y1) / dt, v)
+            redo = np.union1d(moving, np.flatnonzero(lost))
+            if redo.size:
+                vn[redo] = flow(y1[redo], v[redo])[1]
+        return v, vn + float(self.sampled.system.input_gain) * dt * self._u1
 
     def states(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(X_j, X_{j-1})`` (n_lanes, 2) the law uses after measuring ``y_j`` (class docstring)."""
@@ -340,6 +305,6 @@ class TwoStepPolicy:
         if j == 0:
             self._start(y)
         X, Xp = self.states(y)
-        u = _two_step_solve(self.law, self.features, X, Xp, self.targets(j + 1), self.targets(j + 2), self.k)
+        u = self.law.solve_lanes(X, Xp, self.targets(j + 1), self.targets(j + 2), self.k)
         self.remember(X, u)
         return u[:, None]

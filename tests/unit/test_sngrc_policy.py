@@ -15,11 +15,10 @@ from eegctl.control import (
     run_device,
     train_ngrc,
 )
-from eegctl.control.oscillator import SampledPlant, TwoStepInverse, simulate_plant
+from eegctl.control.oscillator import SampledPlant, simulate_plant
 from eegctl.control.oscillator_phases import train_oscillator_ngrc
 from eegctl.errors import ConfigError
 from eegctl.evaluate.metrics import causal_floor
-from eegctl.model.features import StateFeatureMap
 from eegctl.simulate import OscillatorSDE, PolynomialSDE, StimulatedPlant, euler_maruyama, record
 
 OU = PolynomialSDE((0.1, -2.0), (0.04,))  # dX = (0.1 - 2 X + u) dt + 0.2 dW
@@ -87,19 +86,6 @@ def test_inverse_policy_sits_on_the_causal_floor_per_lane_gain(ou_model):
     floor = np.array([causal_floor(e[0, i : i + 1], eta[:, i : i + 1], k[i])["total"] for i in range(lanes)])
     np.testing.assert_allclose(rmse, floor, rtol=0.01)
     assert rmse[30:].mean() > 2 * rmse[:10].mean()  # the gain is per lane
-
-
-def test_two_step_vectorized_solve_matches_the_scalar_law(osc_model):
-    from eegctl.control.sngrc_policy import _two_step_solve
-
-    rng = np.random.default_rng(0)
-    law = TwoStepInverse.from_model(osc_model, gain=0.0)
-    X, Xp = rng.normal(0, [0.2, 2.0], (20, 2)), rng.normal(0, [0.2, 2.0], (20, 2))
-    xd1, xd2, k = rng.normal(0, 0.1, 20), rng.normal(0, 0.1, 20), rng.uniform(-0.9, 0.9, 20)
-    u = _two_step_solve(law, StateFeatureMap(2), X, Xp, xd1, xd2, k)
-    for i in range(20):
-        ref = TwoStepInverse.from_model(osc_model, gain=k[i]).solve(X[i], Xp[i], xd1[i], xd2[i])
-        assert u[i] == pytest.approx(ref, rel=1e-9, abs=1e-9)
 
 
 def test_two_step_policy_suppresses_the_oscillator_on_its_model(osc_model):
@@ -191,19 +177,3 @@ def test_two_step_policy_observer_keeps_its_own_model_stable_at_16_hz(osc_model_
     assert rms_err == pytest.approx(rms_eta, rel=0.1)
     _, bad = _device(plant, TwoStepPolicy(osc_model_16, **kw), n, lanes)  # backward difference + kick
     assert bad.diverged.all()
-
-
-def test_two_step_solve_stays_on_the_monotone_branch():
-    """x_(j+2) = 0.1 u - 0.01 u^3 (from X = 0): a target beyond the reach 0.1217 gets the branch's end
-    u = sqrt(10 / 3), not the root u = -4.58 where more negative input would push x up."""
-    from eegctl.control.sngrc_policy import _two_step_solve
-
-    W = np.zeros((2, StateFeatureMap(2).n_features))
-    W[0, 0], W[0, 1], W[0, 24], W[1, 1] = 1.0, 0.1, -0.01, 1.0  # x + 0.1 v - 0.01 v^3; v
-    law = TwoStepInverse(W_X=W, w_u=np.array([0.0, 1.0]), w_n=np.array([0.0, 1.0]), c=np.zeros(2), gain=0.0,
-                         noise_mode="causal")
-    X = np.zeros((3, 2))
-    u = _two_step_solve(law, StateFeatureMap(2), X, X, np.zeros(3), np.array([0.5, 0.1, -0.05]), np.zeros(3))
-    assert u[0] == pytest.approx(np.sqrt(10 / 3), rel=1e-4)
-    for i, xd in ((1, 0.1), (2, -0.05)):  # reachable targets: the root itself
-        assert 0.1 * u[i] - 0.01 * u[i] ** 3 == pytest.approx(xd, abs=1e-12)

@@ -33,6 +33,7 @@ from .sngrc_policy import InversePolicy, TwoStepPolicy, lane_gains, relative_deg
 from .state_feedback import LinearizablePlant, StateFeedback, dlqr_gain
 from .sweep import RateCase, RateSweep, run_sweep, settings_grid, tile_lanes
 from .training import PERTURBATION_LAWS, NGRCTraining, TrainedNGRC, perturbation, train_ngrc
+from .two_step import TwoStepCubic, branch_root
 
 __all__ = [
     "DeviceRun", "Normalizer", "Policy", "run_device", "LinearizablePlant", "StateFeedback", "dlqr_gain",
@@ -42,5 +43,5 @@ __all__ = [
     "MIN_STEPS", "NGRCTraining", "NOISE_MODES", "PERTURBATION_LAWS", "ClosedLoopRun", "InverseController",
     "PhaseC", "PhasePlan", "ScaledInput", "delay_control", "TrainedNGRC", "check_gain", "perturbation", "plan_phases", "run_closed_loop",
     "run_phase_c", "train_ngrc", "OSCILLATOR_LAW", "SampledPlant", "TwoStepInverse", "TwoStepRun", "run_two_step",
-    "simulate_plant", "OscillatorTraining", "TrainedOscillator", "run_oscillator_phase_c", "train_oscillator_ngrc",
+    "simulate_plant", "TwoStepCubic", "branch_root", "OscillatorTraining", "TrainedOscillator", "run_oscillator_phase_c", "train_oscillator_ngrc",
 ]

@@ -10,8 +10,9 @@ call).
   (:mod:`eegctl.control.inverse`, its compiled matrices), ``e_{j+1} = k e_j`` predicted.
 - :class:`TwoStepPolicy`: the oscillator class's two-step inverse law on x
   (:class:`eegctl.control.oscillator.TwoStepInverse`), with the velocity estimated by the model
-  from the measured block means (a deadbeat observer), and the root taken on the cubic's
-  monotone branch through u = 0.
+  from the measured block means (a deadbeat observer), and u the root of the law's cubic on its
+  monotone branch through u = 0, or that branch's end for a target out of the model's two-step
+  reach (:mod:`eegctl.control.two_step`).
 
 **Objectives** (:data:`eegctl.options.OBJECTIVES`): ``track`` follows a target path (one row per
 control step, row ``j`` the target of ``y_j``; the paper's resting-state sample path), ``suppress``
@@ -203,7 +204,8 @@ class TwoStepPolicy:
     difference plus the kick, ``(y_j - y_{j-1}) / dt_c + w_u u_{j-1}``: it misses the drift's change of
     v over a step, ``F dt_c``, of the order of ``omega dt_c`` times v, and at 16 Hz and a 2-3 Hz rhythm
     (omega dt_c ~ 1) the law is then unstable on its own model. u solves
-    ``xhat_{j+2}(u) - r_{j+2} = k (xhat_{j+1}(u) - r_{j+1})`` on the cubic's monotone branch.
+    ``xhat_{j+2}(u) - r_{j+2} = k (xhat_{j+1}(u) - r_{j+1})`` on the cubic's monotone branch (or is that
+    branch's end: :meth:`~eegctl.control.oscillator.TwoStepInverse.solve_lanes`).
 
     Parameters
     ----------
@@ -257,12 +259,13 @@ class TwoStepPolicy:
         once its step is within ``tol (1 + |v|)``; its ``Phi_v`` at the final v is then that call's value
         moved along its slope by the last step (exact to O(step^2), rounding level), so no flow call is
         spent on it. Lanes still moving after ``max_iter`` steps, or whose v is not finite (it then falls
-        back to the backward difference), get ``Phi_v`` from one more flow call.
+        back to the backward difference), get ``Phi_v`` from one more flow call; a lane without a finite
+        backward difference (diverged) is not iterated and gets NaN.
         """
         assert self.sampled is not None
         flow, y1, dt = self.sampled.flow, self._y1, self.dt
         v, vn = (y - y1) / dt, np.full(self.n_lanes, np.nan)
-        moving = np.arange(self.n_lanes)
+        moving = np.flatnonzero(np.isfinite(v))  # a diverged lane (NaN measurement) keeps NaN
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             for _ in range(max_iter):
                 m, vm, ym = moving.size, v[moving], y1[moving]
@@ -276,7 +279,7 @@ class TwoStepPolicy:
                 moving = moving[~(np.abs(step) <= tol * (1.0 + np.abs(v[moving])))]
                 if not moving.size:
                     break
-            lost = ~np.isfinite(v)
+            lost = ~np.isfinite(v) & np.isfinite(y - y1)
             v = np.where(lost, (y - y1) / dt, v)
             redo = np.union1d(moving, np.flatnonzero(lost))
             if redo.size:

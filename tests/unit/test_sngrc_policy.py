@@ -177,3 +177,53 @@ def test_two_step_policy_observer_keeps_its_own_model_stable_at_16_hz(osc_model_
     assert rms_err == pytest.approx(rms_eta, rel=0.1)
     _, bad = _device(plant, TwoStepPolicy(osc_model_16, **kw), n, lanes)  # backward difference + kick
     assert bad.diverged.all()
+
+
+def test_flow_is_the_models_drift_only_simulation():
+    """SampledPlant.flow (its own drift-only loop) is OscillatorSDE.simulate with G = 0 and no noise, NaN
+    beyond the bound included."""
+    from dataclasses import replace
+
+    sde = OscillatorSDE(force_coef=np.array([-(2 * np.pi * 2.0) ** 2, -1.0, -20.0, -0.5, 0.3]),
+                        force_terms=((1, 0), (0, 1), (3, 0), (0, 3), (2, 1)), diff2_coef=np.array([1.0]),
+                        diff2_terms=((0, 0),))
+    rng = np.random.default_rng(4)
+    x, v = rng.normal(0, 0.3, 50), rng.normal(0, 5.0, 50)
+    x[0], v[1] = 2e6, np.nan
+    for dt, sub in ((1 / 16, None), (1 / 64, 3)):
+        ref = replace(sde, diff2_coef=np.zeros(1)).simulate(x, v, 1, dt, 0, n_paths=50, substeps=sub,
+                                                            noise=np.zeros((1, 50)))
+        got = SampledPlant(sde, dt, sub).flow(x, v)
+        assert np.isnan(got[0][:2]).all()
+        np.testing.assert_allclose(got[0], ref[0][1], rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(got[1], ref[1][1], rtol=1e-13, atol=1e-13)
+
+
+def test_two_step_policy_observer_solves_its_equations(osc_model_16):
+    """The observer's (vt_(j-1), v_j) against a bracketing solve of y_j = Phi_x(y_(j-1), vt) and
+    v_j = Phi_v(y_(j-1), vt) + b dt u_(j-1), with an input kick, and a diverged lane kept NaN."""
+    from scipy.optimize import brentq
+
+    lanes, dt = 8, 1 / 16
+    plant = IdentifiedPlant.at_rate(_oscillator(), 16.0, x_init=(0.1, 0.0))
+    rec = record(plant, 40, lanes, np.random.default_rng(6))
+    y = rec.observed[:, :, 0].copy()
+    y[20:, 3] = np.nan
+    pol = TwoStepPolicy(osc_model_16, dt=dt, gain=0.5, objective="suppress", target=0.0, n_lanes=lanes,
+                        system=_oscillator())
+    sp = SampledPlant(_oscillator(), dt)
+    rng = np.random.default_rng(7)
+    pol._start(y[0])
+    for j in range(1, 39):
+        u = rng.normal(0, 30.0, lanes)
+        vt, vn = pol._observe(y[j])
+        for i in range(lanes):
+            if not np.isfinite(y[j, i]):
+                assert np.isnan(vt[i]) and np.isnan(vn[i])
+                continue
+            a, b = y[j - 1, i], y[j, i]
+            v0 = (b - a) / dt
+            ref = brentq(lambda w, a=a, b=b: sp.flow([a], [w])[0][0] - b, v0 - 60, v0 + 60, xtol=1e-14)
+            assert vt[i] == pytest.approx(ref, rel=1e-9, abs=1e-9)
+            assert vn[i] == pytest.approx(sp.flow([a], [ref])[1][0] + dt * pol._u1[i], rel=1e-9, abs=1e-9)
+        pol.remember(np.column_stack((y[j], vn)), u)

@@ -15,11 +15,10 @@ from eegctl.control import (
     run_device,
     train_ngrc,
 )
-from eegctl.control.oscillator import SampledPlant, TwoStepInverse, simulate_plant
+from eegctl.control.oscillator import SampledPlant, simulate_plant
 from eegctl.control.oscillator_phases import train_oscillator_ngrc
 from eegctl.errors import ConfigError
 from eegctl.evaluate.metrics import causal_floor
-from eegctl.model.features import StateFeatureMap
 from eegctl.simulate import OscillatorSDE, PolynomialSDE, StimulatedPlant, euler_maruyama, record
 
 OU = PolynomialSDE((0.1, -2.0), (0.04,))  # dX = (0.1 - 2 X + u) dt + 0.2 dW
@@ -87,19 +86,6 @@ def test_inverse_policy_sits_on_the_causal_floor_per_lane_gain(ou_model):
     floor = np.array([causal_floor(e[0, i : i + 1], eta[:, i : i + 1], k[i])["total"] for i in range(lanes)])
     np.testing.assert_allclose(rmse, floor, rtol=0.01)
     assert rmse[30:].mean() > 2 * rmse[:10].mean()  # the gain is per lane
-
-
-def test_two_step_vectorized_solve_matches_the_scalar_law(osc_model):
-    from eegctl.control.sngrc_policy import _two_step_solve
-
-    rng = np.random.default_rng(0)
-    law = TwoStepInverse.from_model(osc_model, gain=0.0)
-    X, Xp = rng.normal(0, [0.2, 2.0], (20, 2)), rng.normal(0, [0.2, 2.0], (20, 2))
-    xd1, xd2, k = rng.normal(0, 0.1, 20), rng.normal(0, 0.1, 20), rng.uniform(-0.9, 0.9, 20)
-    u = _two_step_solve(law, StateFeatureMap(2), X, Xp, xd1, xd2, k)
-    for i in range(20):
-        ref = TwoStepInverse.from_model(osc_model, gain=k[i]).solve(X[i], Xp[i], xd1[i], xd2[i])
-        assert u[i] == pytest.approx(ref, rel=1e-9, abs=1e-9)
 
 
 def test_two_step_policy_suppresses_the_oscillator_on_its_model(osc_model):
@@ -193,17 +179,51 @@ def test_two_step_policy_observer_keeps_its_own_model_stable_at_16_hz(osc_model_
     assert bad.diverged.all()
 
 
-def test_two_step_solve_stays_on_the_monotone_branch():
-    """x_(j+2) = 0.1 u - 0.01 u^3 (from X = 0): a target beyond the reach 0.1217 gets the branch's end
-    u = sqrt(10 / 3), not the root u = -4.58 where more negative input would push x up."""
-    from eegctl.control.sngrc_policy import _two_step_solve
+def test_flow_is_the_models_drift_only_simulation():
+    """SampledPlant.flow (its own drift-only loop) is OscillatorSDE.simulate with G = 0 and no noise, NaN
+    beyond the bound included."""
+    from dataclasses import replace
 
-    W = np.zeros((2, StateFeatureMap(2).n_features))
-    W[0, 0], W[0, 1], W[0, 24], W[1, 1] = 1.0, 0.1, -0.01, 1.0  # x + 0.1 v - 0.01 v^3; v
-    law = TwoStepInverse(W_X=W, w_u=np.array([0.0, 1.0]), w_n=np.array([0.0, 1.0]), c=np.zeros(2), gain=0.0,
-                         noise_mode="causal")
-    X = np.zeros((3, 2))
-    u = _two_step_solve(law, StateFeatureMap(2), X, X, np.zeros(3), np.array([0.5, 0.1, -0.05]), np.zeros(3))
-    assert u[0] == pytest.approx(np.sqrt(10 / 3), rel=1e-4)
-    for i, xd in ((1, 0.1), (2, -0.05)):  # reachable targets: the root itself
-        assert 0.1 * u[i] - 0.01 * u[i] ** 3 == pytest.approx(xd, abs=1e-12)
+    sde = OscillatorSDE(force_coef=np.array([-(2 * np.pi * 2.0) ** 2, -1.0, -20.0, -0.5, 0.3]),
+                        force_terms=((1, 0), (0, 1), (3, 0), (0, 3), (2, 1)), diff2_coef=np.array([1.0]),
+                        diff2_terms=((0, 0),))
+    rng = np.random.default_rng(4)
+    x, v = rng.normal(0, 0.3, 50), rng.normal(0, 5.0, 50)
+    x[0], v[1] = 2e6, np.nan
+    for dt, sub in ((1 / 16, None), (1 / 64, 3)):
+        ref = replace(sde, diff2_coef=np.zeros(1)).simulate(x, v, 1, dt, 0, n_paths=50, substeps=sub,
+                                                            noise=np.zeros((1, 50)))
+        got = SampledPlant(sde, dt, sub).flow(x, v)
+        assert np.isnan(got[0][:2]).all()
+        np.testing.assert_allclose(got[0], ref[0][1], rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(got[1], ref[1][1], rtol=1e-13, atol=1e-13)
+
+
+def test_two_step_policy_observer_solves_its_equations(osc_model_16):
+    """The observer's (vt_(j-1), v_j) against a bracketing solve of y_j = Phi_x(y_(j-1), vt) and
+    v_j = Phi_v(y_(j-1), vt) + b dt u_(j-1), with an input kick, and a diverged lane kept NaN."""
+    from scipy.optimize import brentq
+
+    lanes, dt = 8, 1 / 16
+    plant = IdentifiedPlant.at_rate(_oscillator(), 16.0, x_init=(0.1, 0.0))
+    rec = record(plant, 40, lanes, np.random.default_rng(6))
+    y = rec.observed[:, :, 0].copy()
+    y[20:, 3] = np.nan
+    pol = TwoStepPolicy(osc_model_16, dt=dt, gain=0.5, objective="suppress", target=0.0, n_lanes=lanes,
+                        system=_oscillator())
+    sp = SampledPlant(_oscillator(), dt)
+    rng = np.random.default_rng(7)
+    pol._start(y[0])
+    for j in range(1, 39):
+        u = rng.normal(0, 30.0, lanes)
+        vt, vn = pol._observe(y[j])
+        for i in range(lanes):
+            if not np.isfinite(y[j, i]):
+                assert np.isnan(vt[i]) and np.isnan(vn[i])
+                continue
+            a, b = y[j - 1, i], y[j, i]
+            v0 = (b - a) / dt
+            ref = brentq(lambda w, a=a, b=b: sp.flow([a], [w])[0][0] - b, v0 - 60, v0 + 60, xtol=1e-14)
+            assert vt[i] == pytest.approx(ref, rel=1e-9, abs=1e-9)
+            assert vn[i] == pytest.approx(sp.flow([a], [ref])[1][0] + dt * pol._u1[i], rel=1e-9, abs=1e-9)
+        pol.remember(np.column_stack((y[j], vn)), u)

@@ -74,6 +74,10 @@ class NGRCTraining:
         Ends of the ridge grid searched; ``n_alphas`` its size.
     alpha_at_grid_bottom : bool
         The smallest alpha of the grid was chosen (exact model: no penalty needed).
+    alphas_continued : int or None
+        Values the grid was continued by below its configured bottom, because that bottom was
+        the best (:class:`eegctl.model.NGRC`); ``alpha_min`` is then the continued bottom. None:
+        not recorded (results of earlier versions).
     W_u, W_n : float
         Learned weights of the control u and of the noise feature; ``W_u_exact`` (= dt) and
         ``W_n_exact`` (= 1) are their values for an Euler-Maruyama plant.
@@ -100,6 +104,7 @@ class NGRCTraining:
     features: tuple[str, ...]
     train_steps: int
     validate_steps: int
+    alphas_continued: int | None = None
 
 
 @dataclass(frozen=True)
@@ -193,6 +198,6 @@ def train_ngrc(
         alpha_at_grid_bottom=bool(model.alpha_ == model.alphas_.min()),
         W_u=float(model.W_u_[0, 0]), W_u_exact=dt, W_n=float(W_n[0, 0]), W_n_exact=1.0,
         n_features=int(model.n_features_), features=tuple(model.feature_names(["x"])),
-        train_steps=T, validate_steps=V,
+        train_steps=T, validate_steps=V, alphas_continued=int(model.n_alphas_continued_),
     )
     return TrainedNGRC(model=model, summary=summary, x=X[:, 0], u=u[:, 0], noise=noise[:, 0], pred=pred, pred_causal=pred_c)

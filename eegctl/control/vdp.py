@@ -79,6 +79,9 @@ class VdPRuns:
         Per model and used seed, the one-step prediction errors on the test samples.
     ridge_alphas : dict of str -> ndarray, shape (P,)
         Per model, the ridge alpha chosen for each used seed.
+    ridge_continued : dict of str -> ndarray of int, shape (P,)
+        Per model and used seed, the values the case's ridge grid was continued by below
+        ``model.alpha_min`` (its bottom was the best; :class:`eegctl.model.NGRC`).
     runs : dict of (model, mode) -> ClosedLoopRun
         The closed-loop runs (NG-RC has no noise feature: causal only).
     """
@@ -100,6 +103,7 @@ class VdPRuns:
     x_des: np.ndarray
     one_step_errors: dict[str, list[np.ndarray]]
     ridge_alphas: dict[str, np.ndarray]
+    ridge_continued: dict[str, np.ndarray]
     runs: dict[tuple[str, str], ClosedLoopRun]
 
 
@@ -204,5 +208,6 @@ def run_vdp_setting(
         system=system, dt=dt, gain=k, start=c.start, end=c.end, used=used, training_diverged=train_bad,
         precontrol_diverged=pre_bad, original=orig, perturbed=pert, perturbation=u_tr, baseline=base,
         n_discard=a0, x_start=x_start, x_des=x_des, one_step_errors=onestep_err,
-        ridge_alphas={name: np.array([m.alpha_ for m in ms]) for name, ms in models.items()}, runs=runs,
+        ridge_alphas={name: np.array([m.alpha_ for m in ms]) for name, ms in models.items()},
+        ridge_continued={name: np.array([m.n_alphas_continued_ for m in ms]) for name, ms in models.items()}, runs=runs,
     )

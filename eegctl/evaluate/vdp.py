@@ -47,10 +47,16 @@ class ComponentRMSE:
 
 @dataclass(frozen=True)
 class RidgeAlpha:
-    """Ridge alpha chosen on the validation tail: median over seeds and each seed's."""
+    """Ridge alpha chosen on the validation tail: median over seeds and each seed's.
+
+    ``continued_per_seed``: for each seed, how many values were added below the case grid
+    because its smallest alpha was the best (0: not continued; see :class:`eegctl.model.NGRC`);
+    None in results written before the grid was continued.
+    """
 
     median: float
     per_seed: list[float]
+    continued_per_seed: list[int] | None = None
 
 
 @dataclass(frozen=True)
@@ -177,11 +183,13 @@ def causal_floor_window(gain: float, e0: np.ndarray, floor_sq: np.ndarray, n_ste
 
 
 def mode_stats(
-    res: ClosedLoopRun, one_step: np.ndarray, alphas: np.ndarray, floor_total: np.ndarray | None, used: np.ndarray
+    res: ClosedLoopRun, one_step: np.ndarray, alphas: np.ndarray, floor_total: np.ndarray | None, used: np.ndarray,
+    continued: np.ndarray | None = None,
 ) -> ModeStats:
     """Statistics over seeds of one closed-loop run (diverged seeds excluded and counted).
 
-    ``one_step``: one-step RMSE per seed; ``alphas``: ridge alpha per seed; ``floor_total``:
+    ``one_step``: one-step RMSE per seed; ``alphas``: ridge alpha per seed (``continued``: the
+    values its grid was continued by, :class:`RidgeAlpha`); ``floor_total``:
     causal floor of the total RMSE per seed (causal mode) or None; ``used``: seed indices.
     """
     ok = ~res.diverged
@@ -198,7 +206,8 @@ def mode_stats(
         n_updates=float(np.mean(res.n_updates[ok])) if ok.any() else None,
         n_saturated=int(res.n_saturated[ok].sum()),
         one_step_rmse=MeanStd(float(np.mean(one_step)), float(np.std(one_step))),
-        ridge_alpha=RidgeAlpha(float(np.median(alphas)), [float(a) for a in alphas]),
+        ridge_alpha=RidgeAlpha(float(np.median(alphas)), [float(a) for a in alphas],
+                               None if continued is None else [int(c) for c in continued]),
         noise_mode=res.noise_mode,
         causal_floor=None if floor_total is None else (float(np.mean(floor_total[ok])) if ok.any() else None),
         causal_floor_per_seed=None if floor_total is None else [
@@ -230,7 +239,7 @@ def score_setting(runs: VdPRuns) -> SettingScores:
     for (name, mode), res in runs.runs.items():
         one = np.array([np.sqrt(np.mean(e**2)) for e in runs.one_step_errors[name]])
         fts = floors[(name, mode)]["total"] if mode == "causal" else None
-        models[name][mode] = mode_stats(res, one, runs.ridge_alphas[name], fts, runs.used)
+        models[name][mode] = mode_stats(res, one, runs.ridge_alphas[name], fts, runs.used, runs.ridge_continued[name])
     u_base = rmse(runs.baseline.x[runs.start : runs.end + 1, runs.used] - runs.x_des)["total"]
     return SettingScores(
         causal_floor=floor,

@@ -19,6 +19,17 @@ Choices the paper leaves open (documented here, see METHOD.md section 3):
   for every alpha of the grid; the alpha with the smallest validation RMSE on the tail
   (``val_fraction`` of the rows) is kept (the smallest alpha among ties). The final weights
   are those fitted on the training rows (no refit), so one decomposition serves everything.
+- **Optimum on the grid's lower edge.** When the smallest alpha of the grid is the best, the
+  optimum may lie below the grid, so the grid is continued downward in its own log step while
+  the validation RMSE keeps falling, down to at most ``(eps s_1)^2`` (``s_1`` the largest
+  singular value of the scaled design, ``eps`` the double-precision resolution), below which
+  the ridge solution is the least-squares one to rounding. ``n_alphas_continued_`` says how many
+  values were added. This matters for an exact model (S-NGRC on a simulated SDE with its true
+  noise feature): the smallest singular values of the lag features ``(X_i, X_{i-1})`` and their
+  monomials fall as the step shrinks (the lags become collinear), so a fixed grid bottom turns
+  into shrinkage of real coefficients at a small dt (measured on the paper's low-noise VdP at
+  dt = 1/256 s: oracle tracking error 1.6e-6 with the bottom 1e-12, 8e-12 continued). A grid
+  of one value is a fixed penalty and is never continued.
 """
 
 from __future__ import annotations
@@ -81,6 +92,45 @@ def design_matrix(
     return np.concatenate(parts, axis=1)
 
 
+def _val_rmse(F: np.ndarray, AvV: np.ndarray, UtY: np.ndarray, Y_val: np.ndarray) -> np.ndarray:
+    """Validation RMSE of the ridge solutions ``V diag(F[a]) U^T Y`` for each row a of F."""
+    sq = np.zeros(F.shape[0])
+    for j in range(Y_val.shape[1]):
+        pred_j = AvV @ (F * UtY[:, j]).T  # (n_val, n_alpha): one product for every alpha
+        sq += np.sum((pred_j - Y_val[:, j : j + 1]) ** 2, axis=0)
+    return np.sqrt(sq / Y_val.size)
+
+
+def _best(val_rmse: np.ndarray) -> int:
+    """Index of the smallest finite validation RMSE (the first among ties)."""
+    return int(np.argmin(np.where(np.isfinite(val_rmse), val_rmse, np.inf)))
+
+
+def _continue_down(alphas, F, val_rmse, s, AvV, UtY, Y_val):
+    """Continue a grid whose smallest alpha was chosen downward while the validation RMSE falls.
+
+    Steps are the grid's own log step at its bottom (a factor 10 if the grid has one value
+    there); the continuation stops before the first alpha that does not lower the validation
+    RMSE (ties continue, as ties pick the smallest alpha), and at ``(eps s_1)^2`` at the latest:
+    below it ``s / (s^2 + alpha)`` differs from ``1 / s`` only for singular values under the
+    double-precision resolution of the SVD, i.e. the ridge solution is least squares.
+
+    Returns the grid with the continuation first (ascending), F and the validation path.
+    """
+    order = np.unique(alphas)  # ascending
+    step = order[1] / order[0] if order.size > 1 else 10.0
+    floor = max((np.finfo(float).eps * s[0]) ** 2, np.finfo(float).tiny)
+    n_more = max(int(np.floor(np.log(order[0] / floor) / np.log(step))), 0)
+    more = order[0] / step ** np.arange(1, n_more + 1)  # descending
+    F_more = s[None, :] / (s[None, :] ** 2 + more[:, None])
+    v_more = _val_rmse(F_more, AvV, UtY, Y_val)
+    worse = v_more > np.concatenate(([val_rmse[np.argmin(alphas)]], v_more[:-1]))
+    n_keep = int(np.argmax(worse)) if worse.any() else n_more
+    keep = np.arange(n_keep)[::-1]  # ascending alphas
+    return (np.concatenate((more[keep], alphas)), np.concatenate((F_more[keep], F)),
+            np.concatenate((v_more[keep], val_rmse)))
+
+
 class NGRC(BaseEstimator):
     """NG-RC / S-NGRC one-step model with validated ridge regression.
 
@@ -93,7 +143,8 @@ class NGRC(BaseEstimator):
         Include a constant feature.
     alphas : array_like of float, optional
         Ridge penalties to try (>= 1 positive values); default :data:`DEFAULT_ALPHAS`
-        (141 values, 1e-12 .. 1e2).
+        (141 values, 1e-12 .. 1e2). If the smallest is the best, the grid is continued
+        downward while the validation RMSE falls (module docstring).
     val_fraction : float, default 0.2
         Fraction of the training rows (a contiguous tail) used to choose alpha.
 
@@ -112,7 +163,10 @@ class NGRC(BaseEstimator):
     alpha_ : float
         Selected ridge penalty.
     alphas_ : ndarray, shape (n_alphas,)
-        The grid searched.
+        The grid searched: the given grid, preceded (ascending) by its continuation below the
+        smallest value when that was the best (see the module docstring).
+    n_alphas_continued_ : int
+        Number of values of ``alphas_`` below the given grid (0: not continued).
     val_rmse_path_ : ndarray, shape (n_alphas,)
         Validation one-step RMSE (state units) for each alpha.
     val_rmse_ : float
@@ -213,13 +267,12 @@ class NGRC(BaseEstimator):
         UtY = U.T @ Y[:n_tr]  # (p, d)
         AvV = As[n_tr:] @ Vt.T  # (n_val, p)
         F = s[None, :] / (s[None, :] ** 2 + alphas[:, None])  # (n_alpha, p)
-        # validation predictions for every alpha: one (n_val, p) x (p, n_alpha) product per output
-        sq = np.zeros(alphas.size)
-        for j in range(d):
-            pred_j = AvV @ (F * UtY[:, j]).T  # (n_val, n_alpha)
-            sq += np.sum((pred_j - Y[n_tr:, j : j + 1]) ** 2, axis=0)
-        val_rmse = np.sqrt(sq / (n_val * d))
-        best = int(np.argmin(np.where(np.isfinite(val_rmse), val_rmse, np.inf)))
+        val_rmse = _val_rmse(F, AvV, UtY, Y[n_tr:])
+        best = _best(val_rmse)
+        n_given = alphas.size
+        if n_given > 1 and alphas[best] == alphas.min() > 0:
+            alphas, F, val_rmse = _continue_down(alphas, F, val_rmse, s, AvV, UtY, Y[n_tr:])
+            best = _best(val_rmse)  # the continuation's smallest value when it added any
         coef_s = Vt.T @ (F[best][:, None] * UtY)  # (p, d), scaled features -> increment
         coef = (coef_s / scale[:, None]).T  # (d, p) in original units
         coef[:, :d] += np.eye(d)  # increment -> X_{i+1}
@@ -230,6 +283,7 @@ class NGRC(BaseEstimator):
         self.W_n_ = coef[:, ns + d : ns + 2 * d] if self.noise_feature else None
         self.intercept_ = coef[:, -1].copy() if self.constant else np.zeros(d)
         self.alphas_ = alphas
+        self.n_alphas_continued_ = alphas.size - n_given
         self.val_rmse_path_ = val_rmse
         self.alpha_ = float(alphas[best])
         self.val_rmse_ = float(val_rmse[best])

@@ -13,7 +13,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -24,6 +24,9 @@ from .control_device import device_figures, device_section, device_sentences
 from .control_oscillator import oscillator_plant_sentence, oscillator_section, u_label
 from .html import Report
 from .style import PALETTE, figure, kde_plot
+
+if TYPE_CHECKING:
+    from eegctl.control import NGRCTraining
 
 __all__ = ["render_control"]
 
@@ -195,6 +198,14 @@ def _g(v: float | None) -> str:
     return "-" if v is None else f"{v:.3g}"
 
 
+def _alpha_note(ng: NGRCTraining) -> str:
+    if not ng.alpha_at_grid_bottom:
+        return ""
+    continued = (f" (continued by {ng.alphas_continued} values below the configured grid while the validation "
+                 "error fell)" if ng.alphas_continued else "")
+    return f"bottom of the grid{continued}: the model is exact for a polynomial SDE with the true noise feature"
+
+
 def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
     c, ng, p, mode = res.control, res.ngrc, res.paper, res.noise_mode
     col = f"this run ({mode})"
@@ -205,7 +216,7 @@ def _metrics_rows(res: ControlResult) -> list[dict[str, Any]]:
 
     return [
         row("ridge alpha (validation)", ng.ridge_alpha, p.ridge_alpha,
-            "bottom of the grid: the model is exact for a polynomial SDE with the true noise feature" if ng.alpha_at_grid_bottom else ""),
+            _alpha_note(ng)),
         row("one-step RMSE, Phase B (true noise feature)", ng.one_step_rmse, p.one_step_rmse),
         row("one-step RMSE, Phase B (noise feature 0)", ng.one_step_rmse_causal, None, "what a causal predictor gets"),
         row("control RMSE vs target", c.rmse, p.control_rmse, f"noise mode {mode}"),

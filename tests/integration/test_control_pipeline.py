@@ -99,6 +99,9 @@ def test_oracle_exact_for_k0(oracle):
     assert c.rmse <= 1e-6
     assert c.causal_floor is None and c.causal_floor_reference > 0.05  # shown as reference
     assert ng.one_step_rmse <= 1e-8  # S-NGRC exact for a cubic polynomial SDE with the true noise
+    # its best alpha was the grid's bottom, so the grid was continued below it, and the result and report say so
+    assert ng.alpha_at_grid_bottom and ng.alphas_continued and ng.ridge_alpha == ng.alpha_min < 1e-12
+    assert f"continued by {ng.alphas_continued} values below the configured grid" in oracle.report_path.read_text()
     assert ng.W_u == pytest.approx(oracle.result.phases.dt, rel=1e-6)
     assert any("no device" in w for w in oracle.result.warnings)
 

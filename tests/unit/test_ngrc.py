@@ -11,6 +11,7 @@ from sklearn.exceptions import NotFittedError
 
 from eegctl.errors import ConfigError, InputError
 from eegctl.model import (
+    DEFAULT_ALPHAS,
     NGRC,
     design_matrix,
     feature_names,
@@ -67,6 +68,7 @@ def test_sngrc_is_exact_and_ngrc_is_not(multiplicative):
     np.testing.assert_allclose(s.W_u_, 0.02 * np.eye(2), atol=1e-8)
     np.testing.assert_allclose(s.W_n_, np.eye(2), atol=1e-7)
     assert s.alpha_ == s.alphas_[0]  # exact model: the ridge goes to the bottom of the grid
+    assert s.n_alphas_continued_ > 0 and s.alpha_ < DEFAULT_ALPHAS.min()  # ... and below the given one
     n = NGRC(noise_feature=False).fit(X[:1000], u[:1000], noise[:1000])
     en = n.one_step_errors(X[998:], u[998:])
     assert np.sqrt(np.mean(en**2)) > 1e3 * np.sqrt(np.mean(err**2))
@@ -87,6 +89,7 @@ def test_svd_path_matches_direct_ridge_solution():
     coef = (w / scale[:, None]).T
     coef[:, :2] += np.eye(2)
     np.testing.assert_allclose(m.coef_, coef, rtol=1e-6, atol=1e-10)
+    assert m.n_alphas_continued_ == 0 and m.alphas_.tolist() == [alpha]  # one value: a fixed penalty
     # validation RMSE of the selected alpha is that of the direct solution on the tail
     pred = A[n_tr:] @ coef.T
     np.testing.assert_allclose(m.val_rmse_, np.sqrt(np.mean((pred - X[2:][n_tr:]) ** 2)), rtol=1e-8)
@@ -99,6 +102,39 @@ def test_default_grid_and_selection_path():
     assert m.alphas_.size >= 100 and m.alphas_.min() <= 1e-12 and m.alphas_.max() >= 1e2
     assert m.val_rmse_path_.shape == m.alphas_.shape
     assert m.val_rmse_ == pytest.approx(np.min(m.val_rmse_path_))
+    assert m.alpha_ > m.alphas_.min() and m.n_alphas_continued_ == 0  # an interior optimum: grid as given
+    np.testing.assert_array_equal(m.alphas_, DEFAULT_ALPHAS)
+
+
+def test_best_grid_bottom_is_continued_while_the_validation_error_falls():
+    """At a small step the lag features (X_i, X_(i-1)) are nearly collinear: a fixed grid bottom shrinks the
+    exact model; continuing the grid downward (in its own step, while validation improves) removes that."""
+    dt = 1.0 / 256
+    X, u, noise = _vdp_data(VanDerPol(0.1, 0.1, 1.0), n=1000, dt=dt)
+    m = NGRC().fit(X[:800], u[:800], noise[:800])
+    n = m.n_alphas_continued_
+    assert n > 0 and m.alphas_.size == DEFAULT_ALPHAS.size + n and m.alpha_ == m.alphas_[0]
+    np.testing.assert_allclose(m.alphas_[n:], DEFAULT_ALPHAS)
+    step = DEFAULT_ALPHAS[1] / DEFAULT_ALPHAS[0]
+    np.testing.assert_allclose(m.alphas_[1 : n + 1] / m.alphas_[:n], step)
+    assert np.all(np.diff(m.val_rmse_path_[: n + 1]) >= 0)  # falling all the way down
+    # the fixed bottom 1e-12 leaves a shrinkage error orders of magnitude above the continued fit's
+    fixed = NGRC(alphas=[DEFAULT_ALPHAS[0]]).fit(X[:800], u[:800], noise[:800])
+    err = m.one_step_errors(X[798:], u[798:], noise[798:])
+    err_fixed = fixed.one_step_errors(X[798:], u[798:], noise[798:])
+    assert np.sqrt(np.mean(err**2)) < 1e-3 * np.sqrt(np.mean(err_fixed**2))
+
+
+def test_continuation_stops_at_the_optimum_below_a_too_high_grid():
+    """NG-RC on noisy data has an interior optimum; a grid that starts above it is continued down to it."""
+    X, u, _ = _vdp_data(VanDerPol(0.3, 0.3, 1.0), n=800, seed=2)
+    wide = NGRC(noise_feature=False).fit(X, u)
+    high = NGRC(noise_feature=False, alphas=DEFAULT_ALPHAS[DEFAULT_ALPHAS > 10 * wide.alpha_]).fit(X, u)
+    assert high.n_alphas_continued_ > 0 and high.alphas_[0] == high.alpha_  # stopped there, not at the floor
+    assert high.alpha_ == pytest.approx(wide.alpha_, rel=1e-9) and high.val_rmse_ == pytest.approx(wide.val_rmse_)
+    # one more step down is worse: that is where the continuation stopped (a one-value grid is not continued)
+    below = NGRC(noise_feature=False, alphas=[high.alpha_ / (DEFAULT_ALPHAS[1] / DEFAULT_ALPHAS[0])]).fit(X, u)
+    assert below.n_alphas_continued_ == 0 and below.val_rmse_ > high.val_rmse_
 
 
 def test_predict_step_agrees_with_predict():

@@ -24,41 +24,31 @@ A = 16.0 * np.log(2.0)  # 1/s: k = exp(-A / 16) = 0.5 at 16 Hz
 CASES = ("low-noise", "ngrc-vs-sngrc")
 
 
-def _runs(case: str, rate: float, gain: float, mode: str, alpha_min: float | None = None):
+def _setting(case: str, rate: float, gain: float, mode: str):
     cfg = load_case(case)
     cfg = replace(cfg, dt=1.0 / rate, n_seeds=3, control=replace(cfg.control, gain=gain, u_max=np.inf,
                                                                    noise_modes=(mode,)))
-    if alpha_min is not None:
-        cfg = replace(cfg, model=replace(cfg.model, alpha_min=alpha_min))
     runs = run_vdp_setting(cfg, cfg.settings()[0], spawn(cfg.seed, cfg.n_seeds))
     assert len(runs.used) == 3  # no seed lost to the uncontrolled plant at this step
-    return runs.runs[("sngrc", mode)]
+    return cfg, runs
 
 
-# Measured, not hidden: with the case files' ridge grid (bottom alpha_min = 1e-12, chosen: the exact model needs
-# no penalty) the low-noise case at 1/256 s misses the bound, max |e| = 1.6e-6 at the 1.2x -> 0.8x target switch
-# (|u| ~ jump / dt there); the error is the ridge shrinkage at the grid bottom on the nearly collinear features
-# (X_i, X_(i-1)) of a small step, proportional to alpha_min (1.7e-8 at 1e-14, 1.7e-10 at 1e-16).
-SHRINKAGE = pytest.mark.xfail(strict=True, reason="ridge shrinkage at alpha_min = 1e-12 (max |e| 1.6e-6 at 256 Hz)")
+def _runs(case: str, rate: float, gain: float, mode: str):
+    return _setting(case, rate, gain, mode)[1].runs[("sngrc", mode)]
 
 
-@pytest.mark.parametrize(("case", "rate"), [(c, r) for c in CASES for r in RATES if (c, r) != ("low-noise", 256.0)])
+# Measured, not hidden: with the case grid's bottom alpha_min = 1e-12 as the last alpha tried, the low-noise
+# case at 1/256 s missed the bound (max |e| 1.6e-6 at the 1.2x -> 0.8x switch, |u| ~ jump / dt there): ridge
+# shrinkage of the exact model on the nearly collinear lag features (X_i, X_(i-1)) of a small step,
+# proportional to the bottom (1.7e-8 at 1e-14). NGRC continues a grid whose bottom is the best downward while
+# the validation error falls; the run records by how much, for every seed.
+@pytest.mark.parametrize(("case", "rate"), [(c, r) for c in CASES for r in RATES])
 def test_oracle_control_stays_exact_at_the_control_step(case, rate):
-    run = _runs(case, rate, 0.0, "oracle")
+    cfg, runs = _setting(case, rate, 0.0, "oracle")
+    run = runs.runs[("sngrc", "oracle")]
     assert not run.diverged.any()
     assert np.max(np.abs(run.e[1:])) <= 1e-6
-
-
-@SHRINKAGE
-def test_oracle_low_noise_at_256_hz_with_the_case_grid():
-    run = _runs("low-noise", 256.0, 0.0, "oracle")
-    assert np.max(np.abs(run.e[1:])) <= 1e-6
-
-
-def test_oracle_low_noise_at_256_hz_is_exact_with_a_lower_grid_bottom():
-    """The miss above is the grid bottom, not the law: alpha_min = 1e-16 gives exact control at 1/256 s."""
-    run = _runs("low-noise", 256.0, 0.0, "oracle", alpha_min=1e-16)
-    assert np.max(np.abs(run.e[1:])) <= 1e-6
+    assert np.all(runs.ridge_alphas["sngrc"] < cfg.model.alpha_min) and np.all(runs.ridge_continued["sngrc"] > 0)
 
 
 @pytest.mark.parametrize("case", CASES)

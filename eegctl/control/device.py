@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from eegctl.errors import InputError
-from eegctl.simulate.plants import StimulatedPlant
+from eegctl.simulate.plants import StimulatedPlant, observe_all
 
 __all__ = ["DeviceRun", "Normalizer", "Policy", "run_device"]
 
@@ -195,6 +195,7 @@ def run_device(
     measured[0] = normalizer(np.mean(np.asarray(y_before, dtype=float), axis=0))
     zero = np.zeros((n_lanes, n_in))
     acc = np.empty((n_lanes, n_obs))
+    block_states = np.empty((block, n_lanes, x.shape[1]))
     with np.errstate(over="ignore", invalid="ignore"):
         for j in range(n_control):
             if policy is None:
@@ -208,13 +209,15 @@ def run_device(
                     np.clip(u, -umax, umax, out=u)
             s = u * inv_b
             us[j, alive], ss[j, alive] = u[alive], s[alive]
-            acc[:] = 0.0
+            n0 = j * block
             for k in range(block):
-                n = j * block + k
-                x = plant.step(x, i0 + n, s, noise[n])
-                y = plant.observe(x) + exogenous[n + 1]
-                observed[n + 1] = y
-                acc += y
+                x = plant.step(x, i0 + n0 + k, s, noise[n0 + k])
+                block_states[k] = x
+            y = observe_all(plant, block_states) + exogenous[n0 + 1 : n0 + block + 1]
+            observed[n0 + 1 : n0 + block + 1] = y
+            acc[:] = 0.0
+            for k in range(block):  # the block mean, summed in time order
+                acc += y[k]
             m = normalizer(acc / block)
             ok = np.all(np.isfinite(m) & (np.abs(m) <= bound), axis=1) & np.all(np.isfinite(x), axis=1)
             bad = alive & ~ok

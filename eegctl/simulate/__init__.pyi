@@ -2,7 +2,7 @@
 # (lazy_loader.attach_stub reads this file); type checkers read it as the interface.
 from .epileptor import EpileptorCycle, EpileptorPlant, seizure_events
 from .oscillator import OscillatorSDE, eval_monomials, monomials_2d, simulate_many
-from .plants import PlantRecording, StimulatedPlant, record
+from .plants import PlantRecording, StimulatedPlant, observe_all, record
 from .sample_plant import SampleSeizurePlant, sample_recording
 from .sde import SDEPaths, SDESystem, em_step, euler_maruyama
 from .systems import PolynomialSDE, VanDerPol
@@ -14,6 +14,7 @@ __all__ = [
     "seizure_events",
     "PlantRecording",
     "StimulatedPlant",
+    "observe_all",
     "record",
     "SampleSeizurePlant",
     "sample_recording",

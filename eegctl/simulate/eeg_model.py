@@ -262,11 +262,11 @@ def ictal_source(zr: np.ndarray, zi: np.ndarray, spike: np.ndarray, p: SampleMod
     ``w = (cos(phi) - b (von Mises spike - its mean)) / norm`` has unit RMS per cycle; at
     ``b = 0`` the source is ``sqrt(2) Re z``.
     """
-    phase = np.arctan2(zi, zr)
+    cos_phase = np.cos(np.arctan2(zi, zr))
     bump_mean, c1, c2 = _spike_constants(p.spike_kappa)
-    spike_wave = np.exp((np.cos(phase) - 1.0) / p.spike_kappa) - bump_mean
+    spike_wave = np.exp((cos_phase - 1.0) / p.spike_kappa) - bump_mean
     norm = np.sqrt(0.5 - 2.0 * spike * c1 + spike**2 * c2)
-    w = (np.cos(phase) - spike * spike_wave) / norm
+    w = (cos_phase - spike * spike_wave) / norm
     return np.abs(zr + 1j * zi) * w  # numpy's complex abs (not hypot: the bundled sample's bits)
 
 

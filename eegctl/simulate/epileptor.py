@@ -221,19 +221,9 @@ class EpileptorPlant:
 
     def drift(self, x: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side in model time, ``(n_lanes, 6)`` -> ``(n_lanes, 6)`` (per unit)."""
-        x1, y1, z, x2, y2, g = x.T
-        x1sq, zm = x1 * x1, z - 4.0
-        f1 = np.where(x1 < 0.0, x1sq * (self.a * x1 - self.b), (x2 - 0.6 * zm * zm - self.slope) * x1)
         out = np.empty_like(x)
-        out[:, 0] = y1 - f1 - z + self.iext1
-        out[:, 1] = self.c - self.d * x1sq - y1
-        dz = self.s_z * (x1 - self.x0) - z
-        if (z < 0.0).any():
-            dz -= np.where(z < 0.0, 0.1 * z**7, 0.0)
-        out[:, 2] = self.r * dz
-        out[:, 3] = x2 * (1.0 - x2 * x2) - y2 + (self.iext2 + 1.05) + self.bb * g - 0.3 * z  # -0.3 (z - 3.5)
-        out[:, 4] = (self.aa * np.maximum(x2 + 0.25, 0.0) - y2) / self.tau  # f2 = aa (x2 + 0.25)^+
-        out[:, 5] = 0.001 * x1 - 0.01 * g  # -0.01 (g - 0.1 x1)
+        for k, rate in enumerate(_rates(self, *x.T, where=np.where, maximum=np.maximum)):
+            out[:, k] = rate
         if s is not None:
             out[:, 0] += self.input_gain * s[:, 0]
             if self.x2_input_weight:
@@ -242,12 +232,13 @@ class EpileptorPlant:
 
     def step(self, x: np.ndarray, i: int, s: np.ndarray | None, xi: np.ndarray) -> np.ndarray:
         """One native step ``1 / fs``: ``substeps`` Euler-Maruyama steps in model time."""
-        h, idx, amp = self._h, self._noisy, self._amp
-        xi = np.asarray(xi).reshape(x.shape[0], self.substeps, idx.size)
+        h, idx = self._h, self._noisy
+        kick = np.zeros((x.shape[0], self.substeps, 6))  # the noise increments, 0 on the variables without noise
+        kick[:, :, idx] = self._amp * np.asarray(xi).reshape(x.shape[0], self.substeps, idx.size)
         s_arr = None if s is None else np.asarray(s, dtype=float).reshape(x.shape[0], 1)
         for k in range(self.substeps):
             x = x + h * self.drift(x, s_arr)
-            x[:, idx] += amp * xi[:, k]
+            x += kick[:, k]
         return x
 
     def observe(self, x: np.ndarray) -> np.ndarray:
@@ -307,6 +298,27 @@ class EpileptorPlant:
 
     def _b_model(self) -> np.ndarray:
         return self.input_gain * np.array([[1.0], [0.0], [0.0], [self.x2_input_weight], [0.0], [0.0]])
+
+
+def _rates(p: EpileptorPlant, x1, y1, z, x2, y2, g, *, where, maximum) -> tuple:
+    """The six input-free rates of change (model time) of component values: arrays over lanes
+    (``where=np.where, maximum=np.maximum``) or floats (:func:`_pick`, :func:`max`), same arithmetic."""
+    x1sq, zm = x1 * x1, z - 4.0
+    f1 = where(x1 < 0.0, x1sq * (p.a * x1 - p.b), (x2 - 0.6 * zm * zm - p.slope) * x1)
+    dz = p.s_z * (x1 - p.x0) - z
+    negative = z < 0.0
+    if negative if isinstance(negative, bool) else negative.any():
+        dz = dz - where(negative, 0.1 * z**7, 0.0)
+    return (y1 - f1 - z + p.iext1,
+            p.c - p.d * x1sq - y1,
+            p.r * dz,
+            x2 * (1.0 - x2 * x2) - y2 + (p.iext2 + 1.05) + p.bb * g - 0.3 * z,  # -0.3 (z - 3.5)
+            (p.aa * maximum(x2 + 0.25, 0.0) - y2) / p.tau,  # f2 = aa (x2 + 0.25)^+
+            0.001 * x1 - 0.01 * g)  # -0.01 (g - 0.1 x1)
+
+
+def _pick(condition: bool, a: float, b: float) -> float:
+    return a if condition else b
 
 
 def seizure_events(recording: PlantRecording | np.ndarray, fs: float | None = None, *, merge_s: float = 2.0,
@@ -397,16 +409,16 @@ def _noise_free(dyn: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     on the second. Returns the states (n, 6) at the native rate, the onsets and offsets (s).
     """
     quiet = EpileptorPlant(**dict(dyn), nsig=(0.0,) * 6)
-    chunk = int(round(10.0 * quiet.fs))
+    chunk, h = int(round(10.0 * quiet.fs)), quiet.h
     xs = np.empty((0, 6))
-    x = np.array([[-1.6, -10.0, 3.8, -0.9, 0.0, -0.16]])
-    none = np.zeros((1, 0))
+    x = (-1.6, -10.0, 3.8, -0.9, 0.0, -0.16)
     onsets, offsets = np.empty(0), np.empty(0)
     while xs.shape[0] < 300.0 * quiet.fs:  # at the default mapping two cycles take about 190 s
         part = np.empty((chunk, 6))
-        for k in range(chunk):
-            part[k] = x[0]
-            x = quiet.step(x, k, None, none)
+        for k in range(chunk):  # quiet.step on one lane, in floats (the same Euler arithmetic, 10x faster)
+            part[k] = x
+            for _ in range(quiet.substeps):
+                x = tuple(v + h * d for v, d in zip(x, _rates(quiet, *x, where=_pick, maximum=max), strict=True))
         xs = np.concatenate([xs, part])
         onsets, offsets = seizure_events(xs[:, None, :], quiet.fs)[0]
         if offsets.size >= 2 and np.all(np.isfinite(offsets[:2])):

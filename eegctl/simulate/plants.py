@@ -31,7 +31,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["PlantRecording", "StimulatedPlant", "record"]
+__all__ = ["PlantRecording", "StimulatedPlant", "observe_all", "record"]
 
 
 @runtime_checkable
@@ -102,10 +102,16 @@ def record(plant: StimulatedPlant, n_times: int, n_lanes: int, rng: np.random.Ge
     exo = np.asarray(plant.exogenous(rng, n_times, n_lanes), dtype=float)
     xi = rng.standard_normal((n_times, n_lanes, plant.n_noise))
     states = np.empty((n_times, n_lanes, plant.n_state))
-    obs = np.empty((n_times, n_lanes, plant.n_obs))
     for i in range(n_times):
         states[i] = x
-        obs[i] = plant.observe(x) + exo[i]
         if i + 1 < n_times:
             x = plant.step(x, i, None, xi[i])
-    return PlantRecording(observed=obs, states=states, noise=xi, exogenous=exo, fs=float(plant.fs))
+    return PlantRecording(observed=observe_all(plant, states) + exo, states=states, noise=xi, exogenous=exo,
+                          fs=float(plant.fs))
+
+
+def observe_all(plant: StimulatedPlant, states: np.ndarray) -> np.ndarray:
+    """``plant.observe`` of states ``(..., n_lanes, n_state)`` -> ``(..., n_lanes, n_obs)`` in one call (an
+    observation is a function of each state alone, so the leading axes are lanes to it)."""
+    flat = states.reshape(-1, states.shape[-1])
+    return np.asarray(plant.observe(flat)).reshape(*states.shape[:-1], -1)

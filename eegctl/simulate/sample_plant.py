@@ -57,7 +57,7 @@ import numpy as np
 
 from eegctl.errors import InputError
 from eegctl.simulate import eeg_model as em
-from eegctl.simulate.plants import PlantRecording
+from eegctl.simulate.plants import PlantRecording, observe_all
 
 __all__ = ["DEFAULT_INPUT_GAIN", "SampleSeizurePlant", "sample_recording"]
 
@@ -107,6 +107,7 @@ class SampleSeizurePlant:
     _scale: float = field(default=0.0, init=False, repr=False, compare=False)
     _gains: tuple[float, float] = field(default=(0.0, 0.0), init=False, repr=False, compare=False)
     _traces: dict[str, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _noise_sd: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.channel not in em.CHBMIT_CHANNELS:
@@ -120,7 +121,10 @@ class SampleSeizurePlant:
                                _reference_scale(self.params, float(self.duration_s), float(self.sfreq), onset, offset))
         object.__setattr__(self, "_scale", float(self.ictal_scale))  # type: ignore[arg-type]
         t = np.arange(self.n_times + 1) / float(self.sfreq)
-        object.__setattr__(self, "_traces", em.ictal_traces(t, onset, offset, self.params))
+        traces = em.ictal_traces(t, onset, offset, self.params)
+        traces["growth_re"], traces["growth_im"] = traces["growth"].real.copy(), traces["growth"].imag.copy()
+        object.__setattr__(self, "_traces", traces)
+        object.__setattr__(self, "_noise_sd", em.ictal_noise_scale(self.params, 1.0 / self.fs))
         _, g_focus, g_mirror = em.lead_fields(self.params)
         c = em.CHBMIT_CHANNELS.index(self.channel)
         object.__setattr__(self, "_gains", (float(g_focus[c]), float(g_mirror[c])))
@@ -175,9 +179,9 @@ class SampleSeizurePlant:
         return em.background(rng, t, self.onset_s, self.offset_s, self.params) + em.sensor_noise(rng, t.size, self.params)  # type: ignore[arg-type]
 
     def step(self, x: np.ndarray, i: int, s: np.ndarray | None, xi: np.ndarray) -> np.ndarray:
-        tr, c = self._traces, em.ictal_noise_scale(self.params, 1.0 / self.fs)
-        g = tr["growth"][i]
-        ar, ai = em.sl_step(x[:, 0], x[:, 1], g.real, g.imag, 1.0 / self.fs, xi[:, 0] * c, xi[:, 1] * c)
+        tr, c = self._traces, self._noise_sd
+        ar, ai = em.sl_step(x[:, 0], x[:, 1], tr["growth_re"][i], tr["growth_im"][i], 1.0 / self.fs, xi[:, 0] * c,
+                            xi[:, 1] * c)
         if s is not None:
             ar = ar + self.input_gain * s[:, 0] / self.fs
         out = np.empty_like(x)
@@ -219,10 +223,10 @@ def sample_recording(plant: SampleSeizurePlant, seed: int = em.DEFAULT_SEED) -> 
     c = em.CHBMIT_CHANNELS.index(plant.channel)
     exo = (bg + em.sensor_noise(rng, n, plant.params))[:, c][:, None, None]
     x = plant.state_at_start(xi[0] * em.ictal_noise_scale(plant.params, 1.0 / plant.fs))  # the generator's start
-    states, obs = np.empty((n, 1, plant.n_state)), np.empty((n, 1, 1))
+    states = np.empty((n, 1, plant.n_state))
     for i in range(n):
-        states[i], obs[i] = x, plant.observe(x) + exo[i]
+        states[i] = x
         if i + 1 < n:
             x = plant.step(x, i, None, xi[i])
-    return PlantRecording(observed=obs, states=states, noise=xi, exogenous=exo, fs=plant.fs)
+    return PlantRecording(observed=observe_all(plant, states) + exo, states=states, noise=xi, exogenous=exo, fs=plant.fs)
 

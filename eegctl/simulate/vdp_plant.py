@@ -21,6 +21,7 @@ fixed point inside the limit cycle.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -63,9 +64,15 @@ class VdPPlant:
         if not (np.isfinite(self.fs) and self.fs > 0):
             raise InputError(f"fs must be a positive rate in Hz, got {self.fs!r}. Use e.g. 50 (dt = 0.02).")
 
-    @property
+    @functools.cached_property
     def system(self) -> VanDerPol:
         return VanDerPol(s1=self.s1, s2=self.s2, eps=self.eps, multiplicative=self.multiplicative)
+
+    @functools.cached_property
+    def _step_constants(self) -> tuple[float, float, np.ndarray]:
+        """dt, sqrt(dt) and the noise factors (s1, s2 / sqrt(eps)) of :meth:`step`."""
+        dt = 1.0 / self.fs
+        return dt, float(np.sqrt(dt)), self.system.noise_scale()
 
     @property
     def n_in(self) -> int:
@@ -87,12 +94,13 @@ class VdPPlant:
         return np.zeros((n_times, n_lanes, self.n_obs))
 
     def step(self, x: np.ndarray, i: int, s: np.ndarray | None, xi: np.ndarray) -> np.ndarray:
-        dt = 1.0 / self.fs
-        sys_ = self.system
+        """One Euler-Maruyama step: ``x + f(x, u) dt + g(x) sqrt(dt) xi`` (g: :meth:`VanDerPol.diffusion`)."""
+        dt, sqrt_dt, scale = self._step_constants
         u = None
         if s is not None:
             u = s if self.n_in == 2 else np.concatenate([s, np.zeros_like(s)], axis=1)
-        return x + sys_.drift(x, u) * dt + sys_.diffusion(x) * (np.sqrt(dt) * xi)
+        g = x * scale if self.multiplicative else scale
+        return x + self.system.drift(x, u) * dt + g * (sqrt_dt * xi)
 
     def observe(self, x: np.ndarray) -> np.ndarray:
         return x[:, : self.n_obs]

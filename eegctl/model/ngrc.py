@@ -20,16 +20,33 @@ Choices the paper leaves open (documented here, see METHOD.md section 3):
   (``val_fraction`` of the rows) is kept (the smallest alpha among ties). The final weights
   are those fitted on the training rows (no refit), so one decomposition serves everything.
 - **Optimum on the grid's lower edge.** When the smallest alpha of the grid is the best, the
-  optimum may lie below the grid, so the grid is continued downward in its own log step while
-  the validation RMSE keeps falling, down to at most ``(eps s_1)^2`` (``s_1`` the largest
-  singular value of the scaled design, ``eps`` the double-precision resolution), below which
-  the ridge solution is the least-squares one to rounding. ``n_alphas_continued_`` says how many
-  values were added. This matters for an exact model (S-NGRC on a simulated SDE with its true
-  noise feature): the smallest singular values of the lag features ``(X_i, X_{i-1})`` and their
-  monomials fall as the step shrinks (the lags become collinear), so a fixed grid bottom turns
-  into shrinkage of real coefficients at a small dt (measured on the paper's low-noise VdP at
-  dt = 1/256 s: oracle tracking error 1.6e-6 with the bottom 1e-12, 8e-12 continued). A grid
-  of one value is a fixed penalty and is never continued.
+  optimum may lie below the grid, so the grid is continued downward in its own log steps, a
+  decade of alpha at a time, for as long as each decade lowers the validation RMSE by more than
+  that RMSE's standard error, down to at most ``(eps s_1)^2`` (``s_1`` the largest singular
+  value of the scaled design, ``eps`` the double-precision resolution), below which the ridge
+  solution is the least-squares one to rounding; alpha is then the continuation's last value
+  (``alphas_[0]``). ``n_alphas_continued_`` says how many values were added. Going below the
+  configured range needs evidence, and an improvement within the standard error is none (the
+  spirit of the one-standard-error rule of cross-validation, Hastie, Tibshirani & Friedman,
+  *The Elements of Statistical Learning*, 2nd ed., section 7.10: the rule itself, the most
+  penalized alpha within one standard error of the minimum, would take the second case below).
+  Both sides were measured:
+
+  - an exact model (S-NGRC on an Euler-simulated SDE with its true noise feature) needs the
+    continuation. The smallest singular values of the lag features ``(X_i, X_{i-1})`` and their
+    monomials fall as the step shrinks (the lags become collinear), so a fixed bottom shrinks
+    real coefficients at a small dt, and the shrunk model is wrong off the training manifold,
+    where a controller's jump puts ``X_i - X_{i-1}`` (paper's low-noise VdP at dt = 1/256 s:
+    oracle tracking error 1.6e-6 with the bottom 1e-12, 8e-12 continued; the validation RMSE
+    falls tenfold per decade of alpha, down to rounding);
+  - a model whose lag features are collinear up to model error (S-NGRC of a sampled
+    oscillator, ``(x, v)``) must not get it. Its validation RMSE creeps down by 0.1 % per decade
+    below 1e-12 (standard error 5 %), then falls by 17 % near 1e-24, where the fit takes up
+    directions with singular values 1e-14 of ``s_1``: coefficients of 1e5 that are right on the
+    manifold and make the two-step law diverge off it. Validation rows lie on the same manifold,
+    so they cannot tell.
+
+  A grid of one value is a fixed penalty and is never continued.
 """
 
 from __future__ import annotations
@@ -92,6 +109,12 @@ def design_matrix(
     return np.concatenate(parts, axis=1)
 
 
+def _val_sq_errors(F: np.ndarray, AvV: np.ndarray, UtY: np.ndarray, Y_val: np.ndarray) -> np.ndarray:
+    """Squared validation errors of the ridge solutions ``V diag(F[a]) U^T Y``: (n_alpha, n_val, d)."""
+    pred = np.einsum("vp,ap,pd->avd", AvV, F, UtY)  # one contraction for every alpha and output
+    return (pred - Y_val[None]) ** 2
+
+
 def _val_rmse(F: np.ndarray, AvV: np.ndarray, UtY: np.ndarray, Y_val: np.ndarray) -> np.ndarray:
     """Validation RMSE of the ridge solutions ``V diag(F[a]) U^T Y`` for each row a of F."""
     sq = np.zeros(F.shape[0])
@@ -107,28 +130,33 @@ def _best(val_rmse: np.ndarray) -> int:
 
 
 def _continue_down(alphas, F, val_rmse, s, AvV, UtY, Y_val):
-    """Continue a grid whose smallest alpha was chosen downward while the validation RMSE falls.
+    """Continue a grid whose smallest alpha was chosen downward, a decade of alpha at a time, while
+    each decade lowers the validation RMSE by more than that RMSE's standard error (module docstring).
 
-    Steps are the grid's own log step at its bottom (a factor 10 if the grid has one value
-    there); the continuation stops before the first alpha that does not lower the validation
-    RMSE (ties continue, as ties pick the smallest alpha), and at ``(eps s_1)^2`` at the latest:
-    below it ``s / (s^2 + alpha)`` differs from ``1 / s`` only for singular values under the
-    double-precision resolution of the SVD, i.e. the ridge solution is least squares.
+    The values added are the grid's own log steps at its bottom (a factor 10 if the grid has one
+    value there), down to the last decade that helped and to ``(eps s_1)^2`` at most. The standard
+    error of a validation RMSE ``R`` over N squared errors ``e^2`` is ``std(e^2) / (2 R sqrt(N))``
+    (delta method).
 
-    Returns the grid with the continuation first (ascending), F and the validation path.
+    Returns the grid with the kept continuation first (ascending), F and the validation path.
     """
     order = np.unique(alphas)  # ascending
     step = order[1] / order[0] if order.size > 1 else 10.0
+    per_decade = max(int(round(np.log(10.0) / np.log(step))), 1)
     floor = max((np.finfo(float).eps * s[0]) ** 2, np.finfo(float).tiny)
     n_more = max(int(np.floor(np.log(order[0] / floor) / np.log(step))), 0)
-    more = order[0] / step ** np.arange(1, n_more + 1)  # descending
-    F_more = s[None, :] / (s[None, :] ** 2 + more[:, None])
-    v_more = _val_rmse(F_more, AvV, UtY, Y_val)
-    worse = v_more > np.concatenate(([val_rmse[np.argmin(alphas)]], v_more[:-1]))
-    n_keep = int(np.argmax(worse)) if worse.any() else n_more
-    keep = np.arange(n_keep)[::-1]  # ascending alphas
-    return (np.concatenate((more[keep], alphas)), np.concatenate((F_more[keep], F)),
-            np.concatenate((v_more[keep], val_rmse)))
+    path = order[0] / step ** np.arange(n_more + 1)  # the bottom, then descending
+    F_path = s[None, :] / (s[None, :] ** 2 + path[:, None])
+    sq = _val_sq_errors(F_path, AvV, UtY, Y_val).reshape(path.size, -1)
+    rmse = np.sqrt(np.mean(sq, axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        se = np.std(sq, axis=1, ddof=1) / (2.0 * rmse * np.sqrt(sq.shape[1]))
+    k = 0
+    while k + per_decade <= n_more and rmse[k + per_decade] < rmse[k] - se[k]:
+        k += per_decade
+    keep = np.arange(k, 0, -1)  # ascending alphas below the bottom
+    return (np.concatenate((path[keep], alphas)), np.concatenate((F_path[keep], F)),
+            np.concatenate((rmse[keep], val_rmse)))
 
 
 class NGRC(BaseEstimator):
@@ -144,7 +172,8 @@ class NGRC(BaseEstimator):
     alphas : array_like of float, optional
         Ridge penalties to try (>= 1 positive values); default :data:`DEFAULT_ALPHAS`
         (141 values, 1e-12 .. 1e2). If the smallest is the best, the grid is continued
-        downward while the validation RMSE falls (module docstring).
+        downward while each decade lowers the validation RMSE by more than its standard error
+        (module docstring).
     val_fraction : float, default 0.2
         Fraction of the training rows (a contiguous tail) used to choose alpha.
 
@@ -164,7 +193,7 @@ class NGRC(BaseEstimator):
         Selected ridge penalty.
     alphas_ : ndarray, shape (n_alphas,)
         The grid searched: the given grid, preceded (ascending) by its continuation below the
-        smallest value when that was the best (see the module docstring).
+        smallest value when that was the best and going lower helped (module docstring).
     n_alphas_continued_ : int
         Number of values of ``alphas_`` below the given grid (0: not continued).
     val_rmse_path_ : ndarray, shape (n_alphas,)
@@ -272,7 +301,7 @@ class NGRC(BaseEstimator):
         n_given = alphas.size
         if n_given > 1 and alphas[best] == alphas.min() > 0:
             alphas, F, val_rmse = _continue_down(alphas, F, val_rmse, s, AvV, UtY, Y[n_tr:])
-            best = _best(val_rmse)  # the continuation's smallest value when it added any
+            best = 0 if alphas.size > n_given else best  # the continuation's last value
         coef_s = Vt.T @ (F[best][:, None] * UtY)  # (p, d), scaled features -> increment
         coef = (coef_s / scale[:, None]).T  # (d, p) in original units
         coef[:, :d] += np.eye(d)  # increment -> X_{i+1}

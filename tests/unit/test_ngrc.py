@@ -68,7 +68,7 @@ def test_sngrc_is_exact_and_ngrc_is_not(multiplicative):
     np.testing.assert_allclose(s.W_u_, 0.02 * np.eye(2), atol=1e-8)
     np.testing.assert_allclose(s.W_n_, np.eye(2), atol=1e-7)
     assert s.alpha_ == s.alphas_[0]  # exact model: the ridge goes to the bottom of the grid
-    assert s.n_alphas_continued_ > 0 and s.alpha_ < DEFAULT_ALPHAS.min()  # ... and below the given one
+    assert s.alphas_.size == DEFAULT_ALPHAS.size + s.n_alphas_continued_
     n = NGRC(noise_feature=False).fit(X[:1000], u[:1000], noise[:1000])
     en = n.one_step_errors(X[998:], u[998:])
     assert np.sqrt(np.mean(en**2)) > 1e3 * np.sqrt(np.mean(err**2))
@@ -125,16 +125,38 @@ def test_best_grid_bottom_is_continued_while_the_validation_error_falls():
     assert np.sqrt(np.mean(err**2)) < 1e-3 * np.sqrt(np.mean(err_fixed**2))
 
 
-def test_continuation_stops_at_the_optimum_below_a_too_high_grid():
-    """NG-RC on noisy data has an interior optimum; a grid that starts above it is continued down to it."""
+def _val_se(m, X, u, noise=None, val_fraction=0.2):
+    """Validation RMSE of a fitted model and its standard error (delta method), recomputed from its tail."""
+    e2 = (m.one_step_errors(X, u, noise) ** 2)
+    n_val = int(round(val_fraction * e2.shape[0]))
+    e2 = e2[-n_val:].ravel()
+    r = np.sqrt(e2.mean())
+    return r, e2.std(ddof=1) / (2 * r * np.sqrt(e2.size))
+
+
+def test_continuation_goes_on_by_decades_while_validation_improves_beyond_its_standard_error():
+    """NG-RC on noisy data has an interior optimum (near 0.16 here, where the validation RMSE is flat); from a
+    grid far above it, each decade of the continuation lowered the validation RMSE by more than its standard
+    error, and the next decade would not."""
     X, u, _ = _vdp_data(VanDerPol(0.3, 0.3, 1.0), n=800, seed=2)
     wide = NGRC(noise_feature=False).fit(X, u)
-    high = NGRC(noise_feature=False, alphas=DEFAULT_ALPHAS[DEFAULT_ALPHAS > 10 * wide.alpha_]).fit(X, u)
-    assert high.n_alphas_continued_ > 0 and high.alphas_[0] == high.alpha_  # stopped there, not at the floor
-    assert high.alpha_ == pytest.approx(wide.alpha_, rel=1e-9) and high.val_rmse_ == pytest.approx(wide.val_rmse_)
-    # one more step down is worse: that is where the continuation stopped (a one-value grid is not continued)
-    below = NGRC(noise_feature=False, alphas=[high.alpha_ / (DEFAULT_ALPHAS[1] / DEFAULT_ALPHAS[0])]).fit(X, u)
-    assert below.n_alphas_continued_ == 0 and below.val_rmse_ > high.val_rmse_
+    high = NGRC(noise_feature=False, alphas=np.logspace(3, 6, 31)).fit(X, u)
+    n = high.n_alphas_continued_
+    assert n > 0 and n % 10 == 0 and wide.alpha_ < high.alpha_ < 1e3
+    np.testing.assert_allclose(high.alphas_[1 : n + 1] / high.alphas_[:n], 10**0.1)  # the grid's own step
+    assert high.alpha_ == high.alphas_[0] and high.val_rmse_ < 1.1 * wide.val_rmse_
+
+    def r_se(alpha):  # a one-value grid is a fixed penalty, never continued
+        m = NGRC(noise_feature=False, alphas=[alpha]).fit(X, u)
+        assert m.n_alphas_continued_ == 0
+        return _val_se(m, X, u)
+
+    for d in range(n // 10):  # decade alphas_[n - 10 d] -> alphas_[n - 10 (d + 1)] was significant
+        r, se = r_se(high.alphas_[n - 10 * d])
+        r_next, _ = r_se(high.alphas_[n - 10 * (d + 1)])
+        assert r == pytest.approx(high.val_rmse_path_[n - 10 * d], rel=1e-9) and r_next < r - se
+    r, se = r_se(high.alphas_[0])
+    assert r_se(high.alphas_[0] / 10)[0] >= r - se  # where it stopped
 
 
 def test_predict_step_agrees_with_predict():

@@ -126,7 +126,7 @@ def train_oscillator_ngrc(
         alpha_at_grid_bottom=bool(model.alpha_ == model.alphas_.min()),
         W_u=float(model.W_u_[1, 1]), W_u_exact=b * dt, W_n=float(W_n[1, 1]), W_n_exact=1.0,
         n_features=int(model.n_features_), features=tuple(model.feature_names(["x", "v"])),
-        train_steps=T, validate_steps=V,
+        train_steps=T, validate_steps=V, alphas_continued=int(model.n_alphas_continued_),
     )
     extra = OscillatorTraining(W_u_x=float(model.W_u_[0, 1]), W_n_x=float(W_n[0, 1]), one_step_rmse_v=rms(pred, 1),
                                one_step_rmse_v_causal=rms(pred_c, 1), input_gain=b)

@@ -201,7 +201,7 @@ def conditional_moments(x: np.ndarray, dt: float, drift_coef, diffusion_coef, rn
     c = cnt[keep].astype(float)
     xm, m1 = s[0][keep] / c, s[1][keep] / c
     e2, e3, e4 = (v[keep] / c for v in s[2:])
-    m2 = e2 - m1**2
+    m2 = np.maximum(e2 - m1**2, 0.0)  # a variance: round-off below 0 (constant bins) is 0
     m4 = e4 - 4 * m1 * e3 + 6 * m1**2 * e2 - 3 * m1**4
     drift, drift_se = m1 / dt, np.sqrt(m2 / c) / dt
     diff, diff_se = m2 / dt, np.sqrt(np.maximum(m4 - m2**2, 0.0) / c) / dt

@@ -66,6 +66,7 @@ the law cancels each step's velocity noise with u, so |u| is of order ``G / (b s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Protocol, cast
@@ -102,48 +103,6 @@ class OscillatorPlant(Protocol):
                  ) -> tuple[np.ndarray, np.ndarray]: ...
 
 
-class _DriftFlow:
-    """Phi_dt of a model with one F for all states: the OscillatorSDE's scheme without its noise machinery.
-
-    ``m`` semi-implicit Euler substeps of length h = dt / m (``v <- v + h F(x, v)``, then
-    ``x <- x + h v``), with m the model's stable default (:meth:`OscillatorSDE.default_substeps`) unless
-    given; a state leaving ``|x|, |v| <= 1e6`` (or not finite) is NaN, as in ``simulate``. Per substep the
-    monomials of F (two products per degree) and one product with F's coefficients: the same arithmetic
-    as ``simulate(..., noise=0)`` up to rounding, without its per-call set-up (noise draws, coefficient
-    grid), which dominates a control step's observer.
-    """
-
-    def __init__(self, system: Any, dt: float, substeps: int | None) -> None:
-        from eegctl.simulate import monomials_2d
-
-        coef = np.asarray(system.force_coef, dtype=float)
-        terms = [tuple(t) for t, c in zip(system.force_terms, coef, strict=True) if c != 0.0]
-        self.degree = max((px + pv for px, pv in terms), default=1)
-        rows = {t: i for i, t in enumerate(monomials_2d(self.degree))}
-        self.m = int(system.default_substeps(dt) if substeps is None else substeps)
-        self.h = dt / self.m
-        self.coef = np.zeros(len(rows))
-        for t in terms:
-            self.coef[rows[t]] += coef[list(system.force_terms).index(t)] * self.h  # h F: the substep's change of v
-
-    def __call__(self, x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        x, v = x.astype(float), v.astype(float)
-        mono = np.ones((self.coef.size, x.size))
-        starts = [(d * (d + 1)) // 2 for d in range(self.degree + 2)]  # first row of each degree
-        with np.errstate(over="ignore", invalid="ignore"):
-            for _ in range(self.m):
-                mono[1], mono[2] = x, v
-                for d in range(2, self.degree + 1):  # degree d from degree d - 1: times x, then the last times v
-                    a, b = starts[d - 1], starts[d]
-                    np.multiply(mono[a:b], x, out=mono[b : b + d])
-                    np.multiply(mono[b - 1], v, out=mono[b + d])
-                v += self.coef @ mono
-                x += self.h * v
-            out = ~(np.isfinite(x) & np.isfinite(v) & (np.abs(x) <= 1e6) & (np.abs(v) <= 1e6))
-        x[out], v[out] = np.nan, np.nan
-        return x, v
-
-
 @dataclass(frozen=True)
 class SampledPlant:
     """The sampled plant of the module docstring: ``system`` stepped at ``dt`` (flow, then kick).
@@ -162,15 +121,16 @@ class SampledPlant:
     dt: float
     substeps: int | None = None
     _drift_only: OscillatorPlant = field(init=False, repr=False, compare=False)
-
-    _drift: _DriftFlow | None = field(init=False, repr=False, compare=False)
+    _drift: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # the flow runs the model with G = 0, so that its substeps draw no noise inside a step
         drift_only = replace(cast(Any, self.system), diff2_coef=np.zeros_like(self.system.diff2_coef))
         object.__setattr__(self, "_drift_only", drift_only)
-        shared = np.ndim(getattr(self.system, "force_coef", np.zeros((0, 0)))) == 1
-        object.__setattr__(self, "_drift", _DriftFlow(cast(Any, self.system), self.dt, self.substeps) if shared else None)
+        # one F for all states: its flow set up once (OscillatorSDE.drift_flow), else a drift-only simulate per call
+        system = cast(Any, self.system)
+        shared = hasattr(system, "drift_flow") and np.ndim(system.force_coef) == 1
+        object.__setattr__(self, "_drift", system.drift_flow(self.dt, self.substeps) if shared else None)
 
     def flow(self, x, v) -> tuple[np.ndarray, np.ndarray]:
         """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` over one step, for arrays of states (n,)."""

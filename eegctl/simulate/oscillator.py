@@ -22,8 +22,8 @@ every channel of a recording, each with its own substeps and random stream) in o
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -266,6 +266,42 @@ class OscillatorSDE:
         return _integrate(self._coef_grid(deg, h), deg, _start(x0, n_paths), _start(v0, n_paths), n_steps, m,
                           increments, push, bound, mean_x, h=h)
 
+    def drift_flow(self, dt: float, substeps: int | None = None) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """The deterministic flow Phi_dt of ``dx = v dt, dv = F dt`` (G = 0, no input), set up once.
+
+        Returns ``flow(x, v) -> (x, v)`` for arrays of states (n,): one output step of :meth:`simulate`
+        with ``noise = 0`` (same scheme, substeps and bound; NaN for a state that leaves it), without
+        its per-call set-up, for callers that step many single states (a control loop's observer).
+        A model with one F for all states only (not per-path coefficients).
+        """
+        if self.n_paths is not None:
+            raise ValueError("drift_flow needs a model with one F for all states, not per-path coefficients")
+        m = self.default_substeps(dt) if substeps is None else int(substeps)
+        if m < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps!r}")
+        from .oscillator_kernel import integrate_chunk
+
+        drift = replace(self, diff2_coef=np.zeros_like(self.diff2_coef))
+        deg, h = drift._degree(), dt / m
+        grid = drift._coef_grid(deg, h)[..., None]
+        px, pw = _row_powers(deg)
+
+        def flow(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            n = x.size
+            state = np.stack([np.asarray(x, dtype=float), h * np.asarray(v, dtype=float)])
+            dead = ~np.isfinite(state).all(axis=0)
+            state[:, dead] = 0.0
+            died = np.where(dead, 1, 2).astype(np.int64)
+            xs, ws = np.full((1, n), np.nan), np.full((1, n), np.nan)
+            with np.errstate(over="ignore", invalid="ignore"):
+                integrate_chunk(np.repeat(grid, n, axis=2), px, pw, state, np.zeros((1, m, n)), np.full(n, m, np.int64),
+                                np.zeros((1, n)), np.full((2, n), [[1e6], [1e6 * h]]), False, died, 0, xs, ws)
+            lost = died <= 1
+            xs[0, lost], ws[0, lost] = np.nan, np.nan
+            return xs[0], ws[0] / h
+
+        return flow
+
     @staticmethod
     def _step_increments(
         total: np.ndarray, m: int, h: float, gen: np.random.Generator
@@ -353,6 +389,12 @@ def _monomial_rows(degree: int) -> dict[tuple[int, int], int]:
     return rows
 
 
+def _row_powers(degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Powers of x and of v (int64) of the rows of :func:`_monomial_rows`, in row order."""
+    rows = sorted(_monomial_rows(degree).items(), key=lambda kv: kv[1])
+    return np.array([t[0] for t, _ in rows], dtype=np.int64), np.array([t[1] for t, _ in rows], dtype=np.int64)
+
+
 _CHUNK = 64  # output steps whose fine increments are drawn at once
 
 
@@ -371,13 +413,12 @@ def _integrate(grid: np.ndarray, degree: int, x: np.ndarray, v: np.ndarray, n_st
     from .oscillator_kernel import integrate_chunk
 
     n_paths = x.size
-    rows = sorted(_monomial_rows(degree).items(), key=lambda kv: kv[1])
-    px = np.array([t[0] for t, _ in rows], dtype=np.int64)
-    pw = np.array([t[1] for t, _ in rows], dtype=np.int64)
+    px, pw = _row_powers(degree)
+    rows = px.size
     def own(a: np.ndarray, dtype: type = float) -> np.ndarray:  # C-contiguous and writable: one compiled signature
         return np.require(a, dtype=dtype, requirements=["C", "W"])
 
-    grid = own(np.broadcast_to(grid[..., None] if grid.ndim == 2 else grid, (2, len(rows), n_paths)))
+    grid = own(np.broadcast_to(grid[..., None] if grid.ndim == 2 else grid, (2, rows, n_paths)))
     m_paths = own(np.broadcast_to(np.asarray(m, dtype=np.int64), (n_paths,)), np.int64)
     h_paths = np.broadcast_to(np.asarray(h, dtype=float), (n_paths,))
     limit = np.stack([np.full(n_paths, float(bound)), bound * h_paths])

@@ -180,7 +180,7 @@ def test_two_step_policy_observer_keeps_its_own_model_stable_at_16_hz(osc_model_
 
 
 def test_flow_is_the_models_drift_only_simulation():
-    """SampledPlant.flow (its own drift-only loop) is OscillatorSDE.simulate with G = 0 and no noise, NaN
+    """SampledPlant.flow (OscillatorSDE.drift_flow, set up once) is OscillatorSDE.simulate with G = 0 and no noise, NaN
     beyond the bound included."""
     from dataclasses import replace
 
